@@ -1,0 +1,1 @@
+"""File formats: Motive CSV in, synthetic Motive CSV out, robot trajectories, Parquet."""
