@@ -12,5 +12,6 @@ COMMAND_MODULES = (
     "flycast_analysis.commands.analyze",  # analyze
     "flycast_analysis.commands.shape",  # shape, check-trajectory
     "flycast_analysis.commands.study",  # study iterations|sweep|terminal-angle|rebound|...
+    "flycast_analysis.commands.trials",  # make-trial, reject (workflow helpers)
     "flycast_analysis.commands.report",  # tables, report
 )

@@ -26,7 +26,8 @@ arm:
 
 casts:
   # Gaussian velocity profile of section 2: per joint i in (s, e, w)
-  # dtheta_i/dt = theta_scale_i / (sqrt(2 pi) sigma_i) exp(-(t - mu_i)^2 / (2 sigma_i^2)).
+  # dtheta_i/dt = theta_scale_i / (sqrt(2 pi) sigma_i) exp(-(t - mu_i)^2 / (2 sigma_i^2)),
+  # angles in the arm.angle_reading; after t_end_s the arm holds its final angles.
   table1:          # section 5.1 / Table 1: the simulated lifting cast
     theta0_deg: [0.0, 0.0, 0.0]
     theta_scale_deg: [10.0, 30.0, 90.0]
@@ -39,7 +40,8 @@ casts:
     t_end_s: 0.8
     mu_frac: [0.45, 0.50, 0.60]
     sigma_frac: [0.10, 0.10, 0.10]
-  back:            # the reverse swing between the same end angles (our reading)
+  back:            # the reverse swing between the same end angles (our reading; same
+                   # shoulder-first timing, not the time-reversed forward cast)
     theta0_deg: [30.0, 90.0, 130.0]
     theta_scale_deg: [-20.0, -30.0, -35.0]
     t_end_s: 0.8
@@ -49,17 +51,94 @@ casts:
 simulation:
   dt_s: 0.001          # paper: 1 ms
   duration_s: 2.0      # the paper records 2 s from the cast start
-  cast: table1
+  cast: table1         # the cast `flycast simulate` runs without --cast (our choice)
 
 # ---- sections below are owned by the areas that consume them ----
-export: {}
+export:
+  # flycast export-motive: a simulation as a synthetic Motive CSV export.
+  format_version: "1.25"   # quoted; "1.25" = Motive 3.2 (our lab's), "1.23" = Motive 2.3 (late)
+  units: mm                # Length Units of the file: mm (Millimeters) or m (Meters); our choice
+  rate_hz: 120.0           # capture = export frame rate [Hz]: the paper's capture rate (section 6.1)
+  noise_mm: 0.1            # Gaussian noise sd per coordinate [mm]: the accuracy the paper states (6.1)
+  seed: 0                  # seed of the noise generator (numpy PCG64): same seed, same bytes
+  yaw_deg: 30.0            # casting plane yaw about world +Y [deg] (+ turns cast +x toward -Z);
+                           #   our choice: off-axis, so readers must fit the plane, not assume it
+  interpolation: cubic     # resampling of the 1 ms steps: cubic (spline) or linear; linear errs
+                           #   ~0.5 mm at the tip of the table1 cast (io/synthetic.py docstring)
+  origin_m: null           # shoulder in the world [m], [x, y, z]; null: [0, arm.shoulder_height_m, 0]
+  stations: null           # rod markers: Jk, tip, or fractions of the rod length (0.5 -> Rod:S050);
+                           #   null: J0 ... J(n-1) and the tip (Rod:J0 ... Rod:J4, Rod:Tip)
+  arm_markers: true        # add Arm:Shoulder and Arm:Elbow (the wrist is Rod:J0)
+  rigid_body_handle: false # add a "Handle" rigid body (quaternion + position of the handle link)
+  gaps: []                 # occlusions, "NAME@T_START-T_END" [s], e.g. "Rod:Tip@0.9-0.95"
 
-tracks: {}
+tracks:
+  # flycast analyze: from a take to the 2-D rod track (flycast_analysis/tracks.py).
+  tip_marker: null         # tip marker name; null: the marker named *tip*, else the one farthest
+                           #   from the others (heuristic; the track JSON says what was chosen)
+  handle_markers: null     # [butt, far end] of the rigid handle link (J0, J1); null: automatic
+  handle_rigid_body: null  # rigid body whose local +X is the handle axis; exclusive with the above
+  max_gap_s: 0.05          # longest gap filled by cubic interpolation [s]: 6 frames at 120 Hz
+                           #   (our choice); longer gaps stay NaN and are flagged
+  lowpass_hz: null         # zero-phase Butterworth cut-off on marker positions [Hz]; null = off
+  up_axis: "Y"             # world up axis of the take (Motive default Y; "Z" for Z-up exports)
 
-analysis: {}
+analysis:
+  # flycast analyze: RSP, second-order model, residual-vibration metrics (analysis.py).
+  method: nls              # identification: nls (default), pencil, or paper (section 4.2 reading)
+  fit_window_s: 1.0        # identification record after the RSP [s]: ~1.8 cycles of the 1.8 Hz
+                           #   first mode of the Table 1 rod (our choice)
+  window_s: 1.2            # peak-to-peak window W [s]: 2 s recorded - 0.8 s cast (paper 6.2; our reading)
+  shaping_interval_s: 0.5  # T of the arm-stop fallback t_RSP + T [s]: ~1 damped period (our choice)
+  min_bend_deg: 3.0        # a cast must bend the rod at least this much [deg] (our choice)
+  arm_stop_threshold_rad_s: 0.05  # handle angular speed below which the arm has stopped [rad/s]:
+                           #   13x the 3.8e-3 rad/s noise sd of 0.1 mm marker noise (events.py)
+  arm_stop_smooth_s: 0.1   # Savitzky-Golay derivative span of that speed [s] (our choice)
+  arm_stop_hold_s: null    # the speed must stay low this long [s]; null: until the record end
 
-shaping: {}
+shaping:
+  # Trajectory shaping of section 4 (flycast_analysis.shaping).
+  m: 8                  # Bernstein degree, m + 1 coefficients (eq. 18). Not in the paper: our
+                        # choice. At T = 0.25 s, f_n = 1.5 Hz the cost is within 0.2 % (paper rows)
+                        # / 5 % (velocity row) of m = 16, and the equilibrated KKT condition
+                        # number is 2e5 (it grows ~x16 per 2 degrees; m >= 20 is refused).
+  lambda_0: 1.0e-3      # weight on |u|^2 (eq. 21), Table 1 (minus sign of the exponent restored)
+  lambda_1: 1.0e-4      # weight on |D1 u|^2, Table 1
+  lambda_2: 1.0e-6      # weight on |D2 u|^2, Table 1
+  gamma_in: 1.0         # input gain of eq. 10 [1]; the paper sweeps it (Fig. 8) but gives no
+                        # value: placeholder until the sweep sets it
+  beta: 1.0             # gain on the correction (eq. 26) [1]; placeholder like gamma_in
+  interval_reading: fixed_end   # T = t_end - t_s (fixed_end) or T = period_multiple * 2 pi / omega_d
+                                # (period_multiple); the paper leaves T open: our two readings
+  t_end_s: 0.8          # fixed end of the interval (fixed_end) [s]: the cast end, section 5.1
+  period_multiple: 1.0  # T in damped periods (period_multiple) [1]: our choice
+  n_max: 3              # shaping iterations (section 4.6); Table 2's best
+  terminal: paper       # constraint rows for the studies: paper (x(T) = 0 only), velocity (also
+                        # zero wrist velocity at t_s + T), velocity+acceleration (also u_corr'(T) = 0)
+  robot_terminal: velocity   # the same for trajectories written for the robot (issue 4 item 5)
+  quadrature: trapezoid # trapezoid (the paper's eq. 23 on the grid) or exact (piecewise-linear
+                        # nominal, Gauss-Legendre for the polynomial correction)
+  grid_dt_s: 0.001      # discretisation step h of section 4.5 [s]: the paper's 1 ms
 
-limits: {}
+limits:
+  # Joint limits a written robot trajectory must respect (flycast_analysis.io.trajectory).
+  # PLACEHOLDERS for a lightweight robot arm, not from the paper: a lab must set its own.
+  # Angles are in the arm's configured reading (arm.angle_reading).
+  controller_rate_hz: 1000   # sample rate of written trajectories [Hz]: the paper's 1 ms step
+  shoulder:
+    angle_min_deg: -30.0
+    angle_max_deg: 200.0
+    velocity_max_deg_s: 720.0
+    acceleration_max_deg_s2: 20000.0
+  elbow:
+    angle_min_deg: -30.0
+    angle_max_deg: 200.0
+    velocity_max_deg_s: 720.0
+    acceleration_max_deg_s2: 20000.0
+  wrist:
+    angle_min_deg: -30.0
+    angle_max_deg: 200.0
+    velocity_max_deg_s: 720.0
+    acceleration_max_deg_s2: 20000.0
 
 studies: {}

@@ -1,0 +1,100 @@
+"""Workflow helpers: ``flycast make-trial`` (a synthetic trial) and ``flycast reject``.
+
+``flycast reject`` records a trial that ``flycast analyze`` refused: the
+workflow runs ``flycast analyze ... > LOG 2>&1 || flycast reject --log LOG
+...``, so one bad take never stops the run, and the tables and the report
+list it with the error line of its log.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from ..config import load_config
+from ..io.atomic import atomic_path, write_text_atomic
+
+
+def register(sub: Any) -> None:
+    """Add ``make-trial`` and ``reject``."""
+    p = sub.add_parser(
+        "make-trial",
+        help="simulate one synthetic trial (perturbed rod, noisy markers) as a Motive CSV",
+        description="Simulate a cast with seeded rod-parameter perturbations and write it as "
+        "a Motive CSV export plus a JSON sidecar (same path, .json).",
+    )
+    p.add_argument("--config", help="YAML config over the package defaults")
+    p.add_argument("--cast", required=True, help="cast preset name (config casts section)")
+    p.add_argument("--condition", required=True, choices=("before", "after"))
+    p.add_argument("--seed", type=int, required=True, help="seed of perturbation and noise")
+    p.add_argument("--trajectory", help="shaped trajectory CSV to command (needed for 'after')")
+    p.add_argument("--perturbation-frac", type=float, default=0.02,
+                   help="half-width of the relative k, c, m perturbation [-] (default 0.02)")
+    p.add_argument("--noise-mm", type=float, default=0.1, help="marker noise sd [mm]")
+    p.add_argument("--format-version", default="1.25", choices=("1.25", "1.23"))
+    p.add_argument("--units", default="mm", choices=("mm", "m"))
+    p.add_argument("--out", required=True, help="the CSV to write")
+    p.set_defaults(func=_make_trial)
+
+    r = sub.add_parser(
+        "reject",
+        help="write the analysis JSON of a trial that could not be analysed",
+        description="Write {trial, status: rejected, error} where error is the last "
+        "non-empty line of the analysis log; also an empty track Parquet if asked.",
+    )
+    r.add_argument("--trial", required=True)
+    r.add_argument("--log", required=True, help="the log of the failed analysis")
+    r.add_argument("--out", required=True, help="the analysis JSON to write")
+    r.add_argument("--track-out", help="write an empty track Parquet here (a rejected trial)")
+    r.set_defaults(func=_reject)
+
+
+def _make_trial(args: argparse.Namespace) -> int:
+    from ..synthetic_trials import make_trial
+
+    cfg = load_config(args.config)
+    make_trial(
+        cfg,
+        cast=args.cast,
+        condition=args.condition,
+        seed=args.seed,
+        out_path=args.out,
+        trajectory=args.trajectory,
+        perturbation_frac=args.perturbation_frac,
+        noise_mm=args.noise_mm,
+        format_version=args.format_version,
+        units=args.units,
+    )
+    return 0
+
+
+def last_error_line(log_text: str) -> str:
+    """The last non-empty line of a log (the CLI's one-line error), or a stand-in."""
+    lines = [ln.strip() for ln in log_text.splitlines() if ln.strip()]
+    return lines[-1] if lines else "analysis failed with no message"
+
+
+def _reject(args: argparse.Namespace) -> int:
+    try:
+        text = Path(args.log).read_text(encoding="utf-8", errors="replace")
+    except FileNotFoundError:
+        text = ""
+    record = {"trial": args.trial, "status": "rejected", "error": last_error_line(text)}
+    write_text_atomic(args.out, json.dumps(record, indent=2, sort_keys=True) + "\n")
+    if args.track_out:
+        _write_empty_track(args.track_out, args.trial)
+    return 0
+
+
+def _write_empty_track(path: str | Path, trial: str) -> None:
+    """A zero-row Parquet with ``flycast`` metadata ``{"status": "rejected"}``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.table({"t": pa.array([], type=pa.float64())})
+    meta = {b"flycast": json.dumps({"trial": trial, "status": "rejected"}).encode()}
+    table = table.replace_schema_metadata(meta)
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
