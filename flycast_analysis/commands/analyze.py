@@ -1,15 +1,72 @@
-"""Subcommands of this area (placeholder until the area lands)."""
+"""``flycast analyze``: one Motive CSV -> RSP, omega_n, zeta, peak-to-peak as JSON."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+import warnings
 from typing import Any
+
+from ..config import load_config
+from ..errors import ConfigError, DataQualityWarning
 
 
 def register(sub: Any) -> None:
-    """Add this area's subparsers to ``sub`` (none yet)."""
-    del sub
+    """Add the ``analyze`` subparser to ``sub``."""
+    p = sub.add_parser(
+        "analyze",
+        help="analyse one Motive CSV take (RSP, second-order model, peak-to-peak)",
+        description=(
+            "Track the rod of a Motive CSV take in its casting plane, find the rod straight "
+            "position, identify the second-order model after it and measure the residual "
+            "vibration. Writes OUT.json (atomically, only on success)."
+        ),
+    )
+    p.add_argument("trial_csv", metavar="TRIAL.csv", help="Motive CSV export")
+    p.add_argument("--json", dest="json_out", metavar="OUT.json", required=True, help="result file")
+    p.add_argument("--config", metavar="FILE", help="YAML config over the built-in defaults")
+    p.add_argument("--trial", metavar="NAME", help="trial name (default: the file stem)")
+    p.add_argument("--tip-marker", metavar="NAME", help="tip marker (default: automatic)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--handle-markers", metavar="A,B", help="handle butt and far-end markers")
+    g.add_argument("--handle-rigid-body", metavar="NAME", help="rigid body of the handle")
+    p.add_argument("--method", choices=("nls", "pencil", "paper"), help="identification method")
+    p.add_argument("--track-out", metavar="FILE.parquet", help="also write the 2-D track")
+    p.set_defaults(func=run)
 
 
-def _unused(args: argparse.Namespace) -> int:  # pragma: no cover
+def run(args: argparse.Namespace) -> int:
+    """Run ``flycast analyze``; returns the exit code."""
+    from ..analysis import analysis_kwargs_from_config, analyze_file
+    from ..io.atomic import write_text_atomic
+    from ..tracks import write_track_parquet
+
+    kwargs = analysis_kwargs_from_config(load_config(args.config))
+    if args.tip_marker:
+        kwargs["tip_marker"] = args.tip_marker
+    if args.handle_markers:
+        names = [s.strip() for s in args.handle_markers.split(",")]
+        if len(names) != 2 or not all(names):
+            raise ConfigError(f"--handle-markers needs two names A,B, got {args.handle_markers!r}")
+        kwargs["handle_markers"], kwargs["handle_rigid_body"] = names, None
+    if args.handle_rigid_body:
+        kwargs["handle_rigid_body"], kwargs["handle_markers"] = args.handle_rigid_body, None
+    if args.method:
+        kwargs["method"] = args.method
+    with warnings.catch_warnings():
+        # the notes are in the JSON; print each once as a line, not a Python warning
+        warnings.simplefilter("ignore", DataQualityWarning)
+        res = analyze_file(args.trial_csv, trial=args.trial, **kwargs)
+    for note in res.warnings:
+        print(f"flycast analyze: warning: {args.trial_csv}: {note}", file=sys.stderr)
+    text = res.to_json()
+    if args.track_out and res.track is not None:
+        write_track_parquet(res.track, res.track_info, args.track_out)
+    write_text_atomic(args.json_out, text)
+    f = res.fit
+    print(
+        f"wrote {args.json_out}: RSP {res.rsp.t_s:.4f} s, f_d {f.f_d_hz:.4f} Hz, "
+        f"zeta {f.zeta:.4f}, peak-to-peak {res.peak_to_peak.value_m:.4f} m"
+        + (f" ({len(res.warnings)} warnings)" if res.warnings else "")
+    )
     return 0

@@ -105,11 +105,13 @@ shaping:
   lambda_0: 1.0e-3      # weight on |u|^2 (eq. 21), Table 1 (minus sign of the exponent restored)
   lambda_1: 1.0e-4      # weight on |D1 u|^2, Table 1
   lambda_2: 1.0e-6      # weight on |D2 u|^2, Table 1
-  gamma_in: 1.0         # input gain of eq. 10 [1]; the paper sweeps it (Fig. 8) but gives no
-                        # value: placeholder until the sweep sets it
-  beta: 1.0             # gain on the correction (eq. 26) [1]; placeholder like gamma_in
-  interval_reading: fixed_end   # T = t_end - t_s (fixed_end) or T = period_multiple * 2 pi / omega_d
-                                # (period_multiple); the paper leaves T open: our two readings
+  gamma_in: 0.657       # input gain of eq. 10 [1]; the paper sweeps it (Fig. 8) but gives no
+                        # value: the best of our 15 x 15 sweep at n_max = 3 (flycast study sweep)
+  beta: 0.414           # gain on the correction (eq. 26) [1]; the sweep's best, like gamma_in
+  interval_reading: period_multiple   # T = t_end - t_s (fixed_end) or T = period_multiple * 2 pi /
+                                # omega_d (period_multiple); the paper leaves T open: our two
+                                # readings. Measured (flycast study iterations/sweep): only
+                                # period_multiple reproduces Table 2's trend on our rod
   t_end_s: 0.8          # fixed end of the interval (fixed_end) [s]: the cast end, section 5.1
   period_multiple: 1.0  # T in damped periods (period_multiple) [1]: our choice
   n_max: 3              # shaping iterations (section 4.6); Table 2's best
@@ -135,10 +137,37 @@ limits:
     angle_max_deg: 200.0
     velocity_max_deg_s: 720.0
     acceleration_max_deg_s2: 20000.0
-  wrist:
-    angle_min_deg: -30.0
-    angle_max_deg: 200.0
-    velocity_max_deg_s: 720.0
-    acceleration_max_deg_s2: 20000.0
+  wrist:             # wider: the shaped Table 1 cast (3 iterations, both terminal modes) reaches
+                     # ~200 deg, ~775 deg/s and ~25,000 deg/s^2 at the wrist
+    angle_min_deg: -90.0
+    angle_max_deg: 270.0
+    velocity_max_deg_s: 1080.0
+    acceleration_max_deg_s2: 36000.0
 
-studies: {}
+studies:
+  # Simulation studies of section 5 (flycast_analysis.studies, flycast study ...).
+  cast: table1                 # the Table 1 lifting cast (section 5.1)
+  n_max: 5                     # Table 2: n_max = 0 ... 5
+  peak_to_peak_reading: arm_stop   # reported peak-to-peak: arm_stop (window_s from the arm stop,
+                               # as the analysis pipeline) or rsp (RSP to record end); both are
+                               # always computed. Measured: only arm_stop can fall near Table 2
+  peak_to_peak_window_s: 1.2   # window from the arm stop [s]: 2 s record - 0.8 s cast (our reading)
+  sysid_method: nls            # identification on the simulated tip (nls, pencil, paper)
+  sysid_rate_hz: 120.0         # the simulated lag deflection is subsampled to this rate [Hz] for
+                               # the fit: the paper's camera rate; keeps the pencil's SVD cheap
+  x0_source: fit               # model state at the RSP: the fit's (delta0, delta_dot0) or measured
+  fit_start: rsp               # identified record starts at the RSP (paper) or the arm stop
+  fit_window_s: 0.6            # identified record length from its start [s] (null: to the record
+                               # end); section 4.2 fits y(t) on [t_s, t_s + T]: about one damped
+                               # period (0.50-0.55 s) here. Measured: the whole record fails
+  sweep_n_gamma: 15            # Fig. 8 grid (issue: at least 15 x 15)
+  sweep_n_beta: 15
+  sweep_gamma_range: [0.2, 1.0]    # gamma_in axis [1]: our choice (the paper gives no values)
+  sweep_beta_range: [0.1, 0.5]     # beta axis [1]: our choice
+  sweep_n_max: 3               # section 5.3.1: three iterations
+  workers: 2                   # sweep worker processes
+  terminal_angle_scales_deg: [60.0, 70.0, 80.0, 90.0, 100.0, 110.0, 120.0]   # theta_w,scale, Fig. 9
+  terminal_angle_n_max: 3      # shapings per terminal-angle case
+  rebound_n_max: 3             # section 5.4: n_max = 3
+  rebound_threshold_rad_s: 0.5 # least rise of the handle rate after its post-RSP minimum that
+                               # counts as a rebound [rad/s] (heuristic: 6 % of the 7.8 rad/s peak)

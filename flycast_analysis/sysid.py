@@ -1,0 +1,594 @@
+"""Identification of the second-order rod-tip model after the RSP (paper section 4.2).
+
+The paper approximates the tip displacement y(t) in the handle frame after the
+rod straight position (RSP) by ``y(t) ~ L2 delta(t)`` with
+
+    delta'' + 2 zeta omega_n delta' + omega_n^2 delta = gamma_in theta_w''
+
+and reads omega_d = omega_n sqrt(1 - zeta^2) and L2 "from the waveform" and
+zeta "from the amplitude decay". We fit the free response
+
+    y(t) = c0 + c1 t + exp(-alpha t) (a cos(omega_d t) + b sin(omega_d t))  (+ higher modes)
+
+with t = 0 at the RSP, alpha = zeta omega_n.
+
+Sign convention (the *lag* convention): y > 0 when the tip lags behind a
+handle that accelerates counter-clockwise (y = ``lag_deflection_m`` =
+``-deflection_m`` of :mod:`flycast_analysis.tracks`), so that the paper's
+input gain gamma_in is positive. L2 > 0 is the mean handle-butt-to-tip chord
+length over the record [m] (our reading of "determine L2 from the
+waveform"), so delta = y / L2 is the tip's angular deflection seen from the
+handle [rad].
+
+Methods
+-------
+``"nls"`` (default)
+    Nonlinear least squares (:func:`scipy.optimize.least_squares`) of the
+    model above, seeded by the matrix pencil. Higher modes the pencil finds
+    (amplitude >= ``extra_mode_min_rel`` of the first) are fitted as extra
+    damped sinusoids so that they do not bias the first mode, but only the
+    first (largest-amplitude) mode is reported. Standard errors from the
+    Jacobian, cov = s^2 (J^T J)^-1 with s^2 = SSR / (N - p), propagated to
+    zeta = alpha / sqrt(alpha^2 + omega_d^2) and omega_n = sqrt(alpha^2 +
+    omega_d^2) by the delta method.
+``"pencil"``
+    The matrix pencil poles alone (Hua & Sarkar 1990), amplitudes by linear
+    least squares; standard errors are the Jacobian ones evaluated at the
+    pencil estimate (an approximation).
+``"paper"``
+    The paper's reading: the damped period from the spacing of successive
+    extrema, zeta from the log decrement of successive half swings
+    h_k = |p_{k+1} - p_k| (delta = 2 ln(h_k / h_{k+1}) per cycle,
+    zeta = delta / sqrt(4 pi^2 + delta^2)); needs >= 3 extrema. Standard errors
+    from the scatter of the half periods and decrements (NaN with fewer than
+    two of each).
+
+References
+----------
+Y. Hua and T. K. Sarkar, "Matrix pencil method for estimating parameters of
+exponentially damped/undamped sinusoids in noise", IEEE Trans. ASSP 38(5),
+814-824, 1990.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import least_squares
+
+from .errors import DataQualityWarning, IdentificationError
+
+Method = Literal["nls", "pencil", "paper"]
+METHODS: tuple[str, ...] = ("nls", "pencil", "paper")
+
+#: Names that carry a standard error in :attr:`SecondOrderFit.stderr`.
+STDERR_NAMES: tuple[str, ...] = (
+    "omega_d_rad_s",
+    "f_d_hz",
+    "zeta",
+    "omega_n_rad_s",
+    "f_n_hz",
+    "L2_m",
+    "delta0",
+    "delta_dot0",
+)
+
+#: Below this many finite samples a record is refused.
+N_MIN_SAMPLES = 20
+#: Below this many cycles (record length x f_d) a record is refused; below 1 flagged.
+MIN_CYCLES_REFUSE = 0.5
+MIN_CYCLES_FLAG = 1.0
+#: Flag when the relative standard error of zeta exceeds this.
+MAX_REL_STDERR_ZETA = 0.5
+#: Flag when fit_rmse / amplitude exceeds this.
+MAX_REL_RMSE = 0.1
+
+
+@dataclass(frozen=True)
+class SecondOrderFit:
+    """The identified first mode of the rod tip after the RSP.
+
+    Attributes
+    ----------
+    omega_d_rad_s, f_d_hz : float
+        Damped natural frequency [rad/s], [Hz].
+    zeta : float
+        Damping ratio [-], in [0, 1).
+    omega_n_rad_s, f_n_hz : float
+        Natural frequency [rad/s], [Hz].
+    L2_m : float
+        Link length of y = L2 delta: mean handle-to-tip chord [m].
+    delta0 : float
+        delta(0) = oscillatory part of the fitted y at t = 0, over L2 [rad].
+    delta_dot0 : float
+        delta'(0) likewise [rad/s].
+    offset_m, drift_m_s : float
+        c0 [m] and c1 [m/s] of the fitted model (static deflection and drift).
+    amplitude_m : float
+        sqrt(a^2 + b^2) of the first mode [m].
+    phase_rad : float
+        phi of A cos(omega_d t + phi) [rad].
+    fit_rmse_m : float
+        RMS residual of the full fitted model [m].
+    n_samples : int
+        Finite samples used.
+    cycles : float
+        Record length x f_d [-].
+    method : str
+        "nls", "pencil" or "paper".
+    stderr : dict
+        Standard error of each name in :data:`STDERR_NAMES` (same units).
+    warnings : tuple of str
+        Data-quality flags raised during the fit.
+    n_modes : int
+        Damped sinusoids in the fitted model (1 = the first mode only).
+    """
+
+    omega_d_rad_s: float
+    f_d_hz: float
+    zeta: float
+    omega_n_rad_s: float
+    f_n_hz: float
+    L2_m: float
+    delta0: float
+    delta_dot0: float
+    offset_m: float
+    drift_m_s: float
+    amplitude_m: float
+    phase_rad: float
+    fit_rmse_m: float
+    n_samples: int
+    cycles: float
+    method: str
+    stderr: dict[str, float] = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
+    n_modes: int = 1
+
+    @property
+    def alpha_1_s(self) -> float:
+        """Decay rate alpha = zeta omega_n [1/s]."""
+        return self.zeta * self.omega_n_rad_s
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able plain types (NaN becomes None)."""
+        d = asdict(self)
+        d["warnings"] = list(self.warnings)
+        return _nan_to_none(d)
+
+
+def _nan_to_none(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _nan_to_none(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_nan_to_none(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        f = float(obj)
+        return None if not math.isfinite(f) else f
+    if isinstance(obj, np.integer):
+        return int(obj)
+    return obj
+
+
+# ---------------------------------------------------------------- matrix pencil
+def matrix_pencil(
+    y: ArrayLike, dt_s: float, order: int = 6, pencil_frac: float = 1 / 3
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """Poles and complex amplitudes of a sum of damped exponentials (Hua & Sarkar 1990).
+
+    Parameters
+    ----------
+    y : array_like, shape (N,)
+        Uniformly sampled record (finite) [any unit].
+    dt_s : float
+        Sample interval [s].
+    order : int
+        Model order M (number of exponentials; a damped sinusoid takes 2, an
+        offset 1, a linear drift 2).
+    pencil_frac : float
+        Pencil parameter L = pencil_frac N (Hua & Sarkar: N/3 to N/2).
+
+    Returns
+    -------
+    s : ndarray of complex
+        Continuous-time poles s_i = ln(z_i) / dt [1/s] (Re = -alpha, Im = omega).
+    r : ndarray of complex
+        Complex amplitudes: y_k ~ sum_i r_i exp(s_i k dt) [unit of y].
+    """
+    x = np.asarray(y, dtype=float)
+    n = x.size
+    L = max(order, round(pencil_frac * n))
+    if n - L < order or L < order:
+        raise IdentificationError(f"matrix pencil: {n} samples are too few for order {order}")
+    # Hankel data matrix, (N - L) x (L + 1)
+    idx = np.arange(n - L)[:, None] + np.arange(L + 1)[None, :]
+    Y = x[idx]
+    _, sv, vh = np.linalg.svd(Y, full_matrices=False)
+    m = int(min(order, np.sum(sv > sv[0] * 1e-12)))
+    V = vh[:m, :].conj().T  # (L+1) x m
+    V1, V2 = V[:-1, :], V[1:, :]
+    z = np.linalg.eigvals(np.linalg.pinv(V1) @ V2)
+    z = z[np.abs(z) > 1e-12]
+    s = np.log(z.astype(complex)) / dt_s
+    k = np.arange(n)
+    Z = np.exp(np.outer(k * dt_s, s))
+    r, *_ = np.linalg.lstsq(Z, x.astype(complex), rcond=None)
+    return s, r
+
+
+def _pencil_modes(
+    t: NDArray[np.float64], y: NDArray[np.float64], dt: float, order: int
+) -> list[tuple[float, float, float]]:
+    """(alpha [1/s], omega_d [rad/s], amplitude) of the oscillatory pencil pairs, largest first."""
+    s, r = matrix_pencil(y - y.mean(), dt, order=order)
+    t_rec = t[-1] - t[0]
+    nyq = math.pi / dt
+    modes = []
+    for si, ri in zip(s, r, strict=True):
+        w = si.imag
+        # An oscillation needs >= a quarter cycle in the record to be told from drift.
+        if w <= 0 or w * t_rec < math.pi / 2 or w > 0.9 * nyq:
+            continue
+        # RMS of the real mode 2|r| e^{-alpha t} over the record, so that a
+        # fast-decaying spurious pole with a large r does not win
+        al = -si.real
+        decay = np.exp(-2 * al * (t - t[0]))
+        amp = 2 * abs(ri) * math.sqrt(float(np.mean(decay)))
+        modes.append((-si.real, w, amp))
+    modes.sort(key=lambda m: -m[2])
+    return modes
+
+
+# ------------------------------------------------------------------- model
+def _model(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray[np.float64]:
+    out = p[0] + p[1] * t
+    for k in range(n_modes):
+        a, b, al, w = p[2 + 4 * k : 6 + 4 * k]
+        e = np.exp(-al * t)
+        out = out + e * (a * np.cos(w * t) + b * np.sin(w * t))
+    return out
+
+
+def _jac(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray[np.float64]:
+    J = np.empty((t.size, p.size))
+    J[:, 0] = 1.0
+    J[:, 1] = t
+    for k in range(n_modes):
+        a, b, al, w = p[2 + 4 * k : 6 + 4 * k]
+        e = np.exp(-al * t)
+        c, s = np.cos(w * t), np.sin(w * t)
+        osc = a * c + b * s
+        J[:, 2 + 4 * k] = e * c
+        J[:, 3 + 4 * k] = e * s
+        J[:, 4 + 4 * k] = -t * e * osc
+        J[:, 5 + 4 * k] = e * t * (-a * s + b * c)
+    return J
+
+
+def _linear_amplitudes(
+    t: NDArray[np.float64], y: NDArray[np.float64], poles: list[tuple[float, float]]
+) -> NDArray[np.float64]:
+    """Parameter vector with c0, c1, a_k, b_k by linear least squares for fixed poles."""
+    cols = [np.ones_like(t), t]
+    for al, w in poles:
+        e = np.exp(-al * t)
+        cols += [e * np.cos(w * t), e * np.sin(w * t)]
+    A = np.column_stack(cols)
+    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+    p = [coef[0], coef[1]]
+    for k, (al, w) in enumerate(poles):
+        p += [coef[2 + 2 * k], coef[3 + 2 * k], al, w]
+    return np.asarray(p, dtype=float)
+
+
+def _covariance(
+    p: NDArray[np.float64], t: NDArray[np.float64], y: NDArray[np.float64], n_modes: int
+) -> tuple[NDArray[np.float64], float]:
+    r = y - _model(p, t, n_modes)
+    dof = max(t.size - p.size, 1)
+    s2 = float(r @ r) / dof
+    J = _jac(p, t, n_modes)
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        cov = np.full((p.size, p.size), np.nan)
+    return np.asarray(cov, dtype=np.float64), math.sqrt(float(np.mean(r**2)))
+
+
+# ------------------------------------------------------------------- public
+def fit_second_order(
+    t: ArrayLike,
+    y: ArrayLike,
+    chord_length_m: ArrayLike,
+    *,
+    method: Method = "nls",
+    pencil_order: int = 8,
+    max_modes: int = 3,
+    extra_mode_min_rel: float = 0.05,
+    n_min_samples: int = N_MIN_SAMPLES,
+    max_nan_frac: float = 0.5,
+) -> SecondOrderFit:
+    """Identify omega_d, zeta, omega_n, L2 and the initial state from a free-decay record.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Time from the RSP [s], uniformly sampled (NaN samples of y are dropped).
+    y : array_like, shape (N,)
+        Tip displacement in the handle frame, lag convention (see module doc) [m].
+    chord_length_m : float or array_like, shape (N,)
+        Handle-butt-to-tip distance [m]; L2 is its mean.
+    method : {"nls", "pencil", "paper"}
+        Identification method (module doc).
+    pencil_order : int
+        Matrix pencil model order M (>= 4: one pair plus offset and drift).
+    max_modes : int
+        Most damped sinusoids fitted by "nls"/"pencil" (the first is reported).
+    extra_mode_min_rel : float
+        Higher pencil modes with amplitude >= this fraction of the first are fitted [-].
+    n_min_samples : int
+        Fewest finite samples accepted.
+    max_nan_frac : float
+        Largest accepted fraction of NaN samples [-].
+
+    Returns
+    -------
+    SecondOrderFit
+
+    Raises
+    ------
+    IdentificationError
+        Too few samples, NaN-dominated, no oscillation (no complex pencil pair),
+        < 0.5 cycles, or zeta outside [0, 1).
+
+    Warns
+    -----
+    DataQualityWarning
+        < 1 cycle, relative standard error of zeta > 50 %, fit RMSE > 10 % of
+        the amplitude, drift over the record larger than the amplitude (also
+        listed in the result's ``warnings``).
+    """
+    if method not in METHODS:
+        raise IdentificationError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+    tt = np.asarray(t, dtype=float).ravel()
+    yy = np.asarray(y, dtype=float).ravel()
+    if tt.shape != yy.shape:
+        raise IdentificationError(f"t and y differ in length: {tt.size} != {yy.size}")
+    chord = np.broadcast_to(np.asarray(chord_length_m, dtype=float), tt.shape)
+    if tt.size == 0:
+        raise IdentificationError("empty record: no samples to identify the model from")
+    ok = np.isfinite(tt) & np.isfinite(yy)
+    nan_frac = 1.0 - ok.mean()
+    if nan_frac > max_nan_frac:
+        raise IdentificationError(
+            f"record is NaN-dominated: {nan_frac:.0%} of {tt.size} samples missing "
+            f"(limit {max_nan_frac:.0%})"
+        )
+    tt, yy = tt[ok], yy[ok]
+    if tt.size < n_min_samples:
+        raise IdentificationError(
+            f"record too short: {tt.size} finite samples, need >= {n_min_samples}"
+        )
+    if np.any(np.diff(tt) <= 0):
+        raise IdentificationError("t must be strictly increasing")
+    L2 = float(np.nanmean(chord[ok]))
+    if not (L2 > 0):
+        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
+    L2_se = float(np.nanstd(chord[ok]) / math.sqrt(max(np.isfinite(chord[ok]).sum(), 1)))
+    dt = float(np.median(np.diff(tt)))
+    t_rec = float(tt[-1] - tt[0]) + dt
+    flags: list[str] = []
+
+    if method == "paper":
+        p, n_modes, w_se, z_se = _paper_estimate(tt, yy)
+        cov, rmse = _covariance(p, tt, yy, n_modes)
+        # the period/decrement errors replace the Jacobian ones for alpha, omega_d
+        al, w = p[4], p[5]
+        zeta = al / math.hypot(al, w)
+        wn = math.hypot(al, w)
+        var_w, var_al = w_se**2, (z_se * wn) ** 2  # approximate: alpha ~ zeta wn
+        cov[5, 5], cov[4, 4] = var_w, var_al
+        cov[4, 5] = cov[5, 4] = 0.0
+    else:
+        if tt.size < 3 * 4:
+            raise IdentificationError(f"record too short for the matrix pencil: {tt.size} samples")
+        # Uniform grid for the pencil: interpolate across dropped NaNs (pencil only).
+        grid = tt[0] + dt * np.arange(round((tt[-1] - tt[0]) / dt) + 1)
+        yg = np.interp(grid, tt, yy)
+        modes = _pencil_modes(grid, yg, dt, max(4, pencil_order))
+        if not modes:
+            raise IdentificationError(
+                f"no oscillation in the record: the matrix pencil finds no complex pole pair "
+                f"({tt.size} samples, {t_rec:.3f} s)"
+            )
+        first = modes[0]
+        extra = [m for m in modes[1:] if m[2] >= extra_mode_min_rel * first[2]]
+        poles = [(first[0], first[1])] + [(m[0], m[1]) for m in extra[: max_modes - 1]]
+        p = _linear_amplitudes(tt, yy, poles)
+        n_modes = len(poles)
+        if method == "nls":
+            p = _nls(tt, yy, p, n_modes)
+            p = _primary_first(p, tt, n_modes)
+        cov, rmse = _covariance(p, tt, yy, n_modes)
+        al, w = float(p[4]), float(p[5])
+        if w < 0:
+            raise IdentificationError(f"fit diverged: negative omega_d {w!r} rad/s")
+
+    wn = math.hypot(al, w)
+    zeta = al / wn
+    cycles = t_rec * w / (2 * math.pi)
+    if cycles < MIN_CYCLES_REFUSE:
+        raise IdentificationError(
+            f"record too short: {cycles:.2f} cycles of the {w / 2 / math.pi:.3g} Hz mode "
+            f"({t_rec:.3f} s), need >= {MIN_CYCLES_REFUSE}"
+        )
+    if not (0.0 <= zeta < 1.0):
+        raise IdentificationError(
+            f"damping ratio out of [0, 1): zeta = {zeta:.4g} (alpha = {al:.4g} 1/s, "
+            f"omega_d = {w:.4g} rad/s)"
+        )
+    a, b = float(p[2]), float(p[3])
+    amp = math.hypot(a, b)
+    stderr = _propagate(p, cov, L2, L2_se)
+    if cycles < MIN_CYCLES_FLAG:
+        flags.append(f"short record: {cycles:.2f} cycles (< {MIN_CYCLES_FLAG})")
+    z_rel = stderr["zeta"] / zeta if zeta > 0 else math.inf
+    if not (z_rel <= MAX_REL_STDERR_ZETA):
+        flags.append(f"zeta poorly determined: relative standard error {z_rel:.0%}")
+    if amp > 0 and rmse / amp > MAX_REL_RMSE:
+        flags.append(f"poor fit: rmse {rmse:.3g} m is {rmse / amp:.0%} of the amplitude")
+    trend = abs(float(p[1])) * t_rec
+    if trend > amp:
+        # heuristic: a first mode slower than the record looks like drift, and
+        # a faster (higher) mode is then reported in its place
+        flags.append(
+            f"trend dominates: the fitted drift moves {trend:.3g} m over the record, more "
+            f"than the {amp:.3g} m amplitude (is the record shorter than the first mode?)"
+        )
+    for msg in flags:
+        warnings.warn(f"sysid ({method}): {msg}", DataQualityWarning, stacklevel=2)
+    return SecondOrderFit(
+        omega_d_rad_s=w,
+        f_d_hz=w / (2 * math.pi),
+        zeta=zeta,
+        omega_n_rad_s=wn,
+        f_n_hz=wn / (2 * math.pi),
+        L2_m=L2,
+        delta0=a / L2,
+        delta_dot0=(-al * a + w * b) / L2,
+        offset_m=float(p[0]),
+        drift_m_s=float(p[1]),
+        amplitude_m=amp,
+        phase_rad=math.atan2(-b, a),
+        fit_rmse_m=rmse,
+        n_samples=int(tt.size),
+        cycles=cycles,
+        method=method,
+        stderr=stderr,
+        warnings=tuple(flags),
+        n_modes=n_modes,
+    )
+
+
+def _nls(
+    t: NDArray[np.float64], y: NDArray[np.float64], p0: NDArray[np.float64], n_modes: int
+) -> NDArray[np.float64]:
+    scale = np.maximum(np.abs(p0), 1e-6)
+    res = least_squares(
+        lambda p: _model(p, t, n_modes) - y,
+        p0,
+        jac=lambda p: _jac(p, t, n_modes),
+        x_scale=scale,
+        method="lm",
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-12,
+        max_nfev=2000,
+    )
+    if not np.all(np.isfinite(res.x)):
+        raise IdentificationError("nonlinear least squares diverged (non-finite parameters)")
+    return np.asarray(res.x, dtype=float)
+
+
+def _primary_first(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray:
+    """Reorder the fitted modes so the one with the largest RMS over the record comes first."""
+    if n_modes == 1:
+        return p
+    blocks = [p[2 + 4 * k : 6 + 4 * k] for k in range(n_modes)]
+
+    def rms(b: NDArray[np.float64]) -> float:
+        return math.hypot(b[0], b[1]) * math.sqrt(float(np.mean(np.exp(-2 * b[2] * (t - t[0])))))
+
+    blocks.sort(key=lambda b: -rms(b))
+    return np.concatenate([p[:2], *blocks])
+
+
+def _propagate(
+    p: NDArray[np.float64], cov: NDArray[np.float64], L2: float, L2_se: float
+) -> dict[str, float]:
+    """Delta-method standard errors of the derived quantities of the first mode."""
+    a, b, al, w = p[2], p[3], p[4], p[5]
+    wn = math.hypot(al, w)
+    # gradients w.r.t. (a, b, alpha, omega_d, L2)
+    grads = {
+        "omega_d_rad_s": [0, 0, 0, 1, 0],
+        "f_d_hz": [0, 0, 0, 1 / (2 * math.pi), 0],
+        "zeta": [0, 0, w**2 / wn**3, -al * w / wn**3, 0],
+        "omega_n_rad_s": [0, 0, al / wn, w / wn, 0],
+        "f_n_hz": [0, 0, al / wn / (2 * math.pi), w / wn / (2 * math.pi), 0],
+        "L2_m": [0, 0, 0, 0, 1],
+        "delta0": [1 / L2, 0, 0, 0, -a / L2**2],
+        "delta_dot0": [-al / L2, w / L2, -a / L2, b / L2, -(-al * a + w * b) / L2**2],
+    }
+    C = np.zeros((5, 5))
+    C[:4, :4] = cov[2:6, 2:6]
+    C[4, 4] = L2_se**2
+    out = {}
+    for name in STDERR_NAMES:
+        g = np.asarray(grads[name], dtype=float)
+        v = float(g @ C @ g)
+        out[name] = math.sqrt(v) if v >= 0 else math.nan
+    return out
+
+
+def _paper_estimate(
+    t: NDArray[np.float64], y: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], int, float, float]:
+    """The paper's reading: period from extrema spacing, zeta from the half-swing decrement."""
+    from scipy.signal import find_peaks
+
+    # Heuristic: a reader of the waveform sees the big swings, not the ripple of
+    # higher modes, so only extrema with a prominence >= 20 % of the record's
+    # range count, and maxima/minima must alternate (keep the more extreme one).
+    prom = 0.2 * float(np.ptp(y))
+    i_max, _ = find_peaks(y, prominence=prom)
+    i_min, _ = find_peaks(-y, prominence=prom)
+    cand = sorted([(int(i), 1) for i in i_max] + [(int(i), -1) for i in i_min])
+    kept: list[tuple[int, int]] = []
+    for i, sgn in cand:
+        if kept and kept[-1][1] == sgn:
+            if sgn * y[i] > sgn * y[kept[-1][0]]:
+                kept[-1] = (i, sgn)
+            continue
+        kept.append((i, sgn))
+    ext = np.asarray([i for i, _ in kept], dtype=int)
+    if ext.size < 3:
+        raise IdentificationError(
+            f"paper method needs >= 3 extrema (>= 1.25 cycles) in the record, found {ext.size}"
+        )
+    # refine each extremum by a parabola through its neighbours
+    te, pe = [], []
+    for i in ext:
+        y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+        den = y0 - 2 * y1 + y2
+        u = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+        te.append(t[i] + u * (t[1] - t[0]))
+        pe.append(y1 - 0.25 * (y0 - y2) * u)
+    te_a, pe_a = np.asarray(te), np.asarray(pe)
+    half = np.diff(te_a)
+    T_d = 2 * float(np.mean(half))
+    w = 2 * math.pi / T_d
+    h = np.abs(np.diff(pe_a))
+    dec = 2 * np.log(h[:-1] / h[1:])  # per-cycle log decrement from each pair of half swings
+    if np.any(~np.isfinite(dec)):
+        raise IdentificationError("paper method: zero half-swing amplitude, no decay to read")
+    delta = float(np.mean(dec))
+    zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
+    wn = w / math.sqrt(1 - zeta**2) if abs(zeta) < 1 else math.nan
+    al = zeta * wn
+    w_se = (
+        2 * math.pi / T_d**2 * 2 * float(np.std(half, ddof=1)) / math.sqrt(half.size)
+        if half.size > 1
+        else math.nan
+    )
+    z_se = (
+        float(np.std(dec, ddof=1)) / math.sqrt(dec.size) / (2 * math.pi)
+        if dec.size > 1
+        else math.nan
+    )
+    p = _linear_amplitudes(t, y, [(al, w)])
+    return p, 1, w_se, z_se
