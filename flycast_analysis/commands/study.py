@@ -1,15 +1,300 @@
-"""Subcommands of this area (placeholder until the area lands)."""
+"""``flycast study``: the simulation studies of section 5, each writing JSON, CSV and figures.
+
+* ``iterations``: Table 2 (peak-to-peak after n_max = 0 ... N shapings) and Fig. 7;
+* ``fig6``: Fig. 6, the full model against the identified second-order model;
+* ``sweep``: Fig. 8, the peak-to-peak over a gamma_in x beta grid;
+* ``terminal-angle``: Fig. 9, theta_w,new against theta_w(t_end);
+* ``rebound``: Fig. 10, the link angular velocities and the rebound test.
+
+Every study writes ``--json OUT`` last (after its CSV and figures, which go to
+``--out-dir``, default the JSON's folder), so a JSON that exists means a
+complete study.
+"""
 
 from __future__ import annotations
 
 import argparse
+import csv
+import json
+import math
+import sys
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
+
+from ..config import load_config
+from ..errors import ConfigError
+from ..io.atomic import atomic_open, write_text_atomic
+
+_SHAPING_FLAGS = (
+    ("--gamma-in", "gamma_in", float, "input gain gamma_in [1]"),
+    ("--beta", "beta", float, "correction gain beta [1]"),
+    ("--interval-reading", "interval_reading", str, "fixed_end or period_multiple"),
+    ("--period-multiple", "period_multiple", float, "T in damped periods (period_multiple)"),
+    ("--terminal", "terminal", str, "paper, velocity or velocity+acceleration"),
+)
+_STUDY_FLAGS = (
+    ("--sysid-method", "sysid_method", str, "nls, pencil or paper"),
+    ("--x0-source", "x0_source", str, "fit or measured"),
+    ("--fit-start", "fit_start", str, "rsp or arm_stop"),
+    ("--fit-window", "fit_window_s", float, "identified record length [s]"),
+    ("--reading", "reading", str, "peak-to-peak reading reported: rsp or arm_stop"),
+)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE", help="YAML config over the defaults")
+    p.add_argument("--cast", metavar="NAME", help="cast preset (default studies.cast)")
+    p.add_argument("--json", required=True, metavar="OUT", help="JSON result (written last)")
+    p.add_argument("--out-dir", metavar="DIR", help="CSV and figures (default: the JSON's folder)")
+    for flag, dest, typ, hlp in _SHAPING_FLAGS + _STUDY_FLAGS:
+        p.add_argument(flag, dest=dest, type=typ, help=f"override: {hlp}")
 
 
 def register(sub: Any) -> None:
-    """Add this area's subparsers to ``sub`` (none yet)."""
-    del sub
+    """Add ``study`` with its five subcommands."""
+    p = sub.add_parser("study", help="simulation studies of the paper (Table 2, Figs. 6-10)")
+    ss = p.add_subparsers(dest="study", metavar="STUDY", required=True)
+
+    it = ss.add_parser("iterations", help="Table 2 and Fig. 7: peak-to-peak per shaping iteration")
+    _common(it)
+    it.add_argument("--n-max", type=int, help="largest n_max (default studies.n_max)")
+    it.set_defaults(func=run_iterations)
+
+    f6 = ss.add_parser("fig6", help="Fig. 6: full model vs identified second-order model")
+    _common(f6)
+    f6.add_argument("--iteration", type=int, default=0, help="iteration to compare (default 0)")
+    f6.set_defaults(func=run_fig6)
+
+    sw = ss.add_parser("sweep", help="Fig. 8: peak-to-peak over a gamma_in x beta grid")
+    _common(sw)
+    sw.add_argument("--n-gamma", type=int, help="grid size along gamma_in")
+    sw.add_argument("--n-beta", type=int, help="grid size along beta")
+    sw.add_argument("--gamma-range", type=float, nargs=2, metavar=("LO", "HI"))
+    sw.add_argument("--beta-range", type=float, nargs=2, metavar=("LO", "HI"))
+    sw.add_argument("--n-max", type=int, help="shapings per case (default studies.sweep_n_max)")
+    sw.add_argument("--workers", type=int, help="worker processes (default studies.workers)")
+    sw.set_defaults(func=run_sweep)
+
+    ta = ss.add_parser("terminal-angle", help="Fig. 9: terminal wrist angle after shaping")
+    _common(ta)
+    ta.add_argument("--scales-deg", type=float, nargs="+", help="theta_w,scale values [deg]")
+    ta.add_argument("--n-max", type=int, help="shapings (default studies.terminal_angle_n_max)")
+    ta.set_defaults(func=run_terminal_angle)
+
+    rb = ss.add_parser("rebound", help="Fig. 10: link angular velocities and the rebound")
+    _common(rb)
+    rb.add_argument("--n-max", type=int, help="shapings (default studies.rebound_n_max)")
+    rb.set_defaults(func=run_rebound)
 
 
-def _unused(args: argparse.Namespace) -> int:  # pragma: no cover
+# ------------------------------------------------------------- helpers
+def _setup(args: argparse.Namespace) -> tuple[dict[str, Any], Any, Path, Path]:
+    from ..studies import study_settings
+
+    cfg = load_config(args.config)
+    over = {dest: getattr(args, dest) for _, dest, _, _ in _SHAPING_FLAGS + _STUDY_FLAGS}
+    st = study_settings(cfg, cast=args.cast, **over)
+    out_json = Path(args.json)
+    out_dir = Path(args.out_dir) if args.out_dir else out_json.parent
+    return cfg, st, out_json, out_dir
+
+
+def _studies_cfg(cfg: Mapping[str, Any], key: str, value: Any) -> Any:
+    if value is not None:
+        return value
+    st = cfg.get("studies", {}) or {}
+    if key not in st:
+        raise ConfigError(f"studies.{key} is missing")
+    return st[key]
+
+
+def _clean(obj: Any) -> Any:
+    """NaN/inf -> None, numpy scalars -> Python, recursively (for strict JSON)."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, str | bytes):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def write_json(path: Path, obj: Any) -> None:
+    """Strict JSON (NaN as null), atomically."""
+    write_text_atomic(
+        path, json.dumps(_clean(obj), indent=1, sort_keys=True, allow_nan=False) + "\n"
+    )
+
+
+def write_csv(path: Path, columns: Mapping[str, Sequence[Any]]) -> None:
+    """Columns of equal length as a CSV with a header, atomically (None/NaN as empty)."""
+    names = list(columns)
+    n = len(next(iter(columns.values()))) if columns else 0
+    with atomic_open(path, "w") as fh:
+        w = csv.writer(fh, lineterminator="\n")
+        w.writerow(names)
+        for i in range(n):
+            row = []
+            for c in names:
+                v = columns[c][i]
+                if v is None or (isinstance(v, float) and not math.isfinite(v)):
+                    row.append("")
+                elif isinstance(v, float):
+                    row.append(f"{v:.9g}")
+                else:
+                    row.append(str(v))
+            w.writerow(row)
+
+
+def _figure(build: Callable[[], Any], base: Path) -> list[str]:
+    from ..report.study_figures import save_figure
+
+    return [str(p) for p in save_figure(build(), base)]
+
+
+def _done(out_json: Path, files: list[str]) -> int:
+    print(f"{out_json}: written (with {', '.join(Path(f).name for f in files)})")
     return 0
+
+
+# ------------------------------------------------------------- studies
+def run_iterations(args: argparse.Namespace) -> int:
+    """``flycast study iterations``: Table 2 + Fig. 7."""
+    from ..report.study_figures import fig7_tip_paths
+    from ..studies import iterations_study
+
+    cfg, st, out_json, out_dir = _setup(args)
+    n_max = int(_studies_cfg(cfg, "n_max", args.n_max))
+    study = iterations_study(st, n_max)
+    d = study.to_dict()
+    tb = study.table()
+    stem = out_json.stem
+    files = _figure(lambda: fig7_tip_paths(study), out_dir / f"{stem}_fig7_tip_paths")
+    write_csv(out_dir / f"{stem}.csv", tb)
+    files.append(str(out_dir / f"{stem}.csv"))
+    write_json(out_json, d)
+    return _done(out_json, files)
+
+
+def run_fig6(args: argparse.Namespace) -> int:
+    """``flycast study fig6``: the full model vs the identified second-order model."""
+    from ..report.study_figures import fig6_model_comparison
+    from ..studies import model_comparison
+
+    _, st, out_json, out_dir = _setup(args)
+    if args.iteration < 0:
+        raise ConfigError(f"--iteration must be >= 0, got {args.iteration}")
+    res = st.run(args.iteration)
+    cmp = model_comparison(res.records[-1], st.shaping.gamma_in)
+    stem = out_json.stem
+    files = _figure(lambda: fig6_model_comparison(cmp), out_dir / f"{stem}_fig6")
+    write_csv(
+        out_dir / f"{stem}.csv",
+        {
+            "t_rel_s": cmp.t_rel.tolist(),
+            "lag_sim_m": cmp.lag_sim_m.tolist(),
+            "model_free_m": cmp.model_free_m.tolist(),
+            "model_full_m": cmp.model_full_m.tolist(),
+        },
+    )
+    files.append(str(out_dir / f"{stem}.csv"))
+    d = cmp.to_dict()
+    d.update(iteration=args.iteration, settings=st.to_dict())
+    write_json(out_json, d)
+    return _done(out_json, files)
+
+
+def run_sweep(args: argparse.Namespace) -> int:
+    """``flycast study sweep``: Fig. 8, with progress on stderr."""
+    from ..report.study_figures import fig8_sweep
+    from ..studies_sweep import grid_axis, sweep_study
+
+    cfg, st, out_json, out_dir = _setup(args)
+    g_lo, g_hi = _studies_cfg(cfg, "sweep_gamma_range", args.gamma_range)
+    b_lo, b_hi = _studies_cfg(cfg, "sweep_beta_range", args.beta_range)
+    gammas = grid_axis(
+        float(g_lo),
+        float(g_hi),
+        _studies_cfg(cfg, "sweep_n_gamma", args.n_gamma),
+        "studies.sweep_n_gamma / --gamma-range",
+    )
+    betas = grid_axis(
+        float(b_lo),
+        float(b_hi),
+        _studies_cfg(cfg, "sweep_n_beta", args.n_beta),
+        "studies.sweep_n_beta / --beta-range",
+    )
+    n_max = int(_studies_cfg(cfg, "sweep_n_max", args.n_max))
+    workers = int(_studies_cfg(cfg, "workers", args.workers))
+    step = max(1, len(gammas) * len(betas) // 20)
+
+    def progress(done: int, total: int) -> None:
+        if done % step == 0 or done == total:
+            print(f"sweep: {done}/{total}", file=sys.stderr, flush=True)
+
+    res = sweep_study(st, gammas, betas, n_max=n_max, workers=workers, progress=progress)
+    stem = out_json.stem
+    files = _figure(lambda: fig8_sweep(res), out_dir / f"{stem}_fig8")
+    rows: dict[str, list[Any]] = {
+        "gamma_in": [],
+        "beta": [],
+        "peak_to_peak_m": [],
+        "peak_to_peak_other_m": [],
+        "failure": [],
+    }
+    for i, g in enumerate(res.gamma_in):
+        for j, b in enumerate(res.beta):
+            rows["gamma_in"].append(g)
+            rows["beta"].append(b)
+            rows["peak_to_peak_m"].append(res.peak_to_peak_m[i][j])
+            rows["peak_to_peak_other_m"].append(res.peak_to_peak_other_m[i][j])
+            rows["failure"].append(res.failures[i][j] or "")
+    write_csv(out_dir / f"{stem}.csv", rows)
+    files.append(str(out_dir / f"{stem}.csv"))
+    write_json(out_json, res.to_dict())
+    return _done(out_json, files)
+
+
+def run_terminal_angle(args: argparse.Namespace) -> int:
+    """``flycast study terminal-angle``: Fig. 9."""
+    from ..report.study_figures import fig9_terminal_angle
+    from ..studies import terminal_angle_study
+
+    cfg, st, out_json, out_dir = _setup(args)
+    scales = _studies_cfg(cfg, "terminal_angle_scales_deg", args.scales_deg)
+    n_max = int(_studies_cfg(cfg, "terminal_angle_n_max", args.n_max))
+    study = terminal_angle_study(st, [float(s) for s in scales], n_max)
+    stem = out_json.stem
+    files = _figure(lambda: fig9_terminal_angle(study), out_dir / f"{stem}_fig9")
+    write_csv(
+        out_dir / f"{stem}.csv",
+        {
+            "theta_w_scale_deg": study.theta_w_scale_deg,
+            "theta_w_end_deg": study.theta_w_end_deg,
+            "theta_w_new_deg": study.theta_w_new_deg,
+            "failure": [f or "" for f in study.failures],
+        },
+    )
+    files.append(str(out_dir / f"{stem}.csv"))
+    write_json(out_json, study.to_dict())
+    return _done(out_json, files)
+
+
+def run_rebound(args: argparse.Namespace) -> int:
+    """``flycast study rebound``: Fig. 10 and the rebound test."""
+    from ..report.study_figures import fig10_rebound
+    from ..studies import rebound_study
+
+    cfg, st, out_json, out_dir = _setup(args)
+    n_max = int(_studies_cfg(cfg, "rebound_n_max", args.n_max))
+    thr = float(_studies_cfg(cfg, "rebound_threshold_rad_s", None))
+    study = rebound_study(st, n_max, thr)
+    stem = out_json.stem
+    files = _figure(lambda: fig10_rebound(study), out_dir / f"{stem}_fig10")
+    write_csv(out_dir / f"{stem}.csv", {k: v.tolist() for k, v in study.columns().items()})
+    files.append(str(out_dir / f"{stem}.csv"))
+    write_json(out_json, study.to_dict())
+    return _done(out_json, files)

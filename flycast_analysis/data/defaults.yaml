@@ -105,9 +105,10 @@ shaping:
   lambda_0: 1.0e-3      # weight on |u|^2 (eq. 21), Table 1 (minus sign of the exponent restored)
   lambda_1: 1.0e-4      # weight on |D1 u|^2, Table 1
   lambda_2: 1.0e-6      # weight on |D2 u|^2, Table 1
-  gamma_in: 0.657       # input gain of eq. 10 [1]; the paper sweeps it (Fig. 8) but gives no
-                        # value: the best of our 15 x 15 sweep at n_max = 3 (flycast study sweep)
-  beta: 0.414           # gain on the correction (eq. 26) [1]; the sweep's best, like gamma_in
+  gamma_in: 0.7         # input gain of eq. 10 [1]; the paper sweeps it (Fig. 8) but gives no
+                        # value. Ours: the best of the default 15 x 15 sweep at n_max = 3
+                        # (flycast study sweep: 0.442 m, on a valley beta ~ gamma_in - 0.2)
+  beta: 0.486           # gain on the correction (eq. 26) [1]; the sweep's best, with gamma_in
   interval_reading: period_multiple   # T = t_end - t_s (fixed_end) or T = period_multiple * 2 pi /
                                 # omega_d (period_multiple); the paper leaves T open: our two
                                 # readings. Measured (flycast study iterations/sweep): only
@@ -157,17 +158,19 @@ studies:
                                # the fit: the paper's camera rate; keeps the pencil's SVD cheap
   x0_source: fit               # model state at the RSP: the fit's (delta0, delta_dot0) or measured
   fit_start: rsp               # identified record starts at the RSP (paper) or the arm stop
-  fit_window_s: 0.6            # identified record length from its start [s] (null: to the record
-                               # end); section 4.2 fits y(t) on [t_s, t_s + T]: about one damped
-                               # period (0.50-0.55 s) here. Measured: the whole record fails
+  fit_window_s: 0.8            # identified record length from its start [s] (0: to the record
+                               # end). Section 4.2 models y(t) on [t_s, t_s + T]; T is one damped
+                               # period (0.50-0.55 s) here. Measured: 0.8 s (1.5 periods) gives
+                               # Table 2's trend; 0.6 s stops at 72 %, the whole record zig-zags
   sweep_n_gamma: 15            # Fig. 8 grid (issue: at least 15 x 15)
   sweep_n_beta: 15
-  sweep_gamma_range: [0.2, 1.0]    # gamma_in axis [1]: our choice (the paper gives no values)
-  sweep_beta_range: [0.1, 0.5]     # beta axis [1]: our choice
+  sweep_gamma_range: [0.2, 1.2]    # gamma_in axis [1]: our choice (the paper gives no values)
+  sweep_beta_range: [0.1, 1.0]     # beta axis [1]: our choice
   sweep_n_max: 3               # section 5.3.1: three iterations
   workers: 2                   # sweep worker processes
   terminal_angle_scales_deg: [60.0, 70.0, 80.0, 90.0, 100.0, 110.0, 120.0]   # theta_w,scale, Fig. 9
   terminal_angle_n_max: 3      # shapings per terminal-angle case
   rebound_n_max: 3             # section 5.4: n_max = 3
-  rebound_threshold_rad_s: 0.5 # least rise of the handle rate after its post-RSP minimum that
-                               # counts as a rebound [rad/s] (heuristic: 6 % of the 7.8 rad/s peak)
+  rebound_threshold_rad_s: 0.25  # least rise of the handle rate from its first minimum after
+                               # the RSP to the next maximum that counts as a rebound [rad/s]
+                               # (heuristic: 3 % of the 7.8 rad/s peak; round-off is ~1e-9)
