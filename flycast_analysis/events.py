@@ -115,7 +115,16 @@ def _check_series(t: ArrayLike, *ys: ArrayLike) -> tuple[NDArray[np.float64], ..
         out.append(yy)
     if tt.size < 4:
         raise EventNotFound(f"record too short: {tt.size} samples")
+    if np.isinf(tt).any():
+        raise EventNotFound("t must be finite (NaN marks a missing sample)")
     return tuple(out)
+
+
+#: The stroke is where the handle turns at this fraction of its peak speed or
+#: more (heuristic; see :func:`detect_rod_straight`).
+STROKE_SPEED_FRAC = 0.5
+#: Savitzky-Golay span of the handle speed used to find the stroke [s].
+_STROKE_SMOOTH_S = 0.05
 
 
 def detect_rod_straight(
@@ -151,8 +160,9 @@ def detect_rod_straight(
     Notes
     -----
     bend = wrap(chord - handle) in (-pi, pi]. The maximum is that of the
-    loading bend, -sign(net handle rotation) * bend (the rod lagging the
-    handle); with no net rotation, of |bend|. NaN samples are skipped. The
+    loading bend, -sign(handle rate) * bend (the rod lagging the handle), from
+    the record start to the first straightening after the handle's peak
+    angular speed; with no net rotation, of |bend| over the record. NaN samples are skipped. The
     crossing time is the root of a cubic through the four finite samples
     around the sign change (linear interpolation when fewer are available or
     the cubic has no root in the bracket).
@@ -165,16 +175,32 @@ def detect_rod_straight(
         raise EventNotFound(f"too few finite bend samples: {idx.size}")
     ts, b = tt[idx], bend_all[idx]
     # The bend that matters is the *loading* bend: the rod lags behind the
-    # handle's rotation, so chord - handle has the opposite sign of the cast's
-    # rotation. After the RSP the stopping handle lets the rod counter-flex,
-    # often further than it loaded (a hard stop whips the tip over); taking
-    # max |bend| would then pick the counter-flex and put the "RSP" after the
-    # arm has stopped. The rotation direction is the sign of the handle's net
-    # rotation over the record (unwrapped).
-    hs = np.unwrap(h[idx])
-    rotation = float(hs[-1] - hs[0])
-    if abs(rotation) > min_bend_rad:
-        k_max = int(np.argmax(-math.copysign(1.0, rotation) * b))
+    # handle's rotation (chord - handle has the opposite sign of the rotation)
+    # and builds up while the handle turns fast. After the RSP the stopping
+    # handle lets the rod counter-flex and ring, often further than it loaded
+    # (a hard stop whips the tip over), in both directions; a maximum over the
+    # whole record would then pick the ringing and put the "RSP" after the arm
+    # has stopped. So the loading phase is anchored at the handle's peak
+    # angular speed (where the rod lags; else at the largest lag inside the
+    # stroke, the samples turning at >= STROKE_SPEED_FRAC of the peak speed;
+    # heuristic), and the maximum is taken from the record start up to the
+    # first straightening after that anchor. A shaped cast's rebound after the
+    # RSP stays well below the peak speed, so it cannot become the anchor.
+    hs = h[idx]
+    speed = np.abs(angular_speed(ts, hs, smooth_s=_STROKE_SMOOTH_S))
+    peak = float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
+    rotation = float(np.unwrap(hs)[-1] - np.unwrap(hs)[0])
+    if peak > 0 and abs(rotation) > min_bend_rad:
+        k_pk = int(np.nanargmax(speed))
+        direction = math.copysign(1.0, float(np.gradient(np.unwrap(hs), ts)[k_pk]))
+        lag = -direction * b
+        k_ref = k_pk
+        if lag[k_pk] <= 0:
+            stroke = np.flatnonzero(speed >= STROKE_SPEED_FRAC * peak)
+            k_ref = int(stroke[np.argmax(lag[stroke])])
+        straight = np.flatnonzero(lag[k_ref:] <= 0)
+        k_end = k_ref + int(straight[0]) if straight.size else ts.size
+        k_max = int(np.argmax(lag[: max(k_end, 1)]))
     else:  # no net rotation (e.g. a clamped-rod release): fall back to max |bend|
         k_max = int(np.argmax(np.abs(b)))
     b_max = float(b[k_max])
@@ -198,18 +224,25 @@ def detect_rod_straight(
     lo, hi = k0 - 1, k1 + 1
     if lo >= 0 and hi < ts.size:
         tc = ts[lo : hi + 1] - ts[k0]
-        coef = np.polyfit(tc, b[lo : hi + 1], 3)
-        roots = np.roots(coef)
-        span = ts[k1] - ts[k0]
-        real = [
-            r.real for r in roots if abs(r.imag) < 1e-12 * max(span, 1e-9) and 0 <= r.real <= span
-        ]
-        if real:
-            t_rsp = float(ts[k0] + min(real, key=lambda r: abs(ts[k0] + r - t_lin)))
+        coef = _polyfit(tc, b[lo : hi + 1], 3)
+        if coef is not None:
+            roots = np.roots(coef)
+            span = ts[k1] - ts[k0]
+            real = [
+                r.real
+                for r in roots
+                if abs(r.imag) < 1e-12 * max(span, 1e-9) and 0 <= r.real <= span
+            ]
+            if real:
+                t_rsp = float(ts[k0] + min(real, key=lambda r: abs(ts[k0] + r - t_lin)))
     # slope from a least-squares line over up to 6 samples around the crossing,
     # so that one noisy sample does not fake a steep (confident) crossing
     lo6, hi6 = max(k0 - 2, 0), min(k1 + 3, ts.size)
-    slope = float(np.polyfit(ts[lo6:hi6] - ts[k0], b[lo6:hi6], 1)[0])
+    line = _polyfit(ts[lo6:hi6] - ts[k0], b[lo6:hi6], 1)
+    if line is not None:
+        slope = float(line[0])
+    else:  # the two samples of the bracket (the fit failed on extreme values)
+        slope = float((b[k1] - b[k0]) / (ts[k1] - ts[k0]))
     dt = float(np.median(np.diff(ts)))
     sigma_b = _noise_sd(b)
     sigma_t = sigma_b / abs(slope) if slope != 0 else math.inf
@@ -223,6 +256,16 @@ def detect_rod_straight(
         max_bend_rad=b_max,
         slope_rad_s=slope,
     )
+
+
+def _polyfit(x: NDArray[np.float64], y: NDArray[np.float64], deg: int) -> NDArray | None:
+    """np.polyfit, or None when it fails or gives non-finite coefficients (extreme inputs)."""
+    try:
+        with np.errstate(all="ignore"):
+            coef = np.polyfit(x, y, deg)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    return coef if np.all(np.isfinite(coef)) else None
 
 
 def _noise_sd(x: NDArray[np.float64]) -> float:

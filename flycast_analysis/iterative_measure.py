@@ -16,10 +16,9 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import find_peaks
 
 from . import events, metrics, sysid
-from .errors import ConfigError, DataQualityWarning, EventNotFound, IdentificationError
+from .errors import ConfigError, DataQualityWarning, IdentificationError
 from .sim.simulate import SimResult
 
 _F64 = NDArray[np.float64]
@@ -54,40 +53,20 @@ def tip_lag(sim: SimResult) -> tuple[_F64, _F64, _F64]:
 
 
 def detect_rsp_sim(sim: SimResult, chord_angle: _F64 | None = None) -> events.RodStraightEvent:
-    """The RSP of a simulated cast: :func:`events.detect_rod_straight` on the loading phase.
+    """The RSP of a simulated cast: :func:`events.detect_rod_straight` on the sim's own angles.
 
-    Heuristic: after the RSP of the Table 1 cast the rod bends further (about
-    75 deg) than while loading (about 40 deg), so the bend's largest value
-    over the whole record belongs to the residual vibration and its next zero
-    crossing is not the RSP. The record is therefore cut just after the
-    first zero crossing of the bend that follows the handle's peak angular
-    speed (the loading bend has built up by then and is being released);
-    on that part the largest |bend| is the loading one. The peak is the first
-    local maximum of the handle speed above 20 % of its record maximum, so that
-    the rebound of a shaped cast (a second speed peak) is not taken for it.
+    The handle angle is theta_1 and the chord the J0 -> Jn direction, at the
+    integration step; the detector anchors the loading bend at the handle's
+    peak speed, so the larger ringing after a hard stop is not taken for it.
 
     Raises
     ------
     EventNotFound
-        The bend does not change sign after the peak handle speed.
+        The rod never straightens after its loading bend.
     """
     if chord_angle is None:
         chord_angle = tip_lag(sim)[1]
-    h = sim.theta[:, 0]
-    bend = events.wrap_angle(chord_angle - h)
-    speed = np.abs(sim.omega[:, 0])
-    # the first peak of the handle speed reaching 20 % of its maximum: the cast's
-    # own peak, not a later re-acceleration (the rebound of a shaped cast)
-    peaks, _ = find_peaks(speed, height=0.2 * float(speed.max()))
-    k_pk = int(peaks[0]) if peaks.size else int(np.argmax(speed))
-    sgn = math.copysign(1.0, bend[k_pk]) if bend[k_pk] != 0 else 1.0
-    cross = np.flatnonzero(sgn * bend[k_pk:] <= 0)
-    if cross.size == 0:
-        raise EventNotFound(
-            f"the rod never straightens after the peak handle speed at t = {sim.t[k_pk]:.4f} s"
-        )
-    k_cut = min(k_pk + int(cross[0]) + 3, sim.t.size)
-    return events.detect_rod_straight(sim.t[:k_cut], h[:k_cut], chord_angle[:k_cut])
+    return events.detect_rod_straight(sim.t, sim.theta[:, 0], chord_angle)
 
 
 @dataclass(frozen=True)
