@@ -13,6 +13,7 @@ threshold).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -261,7 +262,8 @@ def detect_rod_straight(
 def _polyfit(x: NDArray[np.float64], y: NDArray[np.float64], deg: int) -> NDArray | None:
     """np.polyfit, or None when it fails or gives non-finite coefficients (extreme inputs)."""
     try:
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", np.exceptions.RankWarning)
             coef = np.polyfit(x, y, deg)
     except (np.linalg.LinAlgError, ValueError):
         return None

@@ -20,7 +20,14 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from . import metrics
-from .errors import ConfigError, EventNotFound, IdentificationError, ShapingError, SimulationError
+from .errors import (
+    ConfigError,
+    EventNotFound,
+    IdentificationError,
+    ShapingError,
+    SimulationError,
+    TrackError,
+)
 from .iterative_measure import (
     PEAK_TO_PEAK_READINGS,
     PeakToPeakReading,
@@ -315,7 +322,15 @@ def shape_iteratively(
                 fit_start=fit_start,
                 fit_window_s=fit_window_s,
             )
-        except (ShapingError, IdentificationError, EventNotFound, SimulationError) as exc:
+        except (
+            ShapingError,
+            IdentificationError,
+            EventNotFound,
+            SimulationError,
+            TrackError,
+        ) as exc:
+            # TrackError: e.g. the shaped arm never stops inside the record, so the
+            # peak-to-peak window lies beyond it
             msg = f"iteration {n}: {exc}"
             if on_failure == "raise":
                 raise type(exc)(msg) from None

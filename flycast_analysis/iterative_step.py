@@ -37,6 +37,10 @@ TRIAL_FIELDS: tuple[str, ...] = (
 )
 
 
+#: How the shaped interval T is chosen (:func:`flycast_analysis.shaping.interval_T`).
+INTERVAL_READINGS: tuple[str, ...] = ("fixed_end", "period_multiple")
+
+
 # ----------------------------------------------------------------- settings
 @dataclass(frozen=True)
 class ShapingSettings:
@@ -85,6 +89,23 @@ class ShapingSettings:
         """
         sec = {**dict(section), **{k: v for k, v in overrides.items() if v is not None}}
         design = shaping.ShapingDesign.from_config(sec, terminal_key=terminal_key)
+        reading = sec.get("interval_reading")
+        if reading not in INTERVAL_READINGS:
+            raise ConfigError(
+                f"shaping.interval_reading must be one of {', '.join(INTERVAL_READINGS)}, "
+                f"got {reading!r}"
+            )
+        # gamma_in > 0: 0 leaves the model without input (no correction exists);
+        # a negative gain would flip the correction's sign (the paper sweeps
+        # positive gains only, Fig. 8). T > 0 whichever reading is used.
+        for key in ("gamma_in", "t_end_s", "period_multiple", "grid_dt_s"):
+            v = sec.get(key)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not (math.isfinite(v) and v > 0)
+            ):
+                raise ConfigError(f"shaping.{key} must be a finite number > 0, got {v!r}")
         try:
             return cls(
                 design=design,

@@ -121,6 +121,8 @@ def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
     n = p.shape[0]
     if n == 0:
         raise TrackError("no points: the diameter of an empty set is undefined")
+    if not np.all(np.isfinite(p)):
+        raise TrackError("points must be finite (drop NaN samples first)")
     if n == 1:
         return 0.0, 0, 0
     verts: NDArray[np.intp] | None = None
@@ -136,10 +138,14 @@ def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
         i, j = int(np.argmin(s)), int(np.argmax(s))
         return float(np.hypot(*(p[i] - p[j]))), min(i, j), max(i, j)
     q = p[verts]
+    big = float(np.max(np.abs(q)))
+    if big > 1e150:  # scale by a power of two (exact) so that the squares cannot overflow
+        q = np.ldexp(q, -int(np.frexp(big)[1]))
     d2 = np.sum((q[:, None, :] - q[None, :, :]) ** 2, axis=-1)
     a, b = np.unravel_index(int(np.argmax(d2)), d2.shape)
     i, j = int(verts[a]), int(verts[b])
-    return float(math.sqrt(d2[a, b])), min(i, j), max(i, j)
+    d = float(np.hypot(*(p[i] - p[j])))  # no overflow of the square for huge coordinates
+    return d, min(i, j), max(i, j)
 
 
 def _window(t: NDArray[np.float64], t_start_s: float, window_s: float) -> tuple[NDArray, bool]:

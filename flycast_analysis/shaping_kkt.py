@@ -88,6 +88,10 @@ class SecondOrderModel:
         return {"omega_n_rad_s": self.omega_n_rad_s, "zeta": self.zeta, "gamma_in": self.gamma_in}
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
 def state_matrices(model: SecondOrderModel) -> tuple[_F64, _F64]:
     """A [1/s, 1/s^2] and B [1] of x' = A x + B u, x = [delta, delta'] (eq. 12)."""
     wn, z = model.omega_n_rad_s, model.zeta
@@ -166,17 +170,57 @@ class ShapingDesign:
         cls, section: Mapping[str, Any], *, terminal_key: str = "terminal"
     ) -> ShapingDesign:
         """Build from the ``shaping`` config section (``terminal_key``: "terminal" or
-        "robot_terminal"); a bad value raises ConfigError naming ``shaping.<key>``."""
+        "robot_terminal"); a bad value raises ConfigError naming ``shaping.<key>``.
+
+        Range checks: ``m`` an integer with m + 1 >= the constraint rows of the
+        terminal mode (paper 2, velocity 3, velocity+acceleration 4), every
+        lambda finite and >= 0 and not all 0 (Q = 0: the KKT system is
+        singular), and 0 < beta <= 2. Why that range: the correction is
+        designed so that x_b + C a = 0; applying beta u_corr leaves
+        x(T) = (1 - beta) x_b, so beta = 0 does nothing, and beta > 2
+        overshoots: |x(T)| = |1 - beta| |x_b| > |x_b|, worse than no shaping.
+        """
         try:
-            return cls(
-                m=section["m"],
-                lambdas=(section["lambda_0"], section["lambda_1"], section["lambda_2"]),
-                beta=section["beta"],
-                terminal=section[terminal_key],
-                quadrature=section["quadrature"],
-            )
+            m, beta = section["m"], section["beta"]
+            lambdas = [section[f"lambda_{i}"] for i in range(3)]
+            terminal, quadrature = section[terminal_key], section["quadrature"]
         except KeyError as exc:
             raise ConfigError(f"shaping.{exc.args[0]} is missing") from None
+        if terminal not in TERMINALS:
+            raise ConfigError(
+                f"shaping.{terminal_key} must be one of {', '.join(TERMINALS)}, got {terminal!r}"
+            )
+        if quadrature not in QUADRATURES:
+            raise ConfigError(
+                f"shaping.quadrature must be one of {', '.join(QUADRATURES)}, got {quadrature!r}"
+            )
+        n_rows = {"paper": 2, "velocity": 3, "velocity+acceleration": 4}[terminal]
+        if not _is_number(m) or int(m) != m or m < n_rows - 1:
+            raise ConfigError(
+                f"shaping.m must be an integer >= {n_rows - 1} (shaping.{terminal_key} = "
+                f"{terminal!r} has {n_rows} constraint rows), got {m!r}"
+            )
+        for i, lam in enumerate(lambdas):
+            if not _is_number(lam) or not (math.isfinite(lam) and lam >= 0):
+                raise ConfigError(f"shaping.lambda_{i} must be a finite number >= 0, got {lam!r}")
+        if all(lam == 0 for lam in lambdas):
+            raise ConfigError(
+                "shaping.lambda_0, lambda_1 and lambda_2 are all 0: the cost is zero and the "
+                "KKT system singular; set shaping.lambda_0 > 0"
+            )
+        if not _is_number(beta) or not (math.isfinite(beta) and 0 < beta <= 2):
+            raise ConfigError(
+                f"shaping.beta must be in (0, 2] (x(T) = (1 - beta) x_b: 0 does nothing, "
+                f"above 2 it overshoots), got {beta!r}"
+            )
+        try:
+            return cls(
+                m=int(m),
+                lambdas=(lambdas[0], lambdas[1], lambdas[2]),
+                beta=beta,
+                terminal=terminal,
+                quadrature=quadrature,
+            )
         except ShapingError as exc:
             raise ConfigError(f"shaping: {exc}") from None
 

@@ -237,7 +237,7 @@ def iterations_study(settings: StudySettings, n_max: int = 5) -> IterationsStudy
 
     Raises
     ------
-    ShapingError, IdentificationError, EventNotFound, SimulationError
+    ShapingError, IdentificationError, EventNotFound, SimulationError, TrackError
         An iteration fails; the message names it.
     """
     return IterationsStudy(settings.run(n_max), settings)

@@ -59,9 +59,34 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
 
 from .errors import DataQualityWarning, IdentificationError
+from .sysid_methods import (
+    _jac,
+    _linear_amplitudes,
+    _model,
+    _nls,
+    _paper_estimate,
+    _pencil_modes,
+    _primary_first,
+    matrix_pencil,
+)
+
+__all__ = [
+    "MAX_ABS_M",
+    "MAX_ABS_T_S",
+    "MAX_REL_RMSE",
+    "MAX_REL_STDERR_ZETA",
+    "METHODS",
+    "MIN_CYCLES_FLAG",
+    "MIN_CYCLES_REFUSE",
+    "N_MIN_SAMPLES",
+    "STDERR_NAMES",
+    "Method",
+    "SecondOrderFit",
+    "fit_second_order",
+    "matrix_pencil",
+]
 
 Method = Literal["nls", "pencil", "paper"]
 METHODS: tuple[str, ...] = ("nls", "pencil", "paper")
@@ -87,6 +112,10 @@ MIN_CYCLES_FLAG = 1.0
 MAX_REL_STDERR_ZETA = 0.5
 #: Flag when fit_rmse / amplitude exceeds this.
 MAX_REL_RMSE = 0.1
+#: Largest accepted |t| [s] and |y|, |chord| [m] (heuristic: far beyond any
+#: cast, and small enough that squares and products stay finite).
+MAX_ABS_T_S = 1e9
+MAX_ABS_M = 1e6
 
 
 @dataclass(frozen=True)
@@ -174,117 +203,7 @@ def _nan_to_none(obj: Any) -> Any:
     return obj
 
 
-# ---------------------------------------------------------------- matrix pencil
-def matrix_pencil(
-    y: ArrayLike, dt_s: float, order: int = 6, pencil_frac: float = 1 / 3
-) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """Poles and complex amplitudes of a sum of damped exponentials (Hua & Sarkar 1990).
-
-    Parameters
-    ----------
-    y : array_like, shape (N,)
-        Uniformly sampled record (finite) [any unit].
-    dt_s : float
-        Sample interval [s].
-    order : int
-        Model order M (number of exponentials; a damped sinusoid takes 2, an
-        offset 1, a linear drift 2).
-    pencil_frac : float
-        Pencil parameter L = pencil_frac N (Hua & Sarkar: N/3 to N/2).
-
-    Returns
-    -------
-    s : ndarray of complex
-        Continuous-time poles s_i = ln(z_i) / dt [1/s] (Re = -alpha, Im = omega).
-    r : ndarray of complex
-        Complex amplitudes: y_k ~ sum_i r_i exp(s_i k dt) [unit of y].
-    """
-    x = np.asarray(y, dtype=float)
-    n = x.size
-    L = max(order, round(pencil_frac * n))
-    if n - L < order or L < order:
-        raise IdentificationError(f"matrix pencil: {n} samples are too few for order {order}")
-    # Hankel data matrix, (N - L) x (L + 1)
-    idx = np.arange(n - L)[:, None] + np.arange(L + 1)[None, :]
-    Y = x[idx]
-    _, sv, vh = np.linalg.svd(Y, full_matrices=False)
-    m = int(min(order, np.sum(sv > sv[0] * 1e-12)))
-    V = vh[:m, :].conj().T  # (L+1) x m
-    V1, V2 = V[:-1, :], V[1:, :]
-    z = np.linalg.eigvals(np.linalg.pinv(V1) @ V2)
-    z = z[np.abs(z) > 1e-12]
-    s = np.log(z.astype(complex)) / dt_s
-    k = np.arange(n)
-    Z = np.exp(np.outer(k * dt_s, s))
-    r, *_ = np.linalg.lstsq(Z, x.astype(complex), rcond=None)
-    return s, r
-
-
-def _pencil_modes(
-    t: NDArray[np.float64], y: NDArray[np.float64], dt: float, order: int
-) -> list[tuple[float, float, float]]:
-    """(alpha [1/s], omega_d [rad/s], amplitude) of the oscillatory pencil pairs, largest first."""
-    s, r = matrix_pencil(y - y.mean(), dt, order=order)
-    t_rec = t[-1] - t[0]
-    nyq = math.pi / dt
-    modes = []
-    for si, ri in zip(s, r, strict=True):
-        w = si.imag
-        # An oscillation needs >= a quarter cycle in the record to be told from drift.
-        if w <= 0 or w * t_rec < math.pi / 2 or w > 0.9 * nyq:
-            continue
-        # RMS of the real mode 2|r| e^{-alpha t} over the record, so that a
-        # fast-decaying spurious pole with a large r does not win
-        al = -si.real
-        decay = np.exp(-2 * al * (t - t[0]))
-        amp = 2 * abs(ri) * math.sqrt(float(np.mean(decay)))
-        modes.append((-si.real, w, amp))
-    modes.sort(key=lambda m: -m[2])
-    return modes
-
-
-# ------------------------------------------------------------------- model
-def _model(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray[np.float64]:
-    out = p[0] + p[1] * t
-    for k in range(n_modes):
-        a, b, al, w = p[2 + 4 * k : 6 + 4 * k]
-        e = np.exp(-al * t)
-        out = out + e * (a * np.cos(w * t) + b * np.sin(w * t))
-    return out
-
-
-def _jac(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray[np.float64]:
-    J = np.empty((t.size, p.size))
-    J[:, 0] = 1.0
-    J[:, 1] = t
-    for k in range(n_modes):
-        a, b, al, w = p[2 + 4 * k : 6 + 4 * k]
-        e = np.exp(-al * t)
-        c, s = np.cos(w * t), np.sin(w * t)
-        osc = a * c + b * s
-        J[:, 2 + 4 * k] = e * c
-        J[:, 3 + 4 * k] = e * s
-        J[:, 4 + 4 * k] = -t * e * osc
-        J[:, 5 + 4 * k] = e * t * (-a * s + b * c)
-    return J
-
-
-def _linear_amplitudes(
-    t: NDArray[np.float64], y: NDArray[np.float64], poles: list[tuple[float, float]]
-) -> NDArray[np.float64]:
-    """Parameter vector with c0, c1, a_k, b_k by linear least squares for fixed poles."""
-    cols = [np.ones_like(t), t]
-    for al, w in poles:
-        e = np.exp(-al * t)
-        cols += [e * np.cos(w * t), e * np.sin(w * t)]
-    A = np.column_stack(cols)
-    coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-    p = [coef[0], coef[1]]
-    for k, (al, w) in enumerate(poles):
-        p += [coef[2 + 2 * k], coef[3 + 2 * k], al, w]
-    return np.asarray(p, dtype=float)
-
-
+# ------------------------------------------------------------ standard errors
 def _covariance(
     p: NDArray[np.float64], t: NDArray[np.float64], y: NDArray[np.float64], n_modes: int
 ) -> tuple[NDArray[np.float64], float]:
@@ -343,7 +262,8 @@ def fit_second_order(
     ------
     IdentificationError
         Too few samples, NaN-dominated, no oscillation (no complex pencil pair),
-        < 0.5 cycles, or zeta outside [0, 1).
+        < 0.5 cycles, zeta outside [0, 1), an infinite or implausibly large
+        value (|t| > 1e9 s, |y| or chord > 1e6 m), or a numerical failure.
 
     Warns
     -----
@@ -358,7 +278,54 @@ def fit_second_order(
     yy = np.asarray(y, dtype=float).ravel()
     if tt.shape != yy.shape:
         raise IdentificationError(f"t and y differ in length: {tt.size} != {yy.size}")
-    chord = np.broadcast_to(np.asarray(chord_length_m, dtype=float), tt.shape)
+    try:
+        chord = np.broadcast_to(np.asarray(chord_length_m, dtype=float), tt.shape)
+    except ValueError:
+        raise IdentificationError(
+            f"chord_length_m must be a scalar or have t's length {tt.size}, "
+            f"got shape {np.shape(chord_length_m)}"
+        ) from None
+    for name, arr, limit in (
+        ("t", tt, MAX_ABS_T_S),
+        ("y", yy, MAX_ABS_M),
+        ("chord", chord, MAX_ABS_M),
+    ):
+        with np.errstate(invalid="ignore"):
+            bad = np.isinf(arr) | (np.abs(arr) > limit)
+        if bad.any():
+            v = float(arr[np.argmax(bad)])
+            raise IdentificationError(
+                f"{name} has an implausible value {v!r} (|value| must be <= {limit:g}; "
+                "NaN marks a missing sample)"
+            )
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            return _fit(
+                tt, yy, chord, method, pencil_order, max_modes, extra_mode_min_rel,
+                n_min_samples, max_nan_frac,
+            )  # fmt: skip
+    except (OverflowError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+        # extreme but finite records (e.g. 1e5 m swings) can still break the numerics
+        fin = np.abs(yy[np.isfinite(yy)])
+        y_max = float(fin.max()) if fin.size else math.nan
+        raise IdentificationError(
+            f"numerical failure identifying the model ({type(exc).__name__}: {exc}); "
+            f"record of {tt.size} samples, |y| up to {y_max:.3g} m"
+        ) from None
+
+
+def _fit(
+    tt: NDArray[np.float64],
+    yy: NDArray[np.float64],
+    chord: NDArray[np.float64],
+    method: Method,
+    pencil_order: int,
+    max_modes: int,
+    extra_mode_min_rel: float,
+    n_min_samples: int,
+    max_nan_frac: float,
+) -> SecondOrderFit:
+    """fit_second_order after its argument checks."""
     if tt.size == 0:
         raise IdentificationError("empty record: no samples to identify the model from")
     ok = np.isfinite(tt) & np.isfinite(yy)
@@ -450,7 +417,7 @@ def fit_second_order(
             f"than the {amp:.3g} m amplitude (is the record shorter than the first mode?)"
         )
     for msg in flags:
-        warnings.warn(f"sysid ({method}): {msg}", DataQualityWarning, stacklevel=2)
+        warnings.warn(f"sysid ({method}): {msg}", DataQualityWarning, stacklevel=3)
     return SecondOrderFit(
         omega_d_rad_s=w,
         f_d_hz=w / (2 * math.pi),
@@ -472,39 +439,6 @@ def fit_second_order(
         warnings=tuple(flags),
         n_modes=n_modes,
     )
-
-
-def _nls(
-    t: NDArray[np.float64], y: NDArray[np.float64], p0: NDArray[np.float64], n_modes: int
-) -> NDArray[np.float64]:
-    scale = np.maximum(np.abs(p0), 1e-6)
-    res = least_squares(
-        lambda p: _model(p, t, n_modes) - y,
-        p0,
-        jac=lambda p: _jac(p, t, n_modes),
-        x_scale=scale,
-        method="lm",
-        xtol=1e-12,
-        ftol=1e-12,
-        gtol=1e-12,
-        max_nfev=2000,
-    )
-    if not np.all(np.isfinite(res.x)):
-        raise IdentificationError("nonlinear least squares diverged (non-finite parameters)")
-    return np.asarray(res.x, dtype=float)
-
-
-def _primary_first(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray:
-    """Reorder the fitted modes so the one with the largest RMS over the record comes first."""
-    if n_modes == 1:
-        return p
-    blocks = [p[2 + 4 * k : 6 + 4 * k] for k in range(n_modes)]
-
-    def rms(b: NDArray[np.float64]) -> float:
-        return math.hypot(b[0], b[1]) * math.sqrt(float(np.mean(np.exp(-2 * b[2] * (t - t[0])))))
-
-    blocks.sort(key=lambda b: -rms(b))
-    return np.concatenate([p[:2], *blocks])
 
 
 def _propagate(
@@ -533,62 +467,3 @@ def _propagate(
         v = float(g @ C @ g)
         out[name] = math.sqrt(v) if v >= 0 else math.nan
     return out
-
-
-def _paper_estimate(
-    t: NDArray[np.float64], y: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], int, float, float]:
-    """The paper's reading: period from extrema spacing, zeta from the half-swing decrement."""
-    from scipy.signal import find_peaks
-
-    # Heuristic: a reader of the waveform sees the big swings, not the ripple of
-    # higher modes, so only extrema with a prominence >= 20 % of the record's
-    # range count, and maxima/minima must alternate (keep the more extreme one).
-    prom = 0.2 * float(np.ptp(y))
-    i_max, _ = find_peaks(y, prominence=prom)
-    i_min, _ = find_peaks(-y, prominence=prom)
-    cand = sorted([(int(i), 1) for i in i_max] + [(int(i), -1) for i in i_min])
-    kept: list[tuple[int, int]] = []
-    for i, sgn in cand:
-        if kept and kept[-1][1] == sgn:
-            if sgn * y[i] > sgn * y[kept[-1][0]]:
-                kept[-1] = (i, sgn)
-            continue
-        kept.append((i, sgn))
-    ext = np.asarray([i for i, _ in kept], dtype=int)
-    if ext.size < 3:
-        raise IdentificationError(
-            f"paper method needs >= 3 extrema (>= 1.25 cycles) in the record, found {ext.size}"
-        )
-    # refine each extremum by a parabola through its neighbours
-    te, pe = [], []
-    for i in ext:
-        y0, y1, y2 = y[i - 1], y[i], y[i + 1]
-        den = y0 - 2 * y1 + y2
-        u = 0.5 * (y0 - y2) / den if den != 0 else 0.0
-        te.append(t[i] + u * (t[1] - t[0]))
-        pe.append(y1 - 0.25 * (y0 - y2) * u)
-    te_a, pe_a = np.asarray(te), np.asarray(pe)
-    half = np.diff(te_a)
-    T_d = 2 * float(np.mean(half))
-    w = 2 * math.pi / T_d
-    h = np.abs(np.diff(pe_a))
-    dec = 2 * np.log(h[:-1] / h[1:])  # per-cycle log decrement from each pair of half swings
-    if np.any(~np.isfinite(dec)):
-        raise IdentificationError("paper method: zero half-swing amplitude, no decay to read")
-    delta = float(np.mean(dec))
-    zeta = delta / math.sqrt(4 * math.pi**2 + delta**2)
-    wn = w / math.sqrt(1 - zeta**2) if abs(zeta) < 1 else math.nan
-    al = zeta * wn
-    w_se = (
-        2 * math.pi / T_d**2 * 2 * float(np.std(half, ddof=1)) / math.sqrt(half.size)
-        if half.size > 1
-        else math.nan
-    )
-    z_se = (
-        float(np.std(dec, ddof=1)) / math.sqrt(dec.size) / (2 * math.pi)
-        if dec.size > 1
-        else math.nan
-    )
-    p = _linear_amplitudes(t, y, [(al, w)])
-    return p, 1, w_se, z_se

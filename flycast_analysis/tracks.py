@@ -24,13 +24,11 @@ The 2-D frame (the package's *cast frame*)
 
 from __future__ import annotations
 
-import json
 import math
 import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,17 +36,40 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 from scipy.signal import butter, sosfiltfilt
-from scipy.spatial.transform import Rotation
 
 from .errors import DataQualityWarning, TrackError
 from .events import wrap_angle
-from .io.atomic import atomic_path
-from .io.motive import list_markers, marker_positions
+from .io.motive import marker_positions
+from .tracks_choice import _choose, _labeled, _short
+from .tracks_io import (
+    MAX_COORD_M,
+    MAX_ROTATION_VALUE,
+    _check_values,
+    _handle_angles,
+    _rigid_body_axis,
+    read_track_parquet,
+    write_track_parquet,
+)
+
+__all__ = [
+    "MAX_COORD_M",
+    "MAX_GAP_S",
+    "MAX_ROTATION_VALUE",
+    "RATE_RANGE_HZ",
+    "UP_AXES",
+    "TrackInfo",
+    "extract_track",
+    "fill_short_gaps",
+    "read_track_parquet",
+    "sanitize_name",
+    "write_track_parquet",
+]
 
 #: Default longest gap filled by interpolation [s] (6 frames at 120 Hz).
 MAX_GAP_S = 0.05
 UP_AXES = {"Y": 1, "Z": 2}
-_EULER = frozenset({"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"})
+#: Accepted sample rates [Hz] (heuristic: far outside any motion capture).
+RATE_RANGE_HZ = (1e-3, 1e6)
 
 
 @dataclass(frozen=True)
@@ -156,6 +177,8 @@ def fill_short_gaps(
         ends, where filling would be extrapolation).
     """
     xx = np.array(x, dtype=float, copy=True)
+    if np.isinf(xx).any():
+        raise TrackError("fill_short_gaps: x has infinite values (NaN marks a missing sample)")
     two_d = xx.ndim == 2
     rows = xx if two_d else xx[:, None]
     miss = ~np.all(np.isfinite(rows), axis=1)
@@ -200,164 +223,6 @@ def _unwrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
     ok = np.isfinite(a)
     out[ok] = np.unwrap(a[ok])
     return out
-
-
-def _labeled(data: pd.DataFrame) -> list[str]:
-    return [n for n in list_markers(data, "Marker") if not n.lower().startswith("unlabeled")]
-
-
-def _rigid_bodies(data: pd.DataFrame) -> list[str]:
-    if data.columns.nlevels != 4 or data.shape[1] == 0:
-        return []
-    types = data.columns.get_level_values("type")
-    names = data.columns.get_level_values("name")
-    return list(dict.fromkeys(n for ty, n in zip(types, names, strict=True) if ty == "Rigid Body"))
-
-
-def _mean_dist(a: NDArray, b: NDArray) -> tuple[float, float]:
-    d = np.linalg.norm(a - b, axis=1)
-    d = d[np.isfinite(d)]
-    return (float(d.mean()), float(d.std())) if d.size else (math.nan, math.nan)
-
-
-def _short(name: str) -> str:
-    return name.rsplit(":", 1)[-1].lower()
-
-
-def _choose(
-    data: pd.DataFrame,
-    src: str,
-    tip_marker: str | None,
-    handle_markers: Sequence[str] | None,
-    handle_rigid_body: str | None,
-) -> tuple[str, list[str], tuple[str, ...], str, list[str]]:
-    """Tip, rod markers, handle markers, handle rigid body, and the explanation."""
-    labeled = _labeled(data)
-    bodies = _rigid_bodies(data)
-    notes: list[str] = []
-    if not labeled:
-        n_assets = data.shape[1]
-        what = "no markers in take" if n_assets == 0 else "no labeled markers in take"
-        raise TrackError(f"{src}: {what} (the rod tip needs a labeled marker)")
-    pos = {n: marker_positions(data, n) for n in labeled}
-    if tip_marker is not None:
-        if tip_marker not in pos:
-            raise TrackError(
-                f"{src}: tip marker {tip_marker!r} not in the take; available markers: "
-                + ", ".join(repr(n) for n in labeled)
-            )
-        tip = tip_marker
-        notes.append(f"tip = {tip} (given)")
-    else:
-        named = [n for n in labeled if "tip" in _short(n)]
-        if named:
-            tip = named[0]
-            notes.append(f"tip = {tip} (automatic: the first labeled marker named like *tip*)")
-        elif len(labeled) >= 2:
-            score = {
-                n: np.nanmean([_mean_dist(pos[n], pos[m])[0] for m in labeled if m != n])
-                for n in labeled
-            }
-            tip = max(labeled, key=lambda n: score[n])
-            notes.append(
-                f"tip = {tip} (heuristic: no marker named *tip*; the marker farthest on "
-                "average from the others)"
-            )
-        else:
-            raise TrackError(f"{src}: one labeled marker ({labeled[0]!r}) cannot give a rod")
-    prefix = tip.split(":", 1)[0] + ":" if ":" in tip else None
-    rod = [n for n in labeled if prefix is None or n.startswith(prefix)]
-    notes.append(
-        f"rod markers = {', '.join(rod)} "
-        + (f"(labeled markers of asset {prefix[:-1]})" if prefix else "(all labeled markers)")
-    )
-    hm: tuple[str, ...] = ()
-    rb = ""
-    if handle_rigid_body is not None:
-        if handle_rigid_body not in bodies:
-            raise TrackError(
-                f"{src}: handle rigid body {handle_rigid_body!r} not in the take; available "
-                "rigid bodies: " + (", ".join(repr(n) for n in bodies) or "none")
-            )
-        rb = handle_rigid_body
-        notes.append(f"handle = rigid body {rb} local +X (given)")
-    elif handle_markers is not None:
-        hm = tuple(handle_markers)
-        if len(hm) != 2 or hm[0] == hm[1]:
-            raise TrackError(f"{src}: handle_markers must name two markers, got {hm!r}")
-        for n in hm:
-            if n not in pos:
-                raise TrackError(
-                    f"{src}: handle marker {n!r} not in the take; available markers: "
-                    + ", ".join(repr(m) for m in labeled)
-                )
-        notes.append(f"handle = {hm[0]} -> {hm[1]} (given)")
-    elif len(bodies) == 1:
-        rb = bodies[0]
-        notes.append(f"handle = rigid body {rb} local +X (automatic: the only rigid body)")
-    else:
-        cands = [n for n in rod if n != tip]
-        j0 = [n for n in cands if re.search(r"(^|[^0-9a-z])j0$", _short(n))]
-        j1 = [n for n in cands if re.search(r"(^|[^0-9a-z])j1$", _short(n))]
-        butt = [n for n in cands if "butt" in _short(n)]
-        hnd = [n for n in cands if "handle" in _short(n) and "butt" not in _short(n)]
-        if j0 and j1:
-            hm = (j0[0], j1[0])
-            notes.append(f"handle = {hm[0]} -> {hm[1]} (automatic: markers named *J0*/*J1*)")
-        elif butt and hnd:
-            hm = (butt[0], hnd[0])
-            notes.append(f"handle = {hm[0]} -> {hm[1]} (automatic: markers named *butt*/*handle*)")
-        elif len(cands) >= 2:
-            far = {n: _mean_dist(pos[n], pos[tip])[0] for n in cands}
-            b0 = max(cands, key=lambda n: far[n])
-
-            others = [n for n in cands if n != b0]
-            stats = {n: _mean_dist(pos[n], pos[b0]) for n in others}
-            # "rigid" partners: distance sd within 3x the most constant one (or 1 mm);
-            # of those, the nearest to the butt is the handle's far end
-            sd_min = min(s for _, s in stats.values())
-            rigid = [n for n in others if stats[n][1] <= max(3 * sd_min, 1e-3)]
-            b1 = min(rigid, key=lambda n: stats[n][0])
-            hm = (b0, b1)
-            notes.append(
-                f"handle = {b0} -> {b1} (heuristic: {b0} is the rod marker farthest from the "
-                f"tip, {b1} the nearest one at a near-constant distance from it)"
-            )
-        else:
-            raise TrackError(
-                f"{src}: cannot find the handle axis: give handle_markers or handle_rigid_body "
-                f"(markers: {', '.join(labeled)}; rigid bodies: {', '.join(bodies) or 'none'})"
-            )
-    for n in hm:
-        if n not in rod:
-            rod.append(n)
-    return tip, rod, hm, rb, notes
-
-
-def _rigid_body_axis(data: pd.DataFrame, name: str, rotation_type: str) -> tuple[NDArray, NDArray]:
-    """Position (N,3) [m] and local +X direction (N,3) of a rigid body in world coordinates."""
-    rot_cols = [
-        c for c in data.columns if c[0] == "Rigid Body" and c[1] == name and c[2] == "Rotation"
-    ]
-    axes = [c[3] for c in rot_cols]
-    pos = data.loc[:, [("Rigid Body", name, "Position", a) for a in "XYZ"]].to_numpy(float)
-    if "W" in axes:
-        q = data.loc[:, [("Rigid Body", name, "Rotation", a) for a in "XYZW"]].to_numpy(float)
-        ok = np.all(np.isfinite(q), axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 0)
-        ax = np.full((q.shape[0], 3), np.nan)
-        if ok.any():
-            ax[ok] = Rotation.from_quat(q[ok]).apply([1.0, 0.0, 0.0])
-    else:
-        # Euler angles (the reader gives radians) in the file's order; intrinsic
-        # rotations assumed (heuristic: Motive's Euler convention is unverified).
-        order = rotation_type.upper() if rotation_type.upper() in _EULER else "XYZ"
-        e = data.loc[:, [("Rigid Body", name, "Rotation", a) for a in order]].to_numpy(float)
-        ok = np.all(np.isfinite(e), axis=1)
-        ax = np.full((e.shape[0], 3), np.nan)
-        if ok.any():
-            ax[ok] = Rotation.from_euler(order, e[ok]).apply([1.0, 0.0, 0.0])
-    ax[~np.all(np.isfinite(pos), axis=1)] = np.nan
-    return pos, ax
 
 
 def extract_track(
@@ -419,14 +284,25 @@ def extract_track(
     if not max_gap_s >= 0:
         raise TrackError(f"max_gap_s must be >= 0, got {max_gap_s!r}")
     t = np.asarray(data.index, dtype=float)
-    if t.size < 2 or np.any(np.diff(t) <= 0):
-        raise TrackError(f"{src}: the take needs >= 2 frames with increasing time, got {t.size}")
+    if t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise TrackError(
+            f"{src}: the take needs >= 2 frames with finite, increasing time, got {t.size}"
+        )
     rate = float(getattr(meta, "export_rate_hz", 0.0) or 1.0 / np.median(np.diff(t)))
+    rate_t = 1.0 / float(np.median(np.diff(t)))
+    for r in (rate, rate_t):
+        if not RATE_RANGE_HZ[0] <= r <= RATE_RANGE_HZ[1]:
+            raise TrackError(
+                f"{src}: sample rate {r!r} Hz is outside the plausible range "
+                f"{RATE_RANGE_HZ[0]:g} to {RATE_RANGE_HZ[1]:g} Hz"
+            )
     tip, rod, hm, rb, notes = _choose(data, src, tip_marker, handle_markers, handle_rigid_body)
     up = UP_AXES[up_axis]
     horiz = [i for i in range(3) if i != up]
 
     raw = {n: marker_positions(data, n) for n in rod}
+    for n, p in raw.items():
+        _check_values(p, t, f"marker {n!r} position [m]", MAX_COORD_M, src)
     filled_mask: dict[str, NDArray[np.bool_]] = {}
     n_long: dict[str, int] = {}
     pos: dict[str, NDArray[np.float64]] = {}
@@ -434,7 +310,7 @@ def extract_track(
         pos[n], filled_mask[n], n_long[n] = fill_short_gaps(t, p, max_gap_s)
     if rb:
         rb_pos, rb_ax = _rigid_body_axis(
-            data, rb, str(getattr(meta, "rotation_type", "Quaternion"))
+            data, rb, str(getattr(meta, "rotation_type", "Quaternion")), t, src
         )
         both = np.column_stack([rb_pos, rb_ax])
         both, filled_mask["__rb"], n_long["__rb"] = fill_short_gaps(t, both, max_gap_s)
@@ -467,10 +343,14 @@ def extract_track(
     butt3 = rb_pos if rb else pos[hm[0]]
     # sign of e_x (module doc)
     shoulder = [n for n in _labeled(data) if "shoulder" in _short(n)]
+    proj = np.empty(0)
     if shoulder:
         sh = marker_positions(data, shoulder[0])
-        s = np.nanmean((butt3 - sh) @ e_x)
-        if s < 0:
+        _check_values(sh, t, f"marker {shoulder[0]!r} position [m]", MAX_COORD_M, src)
+        proj = (butt3 - sh) @ e_x
+        proj = proj[np.isfinite(proj)]  # a shoulder never seen with the butt cannot tell
+    if proj.size:
+        if proj.mean() < 0:
             e_x = -e_x
         notes.append(f"+x = from {shoulder[0]} toward the handle butt")
     else:
@@ -482,7 +362,11 @@ def extract_track(
                 e_x = -e_x
         notes.append(
             "+x = the side that makes the handle turn counter-clockwise "
-            "(heuristic: no shoulder marker)"
+            + (
+                f"(heuristic: {shoulder[0]} never tracked with the handle butt)"
+                if shoulder
+                else "(heuristic: no shoulder marker)"
+            )
         )
     normal = np.cross(e_x, e_up)
     if up_axis == "Y":
@@ -564,43 +448,3 @@ def extract_track(
         choices="; ".join(notes),
     )
     return track, info
-
-
-def _handle_angles(
-    to2d: Any,
-    rb: str,
-    rb_ax: NDArray | None,
-    pos: dict[str, NDArray],
-    hm: tuple[str, ...],
-) -> NDArray[np.float64]:
-    """Handle axis direction in the 2-D frame (wrapped) [rad]."""
-    if rb and rb_ax is not None:
-        ax, ay = to2d(rb_ax)
-    else:
-        x0, y0 = to2d(pos[hm[0]])
-        x1, y1 = to2d(pos[hm[1]])
-        ax, ay = x1 - x0, y1 - y0
-    return np.arctan2(ay, ax)
-
-
-def write_track_parquet(track: pd.DataFrame, info: TrackInfo, path: str | Path) -> None:
-    """Write a track to Parquet atomically, ``info`` as JSON under the key ``flycast_track``."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    table = pa.Table.from_pandas(track, preserve_index=False)
-    md = dict(table.schema.metadata or {})
-    md[b"flycast_track"] = json.dumps(info.to_dict(), sort_keys=True).encode("utf-8")
-    table = table.replace_schema_metadata(md)
-    with atomic_path(path) as tmp:
-        pq.write_table(table, tmp)
-
-
-def read_track_parquet(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """Read a track written by :func:`write_track_parquet`: (track, info as a dict)."""
-    import pyarrow.parquet as pq
-
-    table = pq.read_table(path)
-    md = table.schema.metadata or {}
-    info = json.loads(md.get(b"flycast_track", b"{}").decode("utf-8"))
-    return table.to_pandas(), info

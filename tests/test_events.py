@@ -142,6 +142,28 @@ def handle_from_noisy_markers(theta, rng):
     return np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
 
 
+class TestDetectRodStraightExtremeInput:
+    """Regressions found by tests/test_fuzz_analyze.py (issue 6)."""
+
+    def test_huge_time_scale(self):
+        # a take whose Export Frame Rate reads 1e-300 Hz has t ~ 1e300 s: the cubic
+        # refinement overflowed and np.polyfit raised LinAlgError
+        t = np.arange(240) / FS
+        handle = 1.2 + 0.8 * t
+        chord = handle - bend_signal(t)
+        with np.errstate(over="ignore"):  # numpy's own overflow notes are allowed
+            ev = detect_rod_straight(t * 1e300, handle, chord)
+        assert ev.t_s / 1e300 == pytest.approx(0.4 + 1 / 6, abs=1 / FS)
+        assert math.isfinite(ev.slope_rad_s * 1e300)
+
+    def test_infinite_time_refused(self):
+        t = np.arange(240) / FS
+        t[-1] = math.inf
+        chord = 0.8 * t - bend_signal(np.arange(240) / FS)
+        with pytest.raises(EventNotFound, match="finite"):
+            detect_rod_straight(t, 0.8 * t, chord)
+
+
 class TestAngularSpeed:
     def test_noise_sd_as_documented(self):
         # docstring numbers: 4.3e-4 rad angle noise -> 3.8e-3 rad/s after the 0.1 s SG derivative

@@ -56,6 +56,21 @@ class TestPointSetDiameter:
         with pytest.raises(TrackError, match="shape"):
             point_set_diameter(np.zeros((4, 3)))
 
+    @pytest.mark.parametrize("bad", [np.nan, np.inf])
+    def test_non_finite_refused(self, bad):
+        p = np.random.default_rng(0).normal(size=(10, 2))
+        p[4, 1] = bad
+        with pytest.raises(TrackError, match="finite"):
+            point_set_diameter(p)
+
+    def test_huge_coordinates_no_overflow(self):
+        # regression (fuzz): squared distances of 1e200 m points overflowed to inf
+        p = np.random.default_rng(1).normal(size=(50, 2))
+        _d0, i0, j0 = point_set_diameter(p)
+        d, i, j = point_set_diameter(p * 1e200)
+        assert d == pytest.approx(brute_diameter(p) * 1e200, rel=1e-12)
+        assert (i, j) == (i0, j0)
+
 
 class TestResidualPeakToPeak:
     def test_circle(self):

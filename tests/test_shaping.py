@@ -464,7 +464,7 @@ class TestShapingDesign:
 
     def test_exceptions(self):
         cfg = dict(load_config()["shaping"], terminal="stop")
-        with pytest.raises(ConfigError, match="shaping: terminal must be one of"):
+        with pytest.raises(ConfigError, match=r"shaping\.terminal must be one of"):
             ShapingDesign.from_config(cfg)
         with pytest.raises(ShapingError, match="lambdas"):
             ShapingDesign(lambdas=(1.0, -1.0, 0.0))

@@ -190,6 +190,30 @@ class TestFitSecondOrder:
         with pytest.raises(IdentificationError, match="chord"):
             quiet_fit(t, y, 0.0)
 
+    # Regressions found by tests/test_fuzz_analyze.py (issue 6): a take with
+    # 1e305 m coordinates gave OverflowError in the standard-error propagation.
+    @pytest.mark.parametrize(
+        ("what", "scale_y", "chord"),
+        [("y", 1e300, 2.5), ("chord", 1.0, 1e302), ("y", math.inf, 2.5)],
+    )
+    def test_implausible_values_refused(self, what, scale_y, chord):
+        t, y = damped(1.8, 0.05, 1.5)
+        y = y * scale_y if math.isfinite(scale_y) else np.where(t > 0.3, np.inf, y)
+        with pytest.raises(IdentificationError, match=rf"{what} has an implausible value"):
+            quiet_fit(t, y, chord)
+
+    def test_chord_shape_refused(self):
+        t, y = damped(1.8, 0.05, 1.5)
+        with pytest.raises(IdentificationError, match="chord_length_m must be"):
+            quiet_fit(t, y, np.ones(3))
+
+    def test_large_but_plausible_scale(self):
+        # the same record in a 1e5 times larger unit is identified the same
+        t, y = damped(1.8, 0.05, 1.5)
+        a, b = quiet_fit(t, y, 2.5), quiet_fit(t, y * 1e5, 2.5e5)
+        assert b.f_d_hz == pytest.approx(a.f_d_hz, rel=1e-6)
+        assert b.zeta == pytest.approx(a.zeta, rel=1e-5)
+
     def test_warnings(self):
         t, y = damped(1.8, 0.05, 0.75)
         with pytest.warns(DataQualityWarning, match="short record"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -161,6 +162,76 @@ class TestExtractTrack:
             track, _ = extract_track(data, meta)
         assert track["handle_gap"][:40].all()
 
+    # Regressions found by tests/test_fuzz_analyze.py (issue 6): each used to
+    # raise a non-project exception (or overflow downstream).
+    @pytest.mark.parametrize("value", [1e305, -1e5, math.inf])
+    def test_implausible_coordinate_refused(self, cast, value):
+        t, pos = truth(cast)
+        data, meta = make_take(t, pos)
+        data.loc[data.index[7], ("Marker", "Rod:Tip", "Position", "Y")] = value
+        with pytest.raises(TrackError, match=r"synthetic\.csv: marker 'Rod:Tip'.*implausible"):
+            extract_track(data, meta)
+
+    def test_implausible_value_in_other_marker_ignored(self, cast):
+        t, pos = truth(cast)
+        pos["Body:Knee"] = np.full((t.size, 2), 1e300)  # not a rod marker: not used
+        track, _ = extract_track(*make_take(t, pos, noise_m=0.0))
+        assert np.isfinite(track["tip_x"]).all()
+
+    def test_implausible_rigid_body_rotation_refused(self, cast):
+        t, pos = truth(cast)
+        data, meta = make_take(t, pos, rigid_body_theta=cast[1])
+        data.loc[data.index[3], ("Rigid Body", "Handle", "Rotation", "W")] = 1e308
+        with pytest.raises(TrackError, match="rigid body 'Handle' rotation"):
+            extract_track(data, meta)
+
+    @pytest.mark.parametrize("rate", [1e-300, 1e308])
+    def test_implausible_rate_refused(self, cast, rate):
+        t, pos = truth(cast)
+        data, meta = make_take(t, pos)
+        meta.export_rate_hz = rate
+        with pytest.raises(TrackError, match="sample rate"):
+            extract_track(data, meta)
+
+    def test_non_finite_time_refused(self, cast):
+        t, pos = truth(cast)
+        data, meta = make_take(t, pos)
+        data.index = pd.Index(np.where(np.arange(t.size) == 5, np.nan, t), name="t")
+        with pytest.raises(TrackError, match="finite, increasing time"):
+            extract_track(data, meta)
+
+    def test_heuristic_handle_without_common_samples(self, cast):
+        # no J0/J1 names, and the two candidate handle markers are never tracked
+        # together: used to raise "ValueError: min() arg is an empty sequence"
+        t, theta, bend = cast
+        pos = make_rod(t, theta, bend, names=("Rod:A", "Rod:B", "Rod:C", "Rod:Tip"))
+        half = t.size // 2
+        data, meta = make_take(
+            t, pos, shoulder=None, gaps={"Rod:A": [(0, half)], "Rod:B": [(half, t.size)],
+                                         "Rod:C": [(0, t.size)]},
+        )  # fmt: skip
+        with pytest.raises(TrackError, match="cannot find the handle axis automatically"):
+            extract_track(data, meta)
+
+    def test_shoulder_never_tracked(self, cast):
+        # regression (fuzz): nanmean of an all-NaN shoulder ("Mean of empty slice");
+        # the counter-clockwise heuristic decides instead
+        t, pos = truth(cast)
+        data, meta = make_take(t, pos, gaps={"Arm:Shoulder": [(0, t.size)]})
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            track, info = extract_track(data, meta)
+        assert "Arm:Shoulder never tracked" in info.choices
+        np.testing.assert_allclose(track["handle_angle"], cast[1], atol=2e-3)
+
+    def test_heuristic_tip_without_common_samples(self, cast):
+        t, theta, bend = cast
+        pos = make_rod(t, theta, bend, names=("Rod:A", "Rod:B", "Rod:C", "Rod:D"))
+        gaps = {n: [(0, t.size)] for n in ("Rod:A", "Rod:B", "Rod:C")}
+        data, meta = make_take(t, pos, shoulder=None, gaps=gaps)
+        with pytest.raises(TrackError, match="cannot choose the tip automatically"):
+            extract_track(data, meta)
+
 
 class TestFillShortGaps:
     def test_cubic_exact_on_cubic(self):
@@ -183,6 +254,13 @@ class TestFillShortGaps:
     def test_empty(self):
         f, _m, n = fill_short_gaps(np.arange(3.0), np.full(3, np.nan), 1.0)
         assert np.isnan(f).all() and n == 1
+
+    def test_infinite_refused(self):
+        # regression (fuzz): CubicSpline raised ValueError on inf samples
+        y = np.sin(np.arange(20.0))
+        y[[3, 10]] = [np.nan, np.inf]
+        with pytest.raises(TrackError, match="infinite"):
+            fill_short_gaps(np.arange(20.0), y, 5.0)
 
 
 class TestWriteTrackParquet:

@@ -14,4 +14,5 @@ COMMAND_MODULES = (
     "flycast_analysis.commands.study",  # study iterations|sweep|terminal-angle|rebound|...
     "flycast_analysis.commands.trials",  # make-trial, reject (workflow helpers)
     "flycast_analysis.commands.report",  # tables, report
+    "flycast_analysis.commands.config",  # check-config
 )

@@ -91,6 +91,10 @@ def export_kwargs(section: dict[str, Any], args: argparse.Namespace | None = Non
     for key in ("rate_hz", "yaw_deg"):
         if not math.isfinite(kw[key]):
             raise ConfigError(f"export.{key} must be finite, got {kw[key]!r}")
+    if not kw["rate_hz"] > 0:
+        raise ConfigError(f"export.rate_hz must be > 0, got {kw['rate_hz']!r}")
+    if not (math.isfinite(kw["noise_mm"]) and kw["noise_mm"] >= 0):
+        raise ConfigError(f"export.noise_mm must be a finite number >= 0, got {kw['noise_mm']!r}")
     origin = section.get("origin_m")
     if origin is not None:
         if not (isinstance(origin, list) and len(origin) == 3):

@@ -1,15 +1,88 @@
-"""Subcommands of this area (placeholder until the area lands)."""
+"""``flycast tables`` (the result tables) and ``flycast report`` (HTML + PDF summary)."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
+from ..config import load_config
+
 
 def register(sub: Any) -> None:
-    """Add this area's subparsers to ``sub`` (none yet)."""
-    del sub
+    """Add ``tables`` and ``report``."""
+    t = sub.add_parser(
+        "tables",
+        help="peak-to-peak, summary and rejected tables from per-trial analysis JSONs",
+        description="Build results/tables/*.csv from analysis JSONs; trial metadata from the "
+        "trials sheet, else the file-name pattern {cast}_{condition}_{name}.",
+    )
+    t.add_argument("--analyses", nargs="*", default=[], metavar="JSON")
+    t.add_argument("--sheet", help="trials sheet (TSV); optional")
+    t.add_argument("--peak-to-peak", required=True, metavar="CSV")
+    t.add_argument("--summary", required=True, metavar="CSV")
+    t.add_argument("--rejected", required=True, metavar="CSV")
+    t.set_defaults(func=_tables)
+
+    r = sub.add_parser(
+        "report",
+        help="the summary report: one self-contained HTML file and a PDF",
+        description="Render the summary report (Table 3 analog, per-cast figures, model "
+        "parameters, shaped trajectories, studies, rejected trials, provenance).",
+    )
+    r.add_argument("--config", help="YAML config over the package defaults")
+    r.add_argument("--sheet", help="trials sheet (TSV); optional")
+    r.add_argument("--analyses", nargs="*", default=[], metavar="JSON")
+    r.add_argument("--tracks", nargs="*", default=[], metavar="PARQUET")
+    r.add_argument("--trajectories", nargs="*", default=[], metavar="CSV")
+    r.add_argument("--studies-dir", help="folder of {study}.json and {study}/*.png")
+    r.add_argument("--studies", nargs="*", default=[], metavar="NAME")
+    r.add_argument("--inputs", nargs="*", default=[], metavar="CSV", help="input takes (checksums)")
+    r.add_argument("--peak-to-peak", required=True, metavar="CSV")
+    r.add_argument("--summary", required=True, metavar="CSV")
+    r.add_argument("--rejected", required=True, metavar="CSV")
+    r.add_argument("--snakemake-version", help="for provenance")
+    r.add_argument("--html", required=True)
+    r.add_argument("--pdf", required=True)
+    r.set_defaults(func=_report)
 
 
-def _unused(args: argparse.Namespace) -> int:  # pragma: no cover
+def _tables(args: argparse.Namespace) -> int:
+    from ..tables import write_tables
+
+    n_ok, n_rej = write_tables(
+        args.analyses,
+        sheet=args.sheet,
+        peak_to_peak=args.peak_to_peak,
+        summary=args.summary,
+        rejected=args.rejected,
+    )
+    print(f"flycast tables: {n_ok} accepted, {n_rej} rejected")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from ..report import write_report
+
+    cfg = load_config(args.config)
+    write_report(
+        html=args.html,
+        pdf=args.pdf,
+        cfg=cfg,
+        config_file=args.config,
+        analyses=args.analyses,
+        tracks=args.tracks,
+        trajectories=args.trajectories,
+        studies_dir=args.studies_dir,
+        studies=args.studies,
+        inputs=args.inputs,
+        peak_to_peak=args.peak_to_peak,
+        summary=args.summary,
+        rejected=args.rejected,
+        sheet=args.sheet,
+        snakemake_version=args.snakemake_version,
+    )
+    print(f"flycast report: wrote {args.html} and {args.pdf}")
     return 0

@@ -156,14 +156,25 @@ def run_shape(args: argparse.Namespace) -> int:
             "iteration": k,
         }
     else:
-        analyses = [_read_json(p) for p in args.trial]
+        # A trial the analysis refused (`flycast reject`: status "rejected")
+        # carries no model; the others still make the next trajectory.
+        read = [(p, _read_json(p)) for p in args.trial]
+        accepted = [(p, a) for p, a in read if a.get("status") != "rejected"]
+        if not accepted:
+            raise IdentificationError(
+                f"no accepted trial to shape from (all rejected: {', '.join(args.trial)})"
+            )
+        for p, _ in read:
+            if all(p != q for q, _ in accepted):
+                print(f"flycast shape: skipping rejected trial {p}", file=sys.stderr)
+        analyses = [a for _, a in accepted]
         commanded, it0 = _commanded(args, cfg)
         k = it0 + 1 if args.iteration is None else int(args.iteration)
         traj, side = iterative.shape_from_trial(
             analyses,
             commanded,
             settings=settings,
-            labels=list(args.trial),
+            labels=[p for p, _ in accepted],
             name=f"{out.stem}",
         )
         side["iteration"] = k

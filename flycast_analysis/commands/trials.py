@@ -30,8 +30,12 @@ def register(sub: Any) -> None:
     p.add_argument("--condition", required=True, choices=("before", "after"))
     p.add_argument("--seed", type=int, required=True, help="seed of perturbation and noise")
     p.add_argument("--trajectory", help="shaped trajectory CSV to command (needed for 'after')")
-    p.add_argument("--perturbation-frac", type=float, default=0.02,
-                   help="half-width of the relative k, c, m perturbation [-] (default 0.02)")
+    p.add_argument(
+        "--perturbation-frac",
+        type=float,
+        default=0.02,
+        help="half-width of the relative k, c, m perturbation [-] (default 0.02)",
+    )
     p.add_argument("--noise-mm", type=float, default=0.1, help="marker noise sd [mm]")
     p.add_argument("--format-version", default="1.25", choices=("1.25", "1.23"))
     p.add_argument("--units", default="mm", choices=("mm", "m"))
@@ -40,14 +44,18 @@ def register(sub: Any) -> None:
 
     r = sub.add_parser(
         "reject",
-        help="write the analysis JSON of a trial that could not be analysed",
-        description="Write {trial, status: rejected, error} where error is the last "
-        "non-empty line of the analysis log; also an empty track Parquet if asked.",
+        help="write the result JSON of a trial (or study) that failed",
+        description="Write {trial, status: rejected, error} (or {study, status: failed, "
+        "error}) where error is the last non-empty line of the step's log; also an empty "
+        "track Parquet or an empty figure folder if asked.",
     )
-    r.add_argument("--trial", required=True)
-    r.add_argument("--log", required=True, help="the log of the failed analysis")
-    r.add_argument("--out", required=True, help="the analysis JSON to write")
+    who = r.add_mutually_exclusive_group(required=True)
+    who.add_argument("--trial", help="the trial flycast analyze refused")
+    who.add_argument("--study", help="the study flycast study could not run")
+    r.add_argument("--log", required=True, help="the log of the failed step")
+    r.add_argument("--out", required=True, help="the JSON to write")
     r.add_argument("--track-out", help="write an empty track Parquet here (a rejected trial)")
+    r.add_argument("--out-dir", help="create this (empty) folder (a failed study's figures)")
     r.set_defaults(func=_reject)
 
 
@@ -81,7 +89,13 @@ def _reject(args: argparse.Namespace) -> int:
         text = Path(args.log).read_text(encoding="utf-8", errors="replace")
     except FileNotFoundError:
         text = ""
-    record = {"trial": args.trial, "status": "rejected", "error": last_error_line(text)}
+    error = last_error_line(text)
+    if args.trial is not None:
+        record = {"trial": args.trial, "status": "rejected", "error": error}
+    else:
+        record = {"study": args.study, "status": "failed", "error": error}
+    if args.out_dir:
+        Path(args.out_dir).mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out, json.dumps(record, indent=2, sort_keys=True) + "\n")
     if args.track_out:
         _write_empty_track(args.track_out, args.trial)

@@ -32,8 +32,11 @@ def save_figure(fig: Figure, base: str | Path, *, dpi: int = 150) -> list[Path]:
     out = []
     for ext in ("png", "pdf"):
         target = base.with_name(f"{base.name}.{ext}")
+        # No creation date (PDF) and no version stamp (PNG): the same figure
+        # gives the same bytes, so two runs of the workflow compare equal.
+        meta = {"CreationDate": None} if ext == "pdf" else {"Software": None}
         with atomic_path(target) as tmp:
-            fig.savefig(tmp, format=ext, dpi=dpi, bbox_inches="tight")
+            fig.savefig(tmp, format=ext, dpi=dpi, bbox_inches="tight", metadata=meta)
         out.append(target)
     return out
 

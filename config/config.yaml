@@ -1,0 +1,29 @@
+# Configuration of the flycast-analysis workflow (`snakemake --cores 2`).
+#
+# One file drives both the workflow and the package: every `flycast` step gets
+# `--config config/config.yaml`. The `workflow` section below is checked by
+# workflow/schemas/config.schema.yaml; any other section overrides the
+# package defaults (flycast_analysis/data/defaults.yaml: rod, arm, casts,
+# simulation, export, tracks, analysis, shaping, limits, studies) and is
+# checked by the package (an unknown key stops the run before any job, naming
+# the key). Every key is documented in config/README.md.
+
+workflow:
+  raw_dir: data/raw               # real trials: every *.csv here is one Motive take
+  trials_sheet: config/trials.tsv # optional per-trial metadata (tab-separated)
+  synthetic:                      # the embedded default, used when raw_dir is empty
+    enabled_when_no_raw: true
+    casts: [forward, back]        # section 6.1 casts
+    trials_per_condition: 3       # "before" (nominal) and "after" (shaped) trials per cast
+    seed: 2026                    # base seed of rod perturbations and marker noise
+    rod_perturbation_frac: 0.02   # +-2 % on k, c, m per trial [-]
+    noise_mm: 0.1                 # marker noise sd [mm]
+    format_version: "1.25"        # Motive 3.2 CSV
+    units: mm
+  shaping: true                   # shape the next trajectory per cast (flycast shape)
+  studies: true                   # simulation studies (Table 2, Figs. 6-10) in the report
+  study_names: [fig6, iterations, sweep, terminal-angle, rebound]
+
+# Package sections: uncomment and edit to override the defaults, e.g.
+# simulation:
+#   duration_s: 2.0
