@@ -87,7 +87,7 @@ class TestSimulate:
             main(["simulate", "--trajectory", str(csv), "--out", str(tmp_path / "x.parquet")]) == 1
         )
         err = capsys.readouterr().err.strip()
-        assert "bad.csv: line 1: missing column 'theta_e_rad'" in err
+        assert "bad.csv: line 1: missing column(s) theta_e_rad" in err
         assert len(err.splitlines()) == 1
 
     @pytest.mark.parametrize("flag", ["--dt-s", "--duration-s"])

@@ -15,7 +15,6 @@ from flycast_analysis.sim.casts import (
     GaussianCast,
     JointTrajectory,
     SampledTrajectory,
-    _read_trajectory_csv,
     cast_from_config,
     list_casts,
 )
@@ -237,9 +236,9 @@ class TestReadTrajectoryCsv:
             header=header,
         )
         with pytest.raises(
-            TrajectoryError, match=r"t\.csv: line 1: missing column 'alpha_e_rad_s2'"
+            TrajectoryError, match=r"t\.csv: line 1: missing column\(s\) alpha_e_rad_s2"
         ):
-            _read_trajectory_csv(p)
+            SampledTrajectory.from_csv(p)
 
     def test_bad_cell_names_line_and_column(self, tmp_path):
         p = _write_csv(
@@ -250,21 +249,23 @@ class TestReadTrajectoryCsv:
         cells[3] = "abc"
         lines[2] = ",".join(cells)
         p.write_text("\n".join(lines) + "\n")
-        with pytest.raises(TrajectoryError, match=r"t\.csv: line 3, column 'theta_w_rad': .*'abc'"):
-            _read_trajectory_csv(p)
+        with pytest.raises(
+            TrajectoryError, match=r"t\.csv: row 2 \(line 3\), column theta_w_rad: .*'abc'"
+        ):
+            SampledTrajectory.from_csv(p)
 
     def test_not_monotonic_names_file(self, tmp_path):
         p = _write_csv(
             tmp_path / "t.csv", [0, 2, 1], np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3))
         )
-        with pytest.raises(TrajectoryError, match=r"t\.csv: .*increase strictly"):
+        with pytest.raises(TrajectoryError, match=r"t\.csv: .*does not increase"):
             SampledTrajectory.from_csv(p)
 
     def test_empty(self, tmp_path):
         p = tmp_path / "e.csv"
         p.write_text("")
         with pytest.raises(TrajectoryError, match="empty file"):
-            _read_trajectory_csv(p)
+            SampledTrajectory.from_csv(p)
 
 
 class TestCastFromConfig:

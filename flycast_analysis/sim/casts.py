@@ -20,7 +20,6 @@ before its start it holds its first angles.
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -32,23 +31,13 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtr
 
 from ..errors import ConfigError, TrajectoryError
+from ..io.trajectory import COLUMNS, read_trajectory_csv
 
 _CAST_KEYS = ("theta0_deg", "theta_scale_deg", "t_end_s", "mu_frac", "sigma_frac")
 
-#: Columns of a sampled-trajectory CSV, in order: time [s], angles [rad],
-#: rates [rad/s], accelerations [rad/s²] of the shoulder, elbow, wrist.
-TRAJECTORY_CSV_COLUMNS: tuple[str, ...] = (
-    "t_s",
-    "theta_s_rad",
-    "theta_e_rad",
-    "theta_w_rad",
-    "omega_s_rad_s",
-    "omega_e_rad_s",
-    "omega_w_rad_s",
-    "alpha_s_rad_s2",
-    "alpha_e_rad_s2",
-    "alpha_w_rad_s2",
-)
+#: Columns of a sampled-trajectory CSV (the robot-trajectory format of
+#: :mod:`flycast_analysis.io.trajectory`, which reads and writes it).
+TRAJECTORY_CSV_COLUMNS: tuple[str, ...] = COLUMNS
 
 Triple = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -333,9 +322,11 @@ class SampledTrajectory:
     def from_csv(cls, path: str | Path) -> SampledTrajectory:
         """Read a trajectory CSV (columns :data:`TRAJECTORY_CSV_COLUMNS`).
 
-        See :func:`_read_trajectory_csv` for the format; errors name the file.
+        The format and its checks are those of
+        :func:`flycast_analysis.io.trajectory.read_trajectory_csv`; errors name
+        the file, row and column.
         """
-        t, q, qd, qdd = _read_trajectory_csv(path)
+        t, q, qd, qdd, _ = read_trajectory_csv(path)
         try:
             return cls(t, q, qd, qdd, name="sampled", source=str(path))
         except TrajectoryError as exc:
@@ -376,68 +367,6 @@ class SampledTrajectory:
             "t_start_s": float(self.t[0]),
             "t_end_s": float(self.t[-1]),
         }
-
-
-def _read_trajectory_csv(
-    path: str | Path,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """Read a sampled joint trajectory CSV (the robot-trajectory format).
-
-    The first row is a header holding (at least) the columns
-    :data:`TRAJECTORY_CSV_COLUMNS`, in any order; other columns are ignored.
-    Every further non-empty row holds one sample. Angles are in the arm's
-    configured reading.
-
-    Returns
-    -------
-    t : ndarray, shape (N,)
-        [s]
-    q, qd, qdd : ndarray, shape (N, 3)
-        [rad], [rad/s], [rad/s²].
-
-    Raises
-    ------
-    TrajectoryError
-        A column is missing, a cell is not a finite number (the message names
-        the file, line and column), or the file has fewer than 2 samples.
-    OSError
-        The file cannot be opened.
-    """
-    p = Path(path)
-    with p.open("r", encoding="utf-8", newline="") as fh:
-        reader = csv.reader(fh)
-        header = next(reader, None)
-        if header is None:
-            raise TrajectoryError(f"{p}: empty file (expected a header row)")
-        header = [h.strip().lstrip("\ufeff") for h in header]
-        missing = [c for c in TRAJECTORY_CSV_COLUMNS if c not in header]
-        if missing:
-            raise TrajectoryError(
-                f"{p}: line 1: missing column {missing[0]!r} "
-                f"(needs: {', '.join(TRAJECTORY_CSV_COLUMNS)})"
-            )
-        idx = [header.index(c) for c in TRAJECTORY_CSV_COLUMNS]
-        rows: list[list[float]] = []
-        for line_no, row in enumerate(reader, start=2):
-            if not row or all(not cell.strip() for cell in row):
-                continue
-            values = []
-            for col, j in zip(TRAJECTORY_CSV_COLUMNS, idx, strict=True):
-                cell = row[j].strip() if j < len(row) else ""
-                try:
-                    v = float(cell)
-                except ValueError:
-                    v = math.nan
-                if not math.isfinite(v):
-                    raise TrajectoryError(
-                        f"{p}: line {line_no}, column {col!r}: not a finite number: {cell!r}"
-                    )
-                values.append(v)
-            rows.append(values)
-    if len(rows) < 2:
-        raise TrajectoryError(f"{p}: needs at least 2 samples, got {len(rows)}")
-    a = np.asarray(rows, dtype=np.float64)
-    return a[:, 0].copy(), a[:, 1:4].copy(), a[:, 4:7].copy(), a[:, 7:10].copy()
 
 
 def list_casts(cfg: Mapping[str, Any]) -> list[str]:
