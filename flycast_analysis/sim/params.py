@@ -96,7 +96,9 @@ class RodParams:
         """
         unknown = sorted(set(rod) - set(_ROD_KEYS))
         if unknown:
-            raise ConfigError(f"unknown config key {key}.{unknown[0]} (known: {', '.join(_ROD_KEYS)})")
+            raise ConfigError(
+                f"unknown config key {key}.{unknown[0]} (known: {', '.join(_ROD_KEYS)})"
+            )
         missing = [k for k in _ROD_KEYS if k not in rod]
         if missing:
             raise ConfigError(f"missing config key {key}.{missing[0]}")
@@ -104,11 +106,15 @@ class RodParams:
         def arr(name: str) -> NDArray[np.float64]:
             value = rod[name]
             if not isinstance(value, list | tuple) or not value:
-                raise ConfigError(f"{key}.{name} must be a non-empty list of numbers, got {value!r}")
+                raise ConfigError(
+                    f"{key}.{name} must be a non-empty list of numbers, got {value!r}"
+                )
             try:
                 out = np.asarray(value, dtype=np.float64)
             except (TypeError, ValueError):
-                raise ConfigError(f"{key}.{name} must be a list of numbers, got {value!r}") from None
+                raise ConfigError(
+                    f"{key}.{name} must be a list of numbers, got {value!r}"
+                ) from None
             if out.ndim != 1 or not np.all(np.isfinite(out)):
                 raise ConfigError(f"{key}.{name} must be a list of finite numbers, got {value!r}")
             return out
@@ -129,8 +135,11 @@ class RodParams:
                     f"(from {key}.length_mm), got {rod[name]!r}"
                 )
             arrays[name] = a
-        for name, a in (("length_mm", length), ("mass_g", arrays["mass_g"]),
-                        ("inertia_kgm2", arrays["inertia_kgm2"])):
+        for name, a in (
+            ("length_mm", length),
+            ("mass_g", arrays["mass_g"]),
+            ("inertia_kgm2", arrays["inertia_kgm2"]),
+        ):
             bad = np.flatnonzero(a <= 0)
             if bad.size:
                 raise ConfigError(f"{key}.{name}[{bad[0]}] must be > 0, got {rod[name][bad[0]]!r}")
