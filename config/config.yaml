@@ -24,6 +24,13 @@ workflow:
   studies: true                   # simulation studies (Table 2, Figs. 6-10) in the report
   study_names: [fig6, iterations, sweep, terminal-angle, rebound]
 
-# Package sections: uncomment and edit to override the defaults, e.g.
-# simulation:
-#   duration_s: 2.0
+# Package sections: any subset of flycast_analysis/data/defaults.yaml.
+#
+# The synthetic takes record 2.5 s from the cast start (package default 2.0 s,
+# the paper's recording): a shaped cast's arm stops later (t_end := t_s + T,
+# about 1.2 s), and its peak-to-peak window (analysis.window_s = 1.2 s from the
+# arm stop) must fit in the record as the nominal cast's does, so that before
+# and after are measured over the same W. (Table 2 does not change: 2.0 s and
+# 2.5 s give the same numbers to 3 digits.)
+simulation:
+  duration_s: 2.5
