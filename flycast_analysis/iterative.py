@@ -277,19 +277,23 @@ def shape_iteratively(
         raise ConfigError(f"x0_source must be 'fit' or 'measured', got {x0_source!r}")
     if on_failure not in ("raise", "stop"):
         raise ConfigError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
-    rec = nominal or measure_trajectory(
-        rod,
-        arm,
-        cast,
-        0,
-        sysid_method=sysid_method,
-        dt_s=dt_s,
-        duration_s=duration_s,
-        window_s=window_s,
-        sysid_rate_hz=sysid_rate_hz,
-        fit_start=fit_start,
-        fit_window_s=fit_window_s,
-    )
+
+    def measure(traj: JointTrajectory, n: int) -> IterationRecord:
+        return measure_trajectory(
+            rod,
+            arm,
+            traj,
+            n,
+            sysid_method=sysid_method,
+            dt_s=dt_s,
+            duration_s=duration_s,
+            window_s=window_s,
+            sysid_rate_hz=sysid_rate_hz,
+            fit_start=fit_start,
+            fit_window_s=fit_window_s,
+        )
+
+    rec = nominal or measure(cast, 0)
     records: list[IterationRecord] = []
     stopped: str | None = None
     for n in range(1, int(n_max) + 1):
@@ -309,19 +313,7 @@ def shape_iteratively(
                 name=f"{getattr(cast, 'name', 'cast')}_iter{n}",
             )
             records.append(IterationRecord(rec.n, rec.trajectory, rec.sim, rec.measurement, step))
-            rec = measure_trajectory(
-                rod,
-                arm,
-                step.trajectory,
-                n,
-                sysid_method=sysid_method,
-                dt_s=dt_s,
-                duration_s=duration_s,
-                window_s=window_s,
-                sysid_rate_hz=sysid_rate_hz,
-                fit_start=fit_start,
-                fit_window_s=fit_window_s,
-            )
+            rec = measure(step.trajectory, n)
         except (
             ShapingError,
             IdentificationError,

@@ -308,16 +308,15 @@ def deflection_stats(
     return DeflectionStats(range_m=rng, rms_m=rms, decay_rate_1_s=rate, n_swings=n_sw)
 
 
-def decay_rate(t: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[float, int]:
-    """Exponential envelope rate from the half swings of successive extrema [1/s].
+def alternating_extrema(y: NDArray[np.float64], prominence_frac: float) -> NDArray[np.intp]:
+    """Indices of the prominent extrema of ``y``, maxima and minima alternating.
 
-    Heuristic: extrema count only with a prominence >= 10 % of the record's
-    range, and maxima/minima alternate, so that measurement noise and small
-    higher-mode ripple do not create swings.
+    Heuristic (a reader of the waveform sees the big swings, not noise or the
+    ripple of higher modes): an extremum counts only if its prominence is at
+    least ``prominence_frac`` of the record's range; of two successive extrema
+    of the same kind the more extreme one is kept.
     """
-    if y.size < 5 or not np.ptp(y) > 0:
-        return math.nan, 0
-    prom = 0.1 * float(np.ptp(y))
+    prom = prominence_frac * float(np.ptp(y))
     i_max, _ = find_peaks(y, prominence=prom)
     i_min, _ = find_peaks(-y, prominence=prom)
     cand = sorted([(int(i), 1) for i in i_max] + [(int(i), -1) for i in i_min])
@@ -328,9 +327,21 @@ def decay_rate(t: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[float, i
                 kept[-1] = (i, sgn)
             continue
         kept.append((i, sgn))
-    if len(kept) < 3:
-        return math.nan, max(len(kept) - 1, 0)
-    ii = np.asarray([i for i, _ in kept])
+    return np.asarray([i for i, _ in kept], dtype=np.intp)
+
+
+def decay_rate(t: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[float, int]:
+    """Exponential envelope rate from the half swings of successive extrema [1/s].
+
+    Heuristic: extrema count only with a prominence >= 10 % of the record's
+    range, and maxima/minima alternate (:func:`alternating_extrema`), so that
+    measurement noise and small higher-mode ripple do not create swings.
+    """
+    if y.size < 5 or not np.ptp(y) > 0:
+        return math.nan, 0
+    ii = alternating_extrema(y, 0.1)
+    if ii.size < 3:
+        return math.nan, max(ii.size - 1, 0)
     half = 0.5 * np.abs(np.diff(y[ii]))
     tm = 0.5 * (t[ii[:-1]] + t[ii[1:]])
     slope = np.polyfit(tm, np.log(half), 1)[0]

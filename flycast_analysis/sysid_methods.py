@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
 from .errors import IdentificationError
+from .metrics import alternating_extrema
 
 
 # ---------------------------------------------------------------- matrix pencil
@@ -179,23 +180,9 @@ def _paper_estimate(
     t: NDArray[np.float64], y: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], int, float, float]:
     """The paper's reading: period from extrema spacing, zeta from the half-swing decrement."""
-    from scipy.signal import find_peaks
-
-    # Heuristic: a reader of the waveform sees the big swings, not the ripple of
-    # higher modes, so only extrema with a prominence >= 20 % of the record's
-    # range count, and maxima/minima must alternate (keep the more extreme one).
-    prom = 0.2 * float(np.ptp(y))
-    i_max, _ = find_peaks(y, prominence=prom)
-    i_min, _ = find_peaks(-y, prominence=prom)
-    cand = sorted([(int(i), 1) for i in i_max] + [(int(i), -1) for i in i_min])
-    kept: list[tuple[int, int]] = []
-    for i, sgn in cand:
-        if kept and kept[-1][1] == sgn:
-            if sgn * y[i] > sgn * y[kept[-1][0]]:
-                kept[-1] = (i, sgn)
-            continue
-        kept.append((i, sgn))
-    ext = np.asarray([i for i, _ in kept], dtype=int)
+    # Heuristic: a reader of the waveform sees the big swings, so only extrema
+    # with a prominence >= 20 % of the record's range count.
+    ext = alternating_extrema(y, 0.2)
     if ext.size < 3:
         raise IdentificationError(
             f"paper method needs >= 3 extrema (>= 1.25 cycles) in the record, found {ext.size}"
