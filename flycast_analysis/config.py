@@ -173,3 +173,16 @@ def require_positive(value: Any, key: str, *, allow_zero: bool = False) -> float
         bound = ">= 0" if allow_zero else "> 0"
         raise ConfigError(f"{key} must be {bound}, got {value!r}")
     return float(value)
+
+
+def require_keys(section: Mapping[str, Any], known: tuple[str, ...], key: str) -> None:
+    """Refuse a config section with a key outside ``known`` or without one of them.
+
+    The message names the dotted key (``key`` is the section's dotted name).
+    """
+    unknown = sorted(set(section) - set(known))
+    if unknown:
+        raise ConfigError(f"unknown config key {key}.{unknown[0]} (known: {', '.join(known)})")
+    missing = [k for k in known if k not in section]
+    if missing:
+        raise ConfigError(f"missing config key {key}.{missing[0]}")

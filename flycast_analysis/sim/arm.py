@@ -39,7 +39,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..config import require_choice, require_positive
+from ..config import require_choice, require_keys, require_positive
 from ..errors import ConfigError, TrajectoryError
 
 AngleReading = Literal["absolute", "relative"]
@@ -88,14 +88,7 @@ class ArmParams:
             height is negative, or ``angle_reading`` is not ``absolute`` or
             ``relative``; the message names the dotted key and the bad value.
         """
-        unknown = sorted(set(arm) - set(_ARM_KEYS))
-        if unknown:
-            raise ConfigError(
-                f"unknown config key {key}.{unknown[0]} (known: {', '.join(_ARM_KEYS)})"
-            )
-        missing = [k for k in _ARM_KEYS if k not in arm]
-        if missing:
-            raise ConfigError(f"missing config key {key}.{missing[0]}")
+        require_keys(arm, _ARM_KEYS, key)
         upper = require_positive(arm["upper_arm_length_m"], f"{key}.upper_arm_length_m")
         fore = require_positive(arm["forearm_length_m"], f"{key}.forearm_length_m")
         height = require_positive(

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtr
 
+from ..config import require_keys
 from ..errors import ConfigError, TrajectoryError
 from ..io.trajectory import COLUMNS, read_trajectory_csv
 
@@ -165,14 +166,7 @@ class GaussianCast:
         """
         if not isinstance(entry, Mapping):
             raise ConfigError(f"{key} must be a mapping, got {entry!r:.60}")
-        unknown = sorted(set(entry) - set(_CAST_KEYS))
-        if unknown:
-            raise ConfigError(
-                f"unknown config key {key}.{unknown[0]} (known: {', '.join(_CAST_KEYS)})"
-            )
-        missing = [k for k in _CAST_KEYS if k not in entry]
-        if missing:
-            raise ConfigError(f"missing config key {key}.{missing[0]}")
+        require_keys(entry, _CAST_KEYS, key)
         t_end = entry["t_end_s"]
         if (
             not isinstance(t_end, int | float)

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..config import require_keys
 from ..errors import ConfigError
 
 _ROD_KEYS = (
@@ -94,14 +95,7 @@ class RodParams:
             length, mass or inertia is not positive, or a stiffness or damping
             is negative. The message names the dotted key and the bad value.
         """
-        unknown = sorted(set(rod) - set(_ROD_KEYS))
-        if unknown:
-            raise ConfigError(
-                f"unknown config key {key}.{unknown[0]} (known: {', '.join(_ROD_KEYS)})"
-            )
-        missing = [k for k in _ROD_KEYS if k not in rod]
-        if missing:
-            raise ConfigError(f"missing config key {key}.{missing[0]}")
+        require_keys(rod, _ROD_KEYS, key)
 
         def arr(name: str) -> NDArray[np.float64]:
             value = rod[name]

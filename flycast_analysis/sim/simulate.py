@@ -25,7 +25,7 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from .. import __version__
-from ..config import require_positive
+from ..config import require_keys, require_positive
 from ..errors import ConfigError, SimulationError
 from ..io.atomic import atomic_path
 from .arm import ArmParams, hand_kinematics
@@ -393,14 +393,7 @@ class SimulationSettings:
             Unknown or missing key, dt_s or duration_s not > 0, duration_s
             shorter than one step, or cast not a string; names the dotted key.
         """
-        unknown = sorted(set(sim) - set(_SIM_KEYS))
-        if unknown:
-            raise ConfigError(
-                f"unknown config key {key}.{unknown[0]} (known: {', '.join(_SIM_KEYS)})"
-            )
-        missing = [k for k in _SIM_KEYS if k not in sim]
-        if missing:
-            raise ConfigError(f"missing config key {key}.{missing[0]}")
+        require_keys(sim, _SIM_KEYS, key)
         dt = require_positive(sim["dt_s"], f"{key}.dt_s")
         dur = require_positive(sim["duration_s"], f"{key}.duration_s")
         if dur < dt:
