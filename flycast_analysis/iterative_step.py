@@ -271,8 +271,18 @@ def shape_step(
     ``traj`` already holds). The new trajectory is sampled every
     ``grid_dt_s`` from 0 to the first sample at or after max(t_s + T, old
     end); samples before t_s are those of ``traj`` (bit-identical, see
-    :func:`sample_on_grid`). The terminal wrist velocity for
-    ``terminal = "velocity"`` is the nominal rate at t_s + T.
+    :func:`sample_on_grid`).
+
+    End at rest: with ``terminal`` "velocity" or "velocity+acceleration" the
+    wrist row cancels the nominal wrist rate at the *last* sample
+    t_last = max(t_s + T, old end) rounded up to the grid, so the wrist
+    velocity there is 0 to round-off; the last acceleration is the nominal's
+    there (beta u_corr(T) = 0: every basis function vanishes at s = 1), i.e. 0
+    when the nominal ends at rest (a held Gaussian cast, a previous shaped
+    file), or the Gaussian's tail when t_last is the cast end. Shoulder and
+    elbow are the nominal's. With ``terminal = "paper"`` (the studies'
+    reading) the wrist keeps moving at beta dv after t_s + T: such a file
+    does not end at rest and the trajectory writer refuses it.
     """
     t_s = _finite(t_s, "t_s")
     if t_s <= 0:
@@ -293,15 +303,21 @@ def shape_step(
     k_end = math.ceil(max(t_s + T, float(traj.t_end_s)) / dt - 1e-9)
     t: _F64 = np.asarray(np.arange(k_end + 1) * dt, dtype=np.float64)
     q, qd, qdd = sample_on_grid(traj, t)
-    _, qd_g, qdd_g = traj.evaluate(t_s + t_rel)
+    _, _, qdd_g = traj.evaluate(t_s + t_rel)
     x0 = (float(delta0), float(delta_dot0))
+    # The wrist row must stop the wrist at the LAST row t[-1] >= t_s + T (the arm
+    # holds after it), not at t_s + T: from t_s + T on the wrist follows the
+    # nominal acceleration plus the constant offset beta dv, so its rate at t[-1]
+    # is qd_nom(t[-1]) + beta dv. When the nominal still moves after t_s + T (a
+    # shaped nominal whose previous interval was longer), targeting
+    # qd_nom(t_s + T) left the file ending at -qd_nom(t_s + T) (issue 9).
     corr = shaping.design_correction(
         model,
         np.asarray(x0),
         t_rel,
         qdd_g[:, 2],
         settings.design,
-        wrist_rate_at_end=float(qd_g[-1, 2]),
+        wrist_rate_at_end=float(qd[-1, 2]),
     )
     qw, qdw, qddw = shaping.apply_correction(
         t, q[:, 2], qd[:, 2], qdd[:, 2], t_s, corr, settings.design.beta
