@@ -5,12 +5,18 @@ writes the next shaped joint trajectory for the robot: from measured trial
 analyses and the commanded trajectory they were recorded with
 (``--trajectory FILE`` or the ``--cast`` preset), or from ``--iteration K``
 shapings on the simulator. Robot trajectories use ``shaping.robot_terminal``
-(zero terminal wrist velocity), are sampled at ``limits.controller_rate_hz``
-and checked against the joint limits before anything is written; the arm
-holds after the last row.
+(the wrist at rest at the last row), are sampled at
+``limits.controller_rate_hz`` and checked before anything is written; the
+arm holds the last row's angles afterwards. With ``--simulate`` the file as
+written is also played back on the configured rod and the sidecar's
+``simulated`` block gives its peak-to-peak and reduction, measured as the
+studies measure, beside the study reading's (``shaping.terminal``).
 
-``flycast check-trajectory TRAJ.csv`` re-reads a trajectory and checks it:
-time monotonic at the stated rate, angle and velocity continuous, limits.
+``flycast check-trajectory TRAJ.csv [--start-like BASE.csv]`` re-reads a
+trajectory and checks it (:func:`flycast_analysis.io.trajectory.check_trajectory`):
+time at the stated rate, the joint limits including jerk, first and last rows
+at rest (or the first equal to BASE's first row), continuity, and the angle,
+velocity and acceleration columns consistent.
 """
 
 from __future__ import annotations
@@ -22,10 +28,20 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .. import __version__, iterative
 from ..config import config_hash, load_config
 from ..errors import ConfigError, IdentificationError, TrajectoryError
-from ..io.trajectory import JointLimits, check_trajectory, read_trajectory_csv, write_trajectory_csv
+from ..io.trajectory import (
+    REST_ACCELERATION_DEG_S2,
+    REST_VELOCITY_DEG_S,
+    JointLimits,
+    check_trajectory,
+    read_trajectory_csv,
+    round_as_written,
+    write_trajectory_csv,
+)
 from ..sim.casts import JointTrajectory, SampledTrajectory, cast_from_config
 
 
@@ -72,6 +88,11 @@ def register(sub: Any) -> None:
     c = sub.add_parser("check-trajectory", help="check a robot trajectory file")
     c.add_argument("path", metavar="TRAJ.csv")
     c.add_argument("--config", metavar="FILE", help="YAML config (joint limits, controller rate)")
+    c.add_argument(
+        "--start-like",
+        metavar="BASE.csv",
+        help="the robot starts in BASE's first row (default: the first row must be at rest)",
+    )
     c.set_defaults(func=run_check)
 
 
@@ -109,7 +130,83 @@ def _provenance(cfg: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]
         "config_file": args.config,
         "controller_rate_hz": float(cfg["limits"]["controller_rate_hz"]),
         "angle_reading": cfg["arm"]["angle_reading"],
-        "after_end": "the arm holds the last row's angles (velocity and acceleration 0)",
+        "after_end": (
+            "the arm holds the last row's angles (velocity and acceleration 0); the last row is "
+            f"at rest (|velocity| < {REST_VELOCITY_DEG_S:g} deg/s, |acceleration| < "
+            f"{REST_ACCELERATION_DEG_S2:g} deg/s^2 per joint, checked before writing), so the "
+            "hold joins smoothly"
+        ),
+    }
+
+
+def _simulated(
+    cfg: dict[str, Any],
+    st: Any,
+    res: iterative.IterativeResult,
+    traj: SampledTrajectory,
+    k: int,
+) -> dict[str, Any]:
+    """The written file's own simulated effect, beside the studies' reading of the same n.
+
+    The file's values as written (``%.9g``) are played back through the
+    simulator on the configured rod and measured as ``flycast study
+    iterations`` measures (peak-to-peak of the tip over the window from the
+    arm stop); the study reading (``shaping.terminal``) is re-run from the
+    same nominal for comparison.
+    """
+    r = round_as_written
+    written = SampledTrajectory(r(traj.t), r(traj.q), r(traj.qd), r(traj.qdd), name="written")
+    rec = iterative.measure_trajectory(
+        st.rod,
+        st.arm,
+        written,
+        k,
+        sysid_method=st.sysid_method,
+        dt_s=st.dt_s,
+        duration_s=st.duration_s,
+        window_s=st.window_s,
+        sysid_rate_hz=st.sysid_rate_hz,
+        fit_start=st.fit_start,
+        fit_window_s=st.fit_window_s,
+    )
+    nominal = res.records[0].measurement
+    p0 = nominal.peak_to_peak_m(st.reading)
+    p_file = rec.measurement.peak_to_peak_m(st.reading)
+    study = st.run(k, nominal=res.records[0], on_failure="stop")
+    p_study = study.records[-1].measurement.peak_to_peak_m(st.reading)
+    robot_terminal = cfg["shaping"]["robot_terminal"]
+    study_terminal = cfg["shaping"]["terminal"]
+    return {
+        "what": (
+            "this file as written, played back through the simulator on the configured rod "
+            "and arm, measured as flycast study iterations measures (Table 2)"
+        ),
+        "peak_to_peak_reading": st.reading,
+        "peak_to_peak_window_s": st.window_s,
+        "duration_s": st.duration_s,
+        "dt_s": st.dt_s,
+        "nominal_peak_to_peak_m": p0,
+        "file_peak_to_peak_m": p_file,
+        "file_reduction": 1.0 - p_file / p0,
+        "file_arm_stop_time_s": rec.measurement.arm_stop_t_s,
+        "file_window_clipped": bool(rec.measurement.p2p_stop.clipped),
+        "file_terminal": robot_terminal,
+        "studies_terminal": study_terminal,
+        "studies_iteration": study.records[-1].n,
+        "studies_stopped": study.stopped,
+        "studies_peak_to_peak_m": p_study,
+        "studies_reduction": 1.0 - p_study / p0,
+        "note": (
+            f"this file uses shaping.robot_terminal = {robot_terminal!r}, so it ends at rest; "
+            f"flycast study iterations (Table 2) shapes with shaping.terminal = "
+            f"{study_terminal!r}"
+            + (
+                ", which leaves the wrist moving at beta dv after the last correction (not a "
+                "robot trajectory): the studies' numbers are not this file's"
+                if study_terminal == "paper"
+                else ""
+            )
+        ),
     }
 
 
@@ -121,7 +218,13 @@ def run_shape(args: argparse.Namespace) -> int:
     settings = iterative.ShapingSettings.from_config(
         cfg["shaping"], terminal_key="robot_terminal", grid_dt_s=dt
     )
+    if settings.design.terminal == "paper":
+        raise ConfigError(
+            "shaping.robot_terminal: 'paper' leaves the wrist moving after the correction, so the "
+            "file would not end at rest; use velocity or velocity+acceleration"
+        )
     out = Path(args.out)
+    start = None
     if args.iteration is not None and args.iteration < (0 if args.simulate else 1):
         raise ConfigError(
             f"--iteration must be >= {0 if args.simulate else 1}, got {args.iteration}"
@@ -154,6 +257,7 @@ def run_shape(args: argparse.Namespace) -> int:
             "iterations": [r.to_dict() for r in res.records[:-1]],
             "shaping": settings.to_dict(),
             "iteration": k,
+            "simulated": _simulated(cfg, st, res, traj, k),
         }
     else:
         # A trial the analysis refused (`flycast reject`: status "rejected")
@@ -169,6 +273,8 @@ def run_shape(args: argparse.Namespace) -> int:
                 print(f"flycast shape: skipping rejected trial {p}", file=sys.stderr)
         analyses = [a for _, a in accepted]
         commanded, it0 = _commanded(args, cfg)
+        if isinstance(commanded, SampledTrajectory):  # the robot starts where its base did
+            start = (commanded.q[0], commanded.qd[0], commanded.qdd[0])
         k = it0 + 1 if args.iteration is None else int(args.iteration)
         traj, side = iterative.shape_from_trial(
             analyses,
@@ -179,8 +285,17 @@ def run_shape(args: argparse.Namespace) -> int:
         )
         side["iteration"] = k
     side.update(_provenance(cfg, args))
-    write_trajectory_csv(out, traj.t, traj.q, traj.qd, traj.qdd, side, limits)
-    print(f"{out}: {traj.t.size} rows, {traj.t[-1]:.3f} s, iteration {k}")
+    write_trajectory_csv(out, traj.t, traj.q, traj.qd, traj.qdd, side, limits, start=start)
+    msg = f"{out}: {traj.t.size} rows, {traj.t[-1]:.3f} s, iteration {k}"
+    if "simulated" in side:
+        s = side["simulated"]
+        msg += (
+            f"; simulated peak-to-peak {s['file_peak_to_peak_m']:.3f} m "
+            f"({100 * s['file_reduction']:.0f} % below the nominal "
+            f"{s['nominal_peak_to_peak_m']:.3f} m"
+            f"; the study reading {s['studies_terminal']!r}: {s['studies_peak_to_peak_m']:.3f} m)"
+        )
+    print(msg)
     return 0
 
 
@@ -192,10 +307,18 @@ def run_check(args: argparse.Namespace) -> int:
     rate = side.get("controller_rate_hz", limits.controller_rate_hz)
     if not (isinstance(rate, int | float) and math.isfinite(rate) and rate > 0):
         raise TrajectoryError(f"{args.path}: sidecar controller_rate_hz is not a rate: {rate!r}")
-    problems = check_trajectory(t, q, qd, qdd, limits, float(rate))
+    start = None
+    if args.start_like:
+        _, bq, bqd, bqdd, _ = read_trajectory_csv(args.start_like)
+        start = (bq[0], bqd[0], bqdd[0])
+    problems = check_trajectory(t, q, qd, qdd, limits, float(rate), start=start)
     if problems:
         for line in problems:
             print(f"{args.path}: {line}", file=sys.stderr)
         return 1
-    print(f"{args.path}: OK ({t.size} rows at {float(rate):g} Hz)")
+    v_end, a_end = (float(np.rad2deg(np.abs(a[-1]).max())) for a in (qd, qdd))
+    print(
+        f"{args.path}: OK ({t.size} rows at {float(rate):g} Hz; last row max |velocity| "
+        f"{v_end:.3g} deg/s, |acceleration| {a_end:.3g} deg/s^2)"
+    )
     return 0

@@ -127,23 +127,32 @@ limits:
   # Joint limits a written robot trajectory must respect (flycast_analysis.io.trajectory).
   # PLACEHOLDERS for a lightweight robot arm, not from the paper: a lab must set its own.
   # Angles are in the arm's configured reading (arm.angle_reading).
+  # jerk_max_deg_s3: largest |jerk| [deg/s^3]; the acceleration may change by at most
+  # jerk_max x (1 / controller_rate_hz) between rows (check-trajectory). Also PLACEHOLDERS, set
+  # ~4x above what the package's own files need (measured, period_multiple reading, casts table1,
+  # forward, back, iterations 0-5, robot_terminal velocity and velocity+acceleration): shoulder
+  # 15,600, elbow 23,400, wrist 248,000 deg/s^3. The fixed_end reading (T ~ 0.2 s) needs
+  # 1.0e6-3.8e6 deg/s^3 at the wrist and is refused.
   controller_rate_hz: 1000   # sample rate of written trajectories [Hz]: the paper's 1 ms step
   shoulder:
     angle_min_deg: -30.0
     angle_max_deg: 200.0
     velocity_max_deg_s: 720.0
     acceleration_max_deg_s2: 20000.0
+    jerk_max_deg_s3: 1.0e+5
   elbow:
     angle_min_deg: -30.0
     angle_max_deg: 200.0
     velocity_max_deg_s: 720.0
     acceleration_max_deg_s2: 20000.0
+    jerk_max_deg_s3: 1.0e+5
   wrist:             # wider: the shaped Table 1 cast (3 iterations, both terminal modes) reaches
                      # ~200 deg, ~775 deg/s and ~25,000 deg/s^2 at the wrist
     angle_min_deg: -90.0
     angle_max_deg: 270.0
     velocity_max_deg_s: 1080.0
     acceleration_max_deg_s2: 36000.0
+    jerk_max_deg_s3: 1.0e+6
 
 studies:
   # Simulation studies of section 5 (flycast_analysis.studies, flycast study ...).

@@ -12,10 +12,14 @@ Columns (SI, the arm's configured angle reading; floats as ``%.9g``):
 
 Quirks and rules
 ----------------
-* Nothing is written unless :func:`check_trajectory` finds no problem: time
-  strictly increasing at the stated rate, all values finite, angle and
-  velocity continuous (no step larger than the acceleration limit allows over
-  one sample) and every joint limit respected.
+* Nothing is written unless :func:`check_trajectory` finds no problem in the
+  values as written (after ``%.9g`` rounding): time strictly increasing at the
+  stated rate, all values finite, every joint limit respected (angle,
+  velocity, acceleration, and jerk: the acceleration changes by at most
+  ``jerk_max`` x h per row), the first and last rows at rest (the arm holds
+  the last row's angles afterwards, velocity and acceleration 0), angle and
+  velocity continuous, and the three columns consistent (central differences
+  of the angle match the velocity, of the velocity the acceleration).
 * Both files are written atomically, the sidecar first and the CSV last, so a
   CSV that exists is complete and has its sidecar. The sidecar records the
   CSV's SHA-256; :func:`read_trajectory_csv` refuses a pair that disagrees
@@ -59,12 +63,30 @@ UNITS: dict[str, str] = dict(
     zip(COLUMNS, ["s"] + ["rad"] * 3 + ["rad/s"] * 3 + ["rad/s^2"] * 3, strict=True)
 )
 JOINTS: tuple[str, ...] = ("shoulder", "elbow", "wrist")
-_LIMIT_KEYS = ("angle_min_deg", "angle_max_deg", "velocity_max_deg_s", "acceleration_max_deg_s2")
+_LIMIT_KEYS = (
+    "angle_min_deg",
+    "angle_max_deg",
+    "velocity_max_deg_s",
+    "acceleration_max_deg_s2",
+    "jerk_max_deg_s3",
+)
 #: Relative tolerance on the sample interval (heuristic: timing well below any
 #: controller's jitter, above %.9g round-off of the time column).
 RATE_RTOL = 1e-4
 #: Slack of the continuity checks for %.9g round-off [rad, rad/s] (heuristic).
 _ABS_SLACK = 1e-7
+#: Relative round-off of a ``%.9g`` value: half a unit of the 9th significant digit.
+ROUND_REL = 5e-9
+#: The first and last rows are "at rest" when every |velocity| is below this
+#: [deg/s] and every |acceleration| below REST_ACCELERATION_DEG_S2 [deg/s²]
+#: (issue 9: the arm holds the last row's angles with velocity and acceleration
+#: 0, so what the last row leaves is a velocity step of at most 0.5 deg/s and
+#: an acceleration step of 100 deg/s², below any jerk limit x 1 ms).
+REST_VELOCITY_DEG_S = 0.5
+REST_ACCELERATION_DEG_S2 = 100.0
+#: Largest disagreement between the central difference of the angle column and
+#: the velocity column [deg/s] (issue 9; see :func:`consistency_tolerances`).
+ANGLE_RATE_TOL_DEG_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -79,6 +101,9 @@ class JointLimits:
         Largest |velocity| [rad/s].
     acceleration_max_rad_s2 : ndarray, shape (3,)
         Largest |acceleration| [rad/s²].
+    jerk_max_rad_s3 : ndarray, shape (3,)
+        Largest |jerk| [rad/s³]: the acceleration may change by at most
+        jerk_max h from one row to the next (h the sample interval).
     controller_rate_hz : float
         Sample rate of the trajectory [Hz].
     """
@@ -87,6 +112,7 @@ class JointLimits:
     angle_max_rad: _F64
     velocity_max_rad_s: _F64
     acceleration_max_rad_s2: _F64
+    jerk_max_rad_s3: _F64
     controller_rate_hz: float = 1000.0
 
     @classmethod
@@ -119,7 +145,7 @@ class JointLimits:
         d = {k: np.deg2rad(np.array(v)) for k, v in vals.items()}
         return cls(
             d["angle_min_deg"], d["angle_max_deg"], d["velocity_max_deg_s"],
-            d["acceleration_max_deg_s2"], float(rate),
+            d["acceleration_max_deg_s2"], d["jerk_max_deg_s3"], float(rate),
         )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
@@ -131,8 +157,227 @@ class JointLimits:
                 "angle_max_deg": float(np.rad2deg(self.angle_max_rad[j])),
                 "velocity_max_deg_s": float(np.rad2deg(self.velocity_max_rad_s[j])),
                 "acceleration_max_deg_s2": float(np.rad2deg(self.acceleration_max_rad_s2[j])),
+                "jerk_max_deg_s3": float(np.rad2deg(self.jerk_max_rad_s3[j])),
             }
         return out
+
+
+def _row(t: _F64, k: int) -> str:
+    return f"row {k + 1} (t = {t[k]:.6g} s)"
+
+
+def _more(n: int, what: str = "rows") -> str:
+    return f" (and {n - 1} more {what})" if n > 1 else ""
+
+
+def _check_finite(t: _F64, arrs: Mapping[str, _F64]) -> list[str]:
+    """Every time, angle, velocity and acceleration is finite."""
+    if not np.all(np.isfinite(t)):
+        k = int(np.flatnonzero(~np.isfinite(t))[0])
+        return [f"row {k + 1}: time is {float(t[k])!r}"]
+    out: list[str] = []
+    for name, a in arrs.items():
+        for j, joint in enumerate(JOINTS):
+            bad = np.flatnonzero(~np.isfinite(a[:, j]))
+            if bad.size:
+                out.append(f"{_row(t, int(bad[0]))}: {joint} {name} is {float(a[bad[0], j])!r}")
+    return out
+
+
+def _check_time(t: _F64, rate_hz: float | None) -> tuple[list[str], bool]:
+    """Time strictly increasing (fatal if not) and, given a rate, at 1/rate_hz within RATE_RTOL."""
+    dt = np.diff(t)
+    bad = np.flatnonzero(dt <= 0)
+    if bad.size:
+        k = int(bad[0]) + 1
+        return [f"{_row(t, k)}: time does not increase (previous row t = {t[k - 1]:.6g} s)"], True
+    if rate_hz is None:
+        return [], False
+    h0 = 1.0 / rate_hz
+    bad = np.flatnonzero(np.abs(dt - h0) > RATE_RTOL * h0)
+    if not bad.size:
+        return [], False
+    k = int(bad[0]) + 1
+    return [
+        f"{_row(t, k)}: time step {dt[k - 1]:.6g} s, expected {h0:.6g} s ({rate_hz:g} Hz)"
+        + _more(bad.size, "steps")
+    ], False
+
+
+def _check_limits(t: _F64, q: _F64, qd: _F64, qdd: _F64, limits: JointLimits) -> list[str]:
+    """Angle range, |velocity|, |acceleration| and |jerk| (first difference / h) per joint."""
+    jerk = np.diff(qdd, axis=0) / np.diff(t)[:, None]
+    # %.9g round-off of two accelerations (ROUND_REL each) must not trip the jerk limit.
+    slack = ROUND_REL * (np.abs(qdd[1:]) + np.abs(qdd[:-1])) / np.diff(t)[:, None]
+    checks = (
+        ("angle", q, q, limits.angle_min_rad, limits.angle_max_rad, "deg", 0),
+        ("velocity", qd, np.abs(qd), None, limits.velocity_max_rad_s, "deg/s", 0),
+        ("acceleration", qdd, np.abs(qdd), None, limits.acceleration_max_rad_s2, "deg/s^2", 0),
+        ("jerk", jerk, np.abs(jerk) - slack, None, limits.jerk_max_rad_s3, "deg/s^3", 1),
+    )
+    out: list[str] = []
+    for name, raw, a, lo, hi, unit, shift in checks:
+        for j, joint in enumerate(JOINTS):
+            for side, mask in (("below", None if lo is None else a[:, j] < lo[j]),
+                               ("above", a[:, j] > hi[j] * (1 + 1e-12))):  # fmt: skip
+                if mask is None or not mask.any():
+                    continue
+                rows = np.flatnonzero(mask)
+                k = int(rows[0])
+                bound = (lo if side == "below" else hi)[j]  # type: ignore[index]
+                # Velocity, acceleration and jerk limits bound the magnitude: say +-.
+                pm = "" if name == "angle" else "+-"
+                where = f"{side} the limit" if name == "angle" else "beyond the limit"
+                what = f"{joint} {name}" + (" (acceleration step / h)" if name == "jerk" else "")
+                out.append(
+                    f"{_row(t, k + shift)}: {what} {np.rad2deg(raw[k, j]):.6g} {unit} is {where} "
+                    f"{pm}{np.rad2deg(bound):.6g} {unit}{_more(rows.size)}"
+                )
+    return out
+
+
+def _check_rest(
+    t: _F64, qd: _F64, qdd: _F64, start: tuple[_F64, _F64, _F64] | None, q0: _F64
+) -> list[str]:
+    """The last row at rest (the arm holds after it); the first at rest or equal to ``start``."""
+    v_rest, a_rest = np.deg2rad(REST_VELOCITY_DEG_S), np.deg2rad(REST_ACCELERATION_DEG_S2)
+    out: list[str] = []
+    ends = [(t.size - 1, "last", "the arm holds its angles after it")]
+    if start is None:
+        ends.insert(0, (0, "first", "the arm starts from rest"))
+    for k, which, why in ends:
+        for name, a, lim, unit in (("velocity", qd, v_rest, "deg/s"),
+                                   ("acceleration", qdd, a_rest, "deg/s^2")):  # fmt: skip
+            for j, joint in enumerate(JOINTS):
+                if abs(a[k, j]) >= lim:
+                    out.append(
+                        f"{_row(t, k)}: {joint} {name} {np.rad2deg(a[k, j]):.6g} {unit} at the "
+                        f"{which} row, not at rest (|{name}| < {np.rad2deg(lim):.6g} {unit}: "
+                        f"{why})"
+                    )
+    if start is not None:
+        for name, got, want in zip(("angle", "velocity", "acceleration"), (q0, qd[0], qdd[0]),
+                                   start, strict=True):  # fmt: skip
+            want = np.asarray(want, dtype=float)
+            tol = 2 * ROUND_REL * (1 + np.abs(want))
+            for j, joint in enumerate(JOINTS):
+                if abs(got[j] - want[j]) > tol[j]:
+                    out.append(
+                        f"{_row(t, 0)}: {joint} {name} {got[j]:.9g} differs from the state the "
+                        f"robot starts in ({want[j]:.9g}, SI units)"
+                    )
+    return out
+
+
+def _check_continuity(t: _F64, q: _F64, qd: _F64, a_max: _F64) -> list[str]:
+    """No velocity step above a_max h, no angle step its velocity does not explain.
+
+    A C^1 trajectory with |q''| <= a has |qd_{k+1} - qd_k| <= a h, and the
+    trapezoid rule on qd misses the angle step by at most a h^2 / 4.
+    """
+    dt = np.diff(t)
+    tol_v = a_max[None, :] * dt[:, None] * (1 + 1e-6) + _ABS_SLACK * (1 + np.abs(qd[1:]))
+    dq_err = np.abs(np.diff(q, axis=0) - dt[:, None] * (qd[1:] + qd[:-1]) / 2)
+    tol_q = a_max[None, :] * dt[:, None] ** 2 / 4 * (1 + 1e-6) + _ABS_SLACK * (1 + np.abs(q[1:]))
+    out: list[str] = []
+    for j, joint in enumerate(JOINTS):
+        jump_v = np.flatnonzero(np.abs(np.diff(qd[:, j])) > tol_v[:, j])
+        if jump_v.size:
+            k = int(jump_v[0]) + 1
+            out.append(
+                f"{_row(t, k)}: {joint} velocity jumps by "
+                f"{np.rad2deg(qd[k, j] - qd[k - 1, j]):.6g} deg/s in one step "
+                f"(the acceleration bound allows {np.rad2deg(a_max[j] * dt[k - 1]):.6g})"
+                f"{_more(jump_v.size)}"
+            )
+        jump_q = np.flatnonzero(dq_err[:, j] > tol_q[:, j])
+        if jump_q.size:
+            k = int(jump_q[0]) + 1
+            out.append(
+                f"{_row(t, k)}: {joint} angle jumps by {np.rad2deg(q[k, j] - q[k - 1, j]):.6g} deg "
+                f"({np.rad2deg(dq_err[k - 1, j]):.3g} deg more than its velocity explains)"
+                f"{_more(jump_q.size)}"
+            )
+    return out
+
+
+def consistency_tolerances(
+    t: _F64, q: _F64, qd: _F64, qdd: _F64, j_max: _F64
+) -> tuple[_F64, _F64, _F64, _F64]:
+    """Central differences of q and qd at the interior rows, and how far they may miss qd, qdd.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Times [s], strictly increasing, N >= 3.
+    q, qd, qdd : ndarray, shape (N, 3)
+        [rad], [rad/s], [rad/s²].
+    j_max : ndarray, shape (3,)
+        Jerk bound per joint [rad/s³].
+
+    Returns
+    -------
+    dq, tol_q : ndarray, shape (N - 2, 3)
+        (q_{k+1} - q_{k-1}) / (t_{k+1} - t_{k-1}) [rad/s] and its tolerance
+        against qd_k [rad/s].
+    dqd, tol_qd : ndarray, shape (N - 2, 3)
+        The same for qd against qdd_k [rad/s²].
+
+    Notes
+    -----
+    With h = t_{k+1} - t_k (both sides alike at a fixed rate):
+
+    * angle: the central difference of q is the mean of qd over
+      [t_{k-1}, t_{k+1}]; with |q'''| <= J it misses qd_k by at most J h² / 6
+      (0.17 deg/s at J = 1e6 deg/s³, h = 1 ms). The tolerance is the issue's
+      fixed 1 deg/s (ANGLE_RATE_TOL_DEG_S) plus round-off.
+    * velocity: the central difference of qd is the mean of qdd over
+      [t_{k-1}, t_{k+1}] (qd is qdd's integral), and |qdd(t) - qdd_k| <=
+      J |t - t_k|, so it misses qdd_k by at most J h / 2 (J = j_max: a file
+      breaking the jerk limit is refused by that check). At J = 1e6 deg/s³
+      and h = 1 ms that is 500 deg/s², 1 % of the wrist's acceleration limit.
+    * round-off: every %.9g value is within ROUND_REL |x| of the true one, so
+      the difference quotient is off by at most ROUND_REL (|x_{k+1}| +
+      |x_{k-1}|) / (2h) from the values, ROUND_REL |quotient| (|t_{k+1}| +
+      |t_{k-1}|) / (2h) from the times, and the column by ROUND_REL |x'_k|.
+    """
+    span = (t[2:] - t[:-2])[:, None]
+    h = np.maximum(np.diff(t)[1:], np.diff(t)[:-1])[:, None]
+    t_rel = ROUND_REL * (np.abs(t[2:]) + np.abs(t[:-2]))[:, None] / span
+
+    def quotient(x: _F64, xd: _F64) -> tuple[_F64, _F64]:
+        d = (x[2:] - x[:-2]) / span
+        rnd = ROUND_REL * (np.abs(x[2:]) + np.abs(x[:-2])) / span + np.abs(d) * t_rel
+        return d, rnd + ROUND_REL * np.abs(xd[1:-1])
+
+    dq, rnd_q = quotient(q, qd)
+    dqd, rnd_qd = quotient(qd, qdd)
+    tol_q = np.deg2rad(ANGLE_RATE_TOL_DEG_S) + rnd_q
+    tol_qd = j_max[None, :] * h / 2 * (1 + 1e-6) + rnd_qd
+    return dq, tol_q, dqd, tol_qd
+
+
+def _check_consistency(t: _F64, q: _F64, qd: _F64, qdd: _F64, j_max: _F64) -> list[str]:
+    """The angle, velocity and acceleration columns agree (:func:`consistency_tolerances`)."""
+    if t.size < 3:
+        return []
+    dq, tol_q, dqd, tol_qd = consistency_tolerances(t, q, qd, qdd, j_max)
+    out: list[str] = []
+    for col, der, tol, name, of, unit in ((qd, dq, tol_q, "velocity", "angle", "deg/s"),
+                                          (qdd, dqd, tol_qd, "acceleration", "velocity",
+                                           "deg/s^2")):  # fmt: skip
+        err = np.abs(der - col[1:-1])
+        for j, joint in enumerate(JOINTS):
+            bad = np.flatnonzero(err[:, j] > tol[:, j])
+            if bad.size:
+                i = int(bad[0])
+                out.append(
+                    f"{_row(t, i + 1)}: {joint} {name} {np.rad2deg(col[i + 1, j]):.6g} {unit} "
+                    f"disagrees with the central difference of the {of} column, "
+                    f"{np.rad2deg(der[i, j]):.6g} {unit} (tolerance {np.rad2deg(tol[i, j]):.3g} "
+                    f"{unit}){_more(bad.size)}"
+                )
+    return out
 
 
 def check_trajectory(
@@ -143,6 +388,7 @@ def check_trajectory(
     limits: JointLimits | None = None,
     rate_hz: float | None = None,
     *,
+    start: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None,
     max_problems: int = 20,
 ) -> list[str]:
     """List what is wrong with a joint trajectory (empty if it may be sent to the robot).
@@ -155,24 +401,43 @@ def check_trajectory(
         Angles [rad], velocities [rad/s], accelerations [rad/s²]; columns
         shoulder, elbow, wrist.
     limits : JointLimits, optional
-        Joint limits; without them only time, finiteness and continuity are
-        checked, continuity against each joint's own max |qdd| (heuristic).
+        Joint limits; without them the limit checks are skipped and the
+        continuity and consistency checks use each joint's own max |qdd| and
+        max |acceleration step| / h as bounds (heuristic: they then only catch
+        steps in angle and velocity and gross disagreements).
     rate_hz : float, optional
         Expected sample rate [Hz]: the step must be 1/rate_hz within RATE_RTOL.
+    start : tuple of 3 array_like, shape (3,) each, optional
+        The state (q [rad], qd [rad/s], qdd [rad/s²]) the robot is known to be
+        in before the first row (e.g. the first row of the commanded base
+        trajectory): the first row must equal it to %.9g round-off. Default:
+        the first row must be at rest, like the last.
     max_problems : int
         Stop after this many problems.
 
     Returns
     -------
     list of str
-        One line per problem, naming the (1-based data) row, time, joint and value.
+        One line per problem, naming the (1-based data) row, time, joint, the
+        value and the limit.
 
     Notes
     -----
-    Continuity, with a the acceleration bound and h the step: a C^1
-    trajectory with |q''| <= a has |qd_{k+1} - qd_k| <= a h, and the
-    trapezoid rule on qd misses the angle step by at most a h^2 / 4; a larger
-    difference is a jump the robot cannot follow.
+    The checks, each a small function here:
+
+    * finite values; time strictly increasing at the stated rate;
+    * limits: angle range, |velocity|, |acceleration|, and the jerk: the
+      acceleration may change by at most jerk_max h between rows (h the step);
+    * at rest: the last row has |qd| < REST_VELOCITY_DEG_S (0.5 deg/s) and
+      |qdd| < REST_ACCELERATION_DEG_S2 (100 deg/s²) for every joint, because
+      the arm holds the last angles afterwards (a moving last row is a
+      velocity step); the first row likewise, or equal to ``start``;
+    * continuity: no velocity step above a_max h and no angle step the
+      velocity does not explain (trapezoid, a_max h² / 4);
+    * consistency: central differences of the angle match the velocity within
+      1 deg/s, and of the velocity match the acceleration within
+      jerk_max h / 2 plus %.9g round-off (derived in
+      :func:`consistency_tolerances`).
     """
     tt = np.asarray(t, dtype=float)
     arrs = {n: np.asarray(a, dtype=float) for n, a in (("angle", q), ("velocity", qd),
@@ -182,83 +447,32 @@ def check_trajectory(
     for name, a in arrs.items():
         if a.shape != (tt.size, 3):
             return [f"{name} must have shape ({tt.size}, 3), got {a.shape}"]
-    out: list[str] = []
-
-    def at(k: int) -> str:
-        return f"row {k + 1} (t = {tt[k]:.6g} s)"
-
-    if not np.all(np.isfinite(tt)):
-        k = int(np.flatnonzero(~np.isfinite(tt))[0])
-        return [f"row {k + 1}: time is {float(tt[k])!r}"]
-    for name, a in arrs.items():
-        for j, joint in enumerate(JOINTS):
-            bad = np.flatnonzero(~np.isfinite(a[:, j]))
-            if bad.size:
-                out.append(f"{at(int(bad[0]))}: {joint} {name} is {float(a[bad[0], j])!r}")
+    st: tuple[_F64, _F64, _F64] | None = None
+    if start is not None:
+        st = tuple(np.asarray(s, dtype=float).reshape(3) for s in start)  # type: ignore[assignment]
+    out = _check_finite(tt, arrs)
     if out:
         return out[:max_problems]
-    dt = np.diff(tt)
-    bad = np.flatnonzero(dt <= 0)
-    if bad.size:
-        k = int(bad[0]) + 1
-        return [f"{at(k)}: time does not increase (previous row t = {tt[k - 1]:.6g} s)"]
-    if rate_hz is not None:
-        h0 = 1.0 / rate_hz
-        bad = np.flatnonzero(np.abs(dt - h0) > RATE_RTOL * h0)
-        if bad.size:
-            k = int(bad[0]) + 1
-            out.append(
-                f"{at(k)}: time step {dt[k - 1]:.6g} s, expected {h0:.6g} s ({rate_hz:g} Hz)"
-                + (f" (and {bad.size - 1} more steps)" if bad.size > 1 else "")
-            )
+    out, fatal = _check_time(tt, rate_hz)
+    if fatal:
+        return out
     q_, qd_, qdd_ = arrs["angle"], arrs["velocity"], arrs["acceleration"]
     if limits is not None:
-        checks = (
-            ("angle", q_, limits.angle_min_rad, limits.angle_max_rad, "deg"),
-            ("velocity", np.abs(qd_), None, limits.velocity_max_rad_s, "deg/s"),
-            ("acceleration", np.abs(qdd_), None, limits.acceleration_max_rad_s2, "deg/s^2"),
-        )
-        for name, a, lo, hi, unit in checks:
-            for j, joint in enumerate(JOINTS):
-                for side, mask in (("below", None if lo is None else a[:, j] < lo[j]),
-                                   ("above", a[:, j] > hi[j])):  # fmt: skip
-                    if mask is None or not mask.any():
-                        continue
-                    rows = np.flatnonzero(mask)
-                    k = int(rows[0])
-                    raw = arrs[name][k, j]
-                    bound = (lo if side == "below" else hi)[j]  # type: ignore[index]
-                    more = f" (and {rows.size - 1} more rows)" if rows.size > 1 else ""
-                    # Velocity and acceleration limits bound the magnitude: say +-.
-                    pm = "" if name == "angle" else "+-"
-                    where = f"{side} the limit" if name == "angle" else "beyond the limit"
-                    out.append(
-                        f"{at(k)}: {joint} {name} {np.rad2deg(raw):.6g} {unit} is {where} "
-                        f"{pm}{np.rad2deg(bound):.6g} {unit}{more}"
-                    )
-        a_max = limits.acceleration_max_rad_s2
+        out += _check_limits(tt, q_, qd_, qdd_, limits)
+        a_max, j_max = limits.acceleration_max_rad_s2, limits.jerk_max_rad_s3
     else:
         a_max = np.abs(qdd_).max(axis=0)
-    tol_v = a_max[None, :] * dt[:, None] * (1 + 1e-6) + _ABS_SLACK * (1 + np.abs(qd_[1:]))
-    dq_err = np.abs(np.diff(q_, axis=0) - dt[:, None] * (qd_[1:] + qd_[:-1]) / 2)
-    tol_q = a_max[None, :] * dt[:, None] ** 2 / 4 * (1 + 1e-6) + _ABS_SLACK * (1 + np.abs(q_[1:]))
-    for j, joint in enumerate(JOINTS):
-        jump_v = np.flatnonzero(np.abs(np.diff(qd_[:, j])) > tol_v[:, j])
-        if jump_v.size:
-            k = int(jump_v[0]) + 1
-            out.append(
-                f"{at(k)}: {joint} velocity jumps by {np.rad2deg(qd_[k, j] - qd_[k - 1, j]):.6g} "
-                f"deg/s in one step (the acceleration bound allows "
-                f"{np.rad2deg(a_max[j] * dt[k - 1]):.6g})"
-            )
-        jump_q = np.flatnonzero(dq_err[:, j] > tol_q[:, j])
-        if jump_q.size:
-            k = int(jump_q[0]) + 1
-            out.append(
-                f"{at(k)}: {joint} angle jumps by {np.rad2deg(q_[k, j] - q_[k - 1, j]):.6g} deg "
-                f"({np.rad2deg(dq_err[k - 1, j]):.3g} deg more than its velocity explains)"
-            )
+        j_max = (np.abs(np.diff(qdd_, axis=0)) / np.diff(tt)[:, None]).max(axis=0)
+    out += _check_rest(tt, qd_, qdd_, st, q_[0])
+    out += _check_continuity(tt, q_, qd_, a_max)
+    out += _check_consistency(tt, q_, qd_, qdd_, j_max)
     return out[:max_problems]
+
+
+def round_as_written(a: ArrayLike) -> _F64:
+    """The values a trajectory CSV holds for ``a``: each rounded to ``%.9g`` (same shape)."""
+    arr = np.asarray(a, dtype=float)
+    return np.array([float(f"{x:.9g}") for x in arr.ravel()], dtype=float).reshape(arr.shape)
 
 
 def write_trajectory_csv(
@@ -269,6 +483,8 @@ def write_trajectory_csv(
     qdd: ArrayLike,
     sidecar: Mapping[str, Any],
     limits: JointLimits | None = None,
+    *,
+    start: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None,
 ) -> Path:
     """Check a joint trajectory and write it as CSV plus JSON sidecar, atomically.
 
@@ -284,6 +500,9 @@ def write_trajectory_csv(
         ``controller_rate_hz`` sets the expected rate when ``limits`` is None.
     limits : JointLimits, optional
         Joint limits and controller rate to enforce.
+    start : tuple of 3 array_like, optional
+        The state the robot starts in (:func:`check_trajectory`); default:
+        the first row must be at rest.
 
     Returns
     -------
@@ -295,25 +514,37 @@ def write_trajectory_csv(
     TrajectoryError
         The trajectory fails a check (the message names the row, time, joint
         and value) or the sidecar is not JSON-able; nothing is written.
+
+    Notes
+    -----
+    The checks run on the values as written (rounded to ``%.9g``), so a file
+    this writes passes ``flycast check-trajectory`` with the same limits.
     """
     p = Path(path)
     if p.suffix.lower() == ".json":
         raise TrajectoryError(f"{p}: a trajectory CSV may not end in .json (the sidecar's name)")
     rate = limits.controller_rate_hz if limits is not None else sidecar.get("controller_rate_hz")
-    problems = check_trajectory(t, q, qd, qdd, limits, rate)
+    tt = np.asarray(t, dtype=float)
+    q_, qd_, qdd_ = (np.asarray(a, dtype=float) for a in (q, qd, qdd))
+    shapes_ok = tt.ndim == 1 and all(a.shape == (tt.size, 3) for a in (q_, qd_, qdd_))
+    problems = [] if shapes_ok else check_trajectory(tt, q_, qd_, qdd_, limits, rate)
+    if not problems:
+        table = np.column_stack([tt, q_, qd_, qdd_])
+        buf = io.StringIO()
+        buf.write(",".join(COLUMNS) + "\n")
+        row_fmt = ",".join(["%.9g"] * len(COLUMNS)) + "\n"
+        for row in table:
+            buf.write(row_fmt % tuple(row))
+        data = buf.getvalue().encode("utf-8")
+        # Check what the file will hold (the %.9g values), exactly as
+        # check-trajectory will read it back.
+        back = np.loadtxt(io.StringIO(buf.getvalue()), delimiter=",", skiprows=1, ndmin=2)
+        problems = check_trajectory(
+            back[:, 0], back[:, 1:4], back[:, 4:7], back[:, 7:10], limits, rate, start=start
+        )
     if problems:
         more = f" (and {len(problems) - 1} more problems)" if len(problems) > 1 else ""
         raise TrajectoryError(f"{p}: trajectory refused, nothing written: {problems[0]}{more}")
-    tt = np.asarray(t, dtype=float)
-    table = np.column_stack(
-        [tt, np.asarray(q, float), np.asarray(qd, float), np.asarray(qdd, float)]
-    )
-    buf = io.StringIO()
-    buf.write(",".join(COLUMNS) + "\n")
-    row_fmt = ",".join(["%.9g"] * len(COLUMNS)) + "\n"
-    for row in table:
-        buf.write(row_fmt % tuple(row))
-    data = buf.getvalue().encode("utf-8")
     meta = dict(sidecar)
     meta["trajectory"] = {
         "file": p.name,
@@ -324,7 +555,13 @@ def write_trajectory_csv(
         "t_end_s": float(tt[-1]),
         "controller_rate_hz": None if rate is None else float(rate),
         "limits": None if limits is None else limits.to_dict(),
+        "first_row": _row_state(back[0]),
+        "last_row": _row_state(back[-1]),
         "checks": "passed",
+        "checked": (
+            "finite; time step; angle, velocity, acceleration and jerk limits; first and last "
+            "rows at rest; continuity; central differences match the velocity and acceleration"
+        ),
         "csv_sha256": hashlib.sha256(data).hexdigest(),
     }
     try:
@@ -337,6 +574,14 @@ def write_trajectory_csv(
         with atomic_path(p.with_suffix(".json")) as tmp_json:
             tmp_json.write_text(text, encoding="utf-8")
     return p
+
+
+def _row_state(row: _F64) -> dict[str, list[float]]:
+    """One written row's velocity and acceleration in degrees (the sidecar's end states)."""
+    return {
+        "velocity_deg_s": [float(v) for v in np.rad2deg(row[4:7])],
+        "acceleration_deg_s2": [float(v) for v in np.rad2deg(row[7:10])],
+    }
 
 
 def read_trajectory_csv(path: str | Path) -> tuple[_F64, _F64, _F64, _F64, dict[str, Any]]:
