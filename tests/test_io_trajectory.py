@@ -11,9 +11,13 @@ from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, TrajectoryError
 from flycast_analysis.io.trajectory import (
     COLUMNS,
+    REST_ACCELERATION_DEG_S2,
+    REST_VELOCITY_DEG_S,
     JointLimits,
     check_trajectory,
+    consistency_tolerances,
     read_trajectory_csv,
+    round_as_written,
     write_trajectory_csv,
 )
 
@@ -21,12 +25,20 @@ RATE = 1000.0
 
 
 def _traj(n=801):
-    """A smooth 3-joint trajectory at 1 kHz: q = q0 + A sin(w t) [rad]."""
+    """A smooth rest-to-rest 3-joint move at 1 kHz: q = q0 + A s(t / T) [rad], T = (n - 1) h.
+
+    s(u) = 10 u^3 - 15 u^4 + 6 u^5 has s' = s'' = 0 at u = 0 and 1, so the
+    first and last rows are at rest; A scales with T^3 so the jerk A s'''(u) / T^3
+    stays at most 60 x (0.2, 0.5, 1.0) rad / (0.8 s)^3 = 117 rad/s^3 (6,700 deg/s^3).
+    """
     t = np.arange(n) / RATE
-    amp, w, q0 = np.array([0.2, 0.5, 1.0]), np.array([2.0, 3.0, 5.0]), np.array([0.1, 0.8, 1.2])
-    q = q0 + amp * np.sin(w * t[:, None])
-    qd = amp * w * np.cos(w * t[:, None])
-    qdd = -amp * w**2 * np.sin(w * t[:, None])
+    T = t[-1]
+    amp = np.array([0.2, 0.5, 1.0]) * (T / 0.8) ** 3
+    q0 = np.array([0.1, 0.8, 1.2])
+    u = (t / T)[:, None]
+    q = q0 + amp * (10 * u**3 - 15 * u**4 + 6 * u**5)
+    qd = amp * (30 * u**2 - 60 * u**3 + 30 * u**4) / T
+    qdd = amp * (60 * u - 180 * u**2 + 120 * u**3) / T**2
     return t, q, qd, qdd
 
 
@@ -35,7 +47,7 @@ LIMITS_CFG = {
     "controller_rate_hz": 1000,
     **{
         joint: {"angle_min_deg": -30.0, "angle_max_deg": 200.0, "velocity_max_deg_s": 720.0,
-                "acceleration_max_deg_s2": 20000.0}
+                "acceleration_max_deg_s2": 20000.0, "jerk_max_deg_s3": 1.0e5}
         for joint in ("shoulder", "elbow", "wrist")
     },
 }  # fmt: skip
@@ -68,8 +80,11 @@ class TestJointLimits:
         [({"wrist": {"angle_min_deg": 10.0, "angle_max_deg": 5.0}}, r"limits\.wrist: angle_min"),
          ({"elbow": {"velocity_max_deg_s": -1.0}}, r"elbow\.velocity_max_deg_s must be > 0"),
          ({"shoulder": {"acceleration_max_deg_s2": "fast"}}, r"limits\.shoulder\.acceleration"),
-         ({"controller_rate_hz": 0}, r"limits\.controller_rate_hz")],
-        ids=["min_above_max", "negative_velocity", "not_number", "rate"],
+         ({"controller_rate_hz": 0}, r"limits\.controller_rate_hz"),
+         ({"wrist": {"jerk_max_deg_s3": 0}}, r"limits\.wrist\.jerk_max_deg_s3 must be > 0"),
+         ({"elbow": {"jerk_max_deg_s3": None}}, r"limits\.elbow\.jerk_max_deg_s3 must be a")],
+        ids=["min_above_max", "negative_velocity", "not_number", "rate", "jerk_zero",
+             "jerk_missing"],
     )  # fmt: skip
     def test_exceptions(self, change, match):
         cfg = dict(LIMITS_CFG)
@@ -112,14 +127,19 @@ class TestCheckTrajectory:
     def test_angle_jump(self, limits):
         t, q, qd, qdd = _traj()
         q[400:, 1] += 0.01  # a 0.57 deg step in the elbow angle
-        (msg,) = check_trajectory(t, q, qd, qdd, limits, RATE)
-        assert msg.startswith("row 401 (t = 0.4 s): elbow angle jumps by")
+        jump, cd = check_trajectory(t, q, qd, qdd, limits, RATE)
+        assert jump.startswith("row 401 (t = 0.4 s): elbow angle jumps by")
+        # ... and the central differences at rows 400 and 401 are 5 rad/s off the velocity
+        assert cd.startswith("row 400 (t = 0.399 s): elbow velocity") and "(and 1 more rows)" in cd
+        assert "disagrees with the central difference of the angle column" in cd
 
     def test_velocity_jump(self, limits):
         t, q, qd, qdd = _traj()
-        qd[300:, 0] += 1.0  # 57 deg/s in 1 ms: 57,000 deg/s^2 > 20,000
+        qd[300:400, 0] += 1.0  # 57 deg/s in 1 ms: 57,000 deg/s^2 > 20,000
         problems = check_trajectory(t, q, qd, qdd, limits, RATE)
-        assert problems[0].startswith("row 301 (t = 0.3 s): shoulder velocity jumps by 57.2")
+        assert any(
+            p.startswith("row 301 (t = 0.3 s): shoulder velocity jumps by 57.3") for p in problems
+        )
 
     def test_limit_exceeded(self, limits):
         t, q, qd, qdd = _traj()
@@ -131,6 +151,110 @@ class TestCheckTrajectory:
             f"row {k + 1} (t = {t[k]:.6g} s): wrist angle {np.rad2deg(q[k, 2]):.6g} deg is above "
             f"the limit 200 deg (and {n - 1} more rows)"
         )
+
+
+class TestAtRest:
+    """The first and last rows: the arm holds the last row's angles afterwards (issue 9)."""
+
+    def test_cut_file_ends_moving(self, limits):
+        t, q, qd, qdd = (a[:500] for a in _traj())
+        problems = check_trajectory(t, q, qd, qdd, limits, RATE)
+        v = np.rad2deg(qd[-1, 2])
+        want = f"row 500 (t = 0.499 s): wrist velocity {v:.6g} deg/s at the last row, not at rest"
+        assert any(p.startswith(want + " (|velocity| < 0.5 deg/s") for p in problems), problems
+        assert sum("velocity" in p and "at the last row" in p for p in problems) == 3
+        assert not any("first row" in p for p in problems)
+
+    def test_starts_moving(self, limits):
+        t, q, qd, qdd = (a[300:] for a in _traj())
+        problems = check_trajectory(t, q, qd, qdd, limits, RATE)
+        assert problems and all(p.startswith("row 1 (t = 0.3 s): ") for p in problems)
+        assert "shoulder velocity" in problems[0] and "at the first row, not at rest" in problems[0]
+
+    def test_known_start_state(self, limits):
+        t, q, qd, qdd = (a[300:] for a in _traj())
+        assert check_trajectory(t, q, qd, qdd, limits, RATE, start=(q[0], qd[0], qdd[0])) == []
+        other = qd[0] + np.array([0.0, 0.0, 0.01])
+        (msg,) = check_trajectory(t, q, qd, qdd, limits, RATE, start=(q[0], other, qdd[0]))
+        assert msg.startswith("row 1 (t = 0.3 s): wrist velocity") and "differs from" in msg
+
+    @pytest.mark.parametrize("row", [0, -1], ids=["first", "last"])
+    def test_thresholds(self, row):
+        """Just below 0.5 deg/s and 100 deg/s^2 passes; just above is refused.
+
+        Two rows at rest (no interior row to difference), jerk limit 1e6 deg/s^3:
+        only the at-rest test can see the value.
+        """
+        cfg = {
+            j: {**LIMITS_CFG[j], "jerk_max_deg_s3": 1.0e6} for j in ("shoulder", "elbow", "wrist")
+        }
+        limits = JointLimits.from_config({**LIMITS_CFG, **cfg})
+        t, q, qd, qdd = (
+            np.array([0.0, 1 / RATE]),
+            np.ones((2, 3)),
+            np.zeros((2, 3)),
+            np.zeros((2, 3)),
+        )
+        for col, lim in ((qd, REST_VELOCITY_DEG_S), (qdd, REST_ACCELERATION_DEG_S2)):
+            col[row, 1] = np.deg2rad(0.99 * lim)
+            assert check_trajectory(t, q, qd, qdd, limits, RATE) == []
+            col[row, 1] = -np.deg2rad(1.01 * lim)
+            (msg,) = check_trajectory(t, q, qd, qdd, limits, RATE)
+            assert "elbow" in msg and f"< {lim:g} deg/s" in msg and f"{-1.01 * lim:.6g}" in msg
+            col[row, 1] = 0.0
+
+
+class TestJerkAndConsistency:
+    def test_jerk_limit(self):
+        t, q, qd, qdd = _traj()
+        cfg = {**LIMITS_CFG, "wrist": {**LIMITS_CFG["wrist"], "jerk_max_deg_s3": 5000.0}}
+        (msg,) = check_trajectory(t, q, qd, qdd, JointLimits.from_config(cfg), RATE)
+        # the move's wrist jerk is 60 rad / 0.8^3 s^3 = 6,715 deg/s^3 at its ends
+        head = "row 2 (t = 0.001 s): wrist jerk (acceleration step / h) "
+        assert msg.startswith(head) and "beyond the limit +-5000 deg/s^3" in msg
+        assert float(msg[len(head) :].split()[0]) == pytest.approx(
+            np.rad2deg(60 / 0.8**3), rel=0.01
+        )
+
+    @pytest.mark.parametrize(
+        "kind", ["spike", "sign", "zero", "step"], ids=["spike600", "sign-flip", "zero", "step"]
+    )
+    def test_acceleration_column_broken(self, limits, kind):
+        t, q, qd, qdd = _traj()
+        if kind == "spike":
+            qdd[400, 2] += 600.0  # rad/s^2 at one row
+        elif kind == "sign":
+            qdd[:, 2] *= -1
+        elif kind == "zero":
+            qdd[:, 2] = 0.0
+        else:
+            qdd[400:, 2] += 5.0  # an acceleration step, velocity unchanged
+        problems = check_trajectory(t, q, qd, qdd, limits, RATE)
+        assert any(
+            "wrist acceleration" in p and "central difference of the velocity column" in p
+            for p in problems
+        ), problems
+
+    def test_tolerance_known_answer(self):
+        """A V-shaped acceleration, |jerk| = J: the central difference misses qdd by J h / 2.
+
+        qdd = J |t - tc| gives qd = qd(tc) + J (t - tc) |t - tc| / 2, whose central
+        difference at tc is the mean of qdd over [tc - h, tc + h] = J h / 2, while
+        qdd(tc) = 0: the bound of consistency_tolerances is attained there.
+        """
+        J, h, tc = 1.0e4, 1e-3, 0.05
+        t = np.arange(101) * h
+        qdd = np.repeat((J * np.abs(t - tc))[:, None], 3, axis=1)
+        qd = np.repeat((J * (t - tc) * np.abs(t - tc) / 2)[:, None], 3, axis=1)
+        q = np.repeat((J * np.abs(t - tc) ** 3 / 6)[:, None], 3, axis=1)
+        _, tol_q, dqd, tol_qd = consistency_tolerances(t, q, qd, qdd, np.full(3, J))
+        k = 50 - 1  # interior index of tc
+        assert dqd[k, 0] - qdd[50, 0] == pytest.approx(J * h / 2, rel=1e-9)
+        assert dqd[k, 0] - qdd[50, 0] <= tol_qd[k, 0] < 1.001 * J * h / 2
+        np.testing.assert_allclose(tol_q, np.deg2rad(1.0), atol=1e-5)  # 1 deg/s + round-off
+
+    def test_round_off_passes(self, limits):
+        assert check_trajectory(*(round_as_written(a) for a in _traj()), limits, RATE) == []
 
 
 class TestWriteTrajectoryCsv:
@@ -145,6 +269,11 @@ class TestWriteTrajectoryCsv:
         assert side["iteration"] == 2 and side["shaping"] == {"m": 8, "beta": 1.0}
         assert side["trajectory"]["n_rows"] == 801 and side["trajectory"]["checks"] == "passed"
         assert side["trajectory"]["limits"]["wrist"]["angle_max_deg"] == pytest.approx(200.0)
+        assert side["trajectory"]["limits"]["wrist"]["jerk_max_deg_s3"] == pytest.approx(1.0e5)
+        assert side["trajectory"]["last_row"] == {
+            "velocity_deg_s": [0.0] * 3,
+            "acceleration_deg_s2": [0.0] * 3,
+        }
         # The re-read table still passes the checks (%.9g round-off is inside the slack).
         assert check_trajectory(t2, q2, qd2, qdd2, limits, RATE) == []
 
@@ -156,7 +285,7 @@ class TestWriteTrajectoryCsv:
         assert read_trajectory_csv(p)[4]["run"] == 2
         assert sorted(x.name for x in tmp_path.iterdir()) == ["cast.csv", "cast.json"]
 
-    @pytest.mark.parametrize("problem", ["limit", "time", "jump", "sidecar"])
+    @pytest.mark.parametrize("problem", ["limit", "time", "jump", "sidecar", "ends-moving"])
     def test_refused_writes_nothing(self, tmp_path, limits, problem):
         t, q, qd, qdd = _traj()
         side = _sidecar()
@@ -166,6 +295,8 @@ class TestWriteTrajectoryCsv:
             t[10] = t[9] - 1e-4
         elif problem == "jump":
             q[500:, 0] -= 0.05
+        elif problem == "ends-moving":
+            t, q, qd, qdd = (a[:500] for a in (t, q, qd, qdd))
         else:
             side["bad"] = object()
         with pytest.raises(TrajectoryError, match=r"cast\.csv: .*nothing written"):
