@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from flycast_analysis import __version__, iterative
 from flycast_analysis.cli import main
 from flycast_analysis.config import config_hash, load_config
 from flycast_analysis.io.trajectory import COLUMNS, read_trajectory_csv
+from flycast_analysis.sim.simulate import read_sim_parquet
 from flycast_analysis.studies import study_settings
 
 #: Generous joint limits (the default ones are placeholders for a lightweight arm).
@@ -269,3 +271,182 @@ class TestCheckTrajectory:
         written.write_text("\n".join(lines[:-1]) + "\n")
         assert main(["check-trajectory", str(written), "--config", str(wide)]) == 1
         assert capsys.readouterr().err
+
+
+# ------------------------------------------------ issue 9: every file ends at rest
+def _shape_sim(tmp_path, config, n):
+    out = tmp_path / f"it{n}.csv"
+    args = [
+        "shape",
+        "--simulate",
+        "--iteration",
+        str(n),
+        "--config",
+        str(config),
+        "--out",
+        str(out),
+    ]
+    assert main(args) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def iter3(tmp_path_factory):
+    """``flycast shape --simulate --iteration 3`` with the default config (default limits)."""
+    d = tmp_path_factory.mktemp("iter3")
+    cfg = d / "none.yaml"
+    cfg.write_text("{}\n")
+    return _shape_sim(d, cfg, 3), cfg
+
+
+class TestEndsAtRest:
+    @pytest.mark.parametrize("n", [3, 4, 5])
+    def test_simulate_iterations(self, tmp_path, wide, n, capsys):
+        """Iterations 3-5 ended with the wrist turning at 48, 30, 33 deg/s before the fix."""
+        out = _shape_sim(tmp_path, wide, n)
+        _, _, qd, qdd, side = read_trajectory_csv(out)
+        assert np.all(np.rad2deg(np.abs(qd[-1])) < 0.5)  # [deg/s], after %.9g rounding
+        assert np.all(np.rad2deg(np.abs(qdd[-1])) < 100.0)  # [deg/s^2]
+        assert np.all(np.rad2deg(np.abs(qd[0])) < 0.5) and np.all(np.rad2deg(np.abs(qdd[0])) < 100)
+        assert side["trajectory"]["last_row"]["velocity_deg_s"] == list(np.rad2deg(qd[-1]))
+        assert "holds the last row's angles" in side["after_end"]
+        sim = side["simulated"]
+        assert sim["file_terminal"] == "velocity" and sim["studies_terminal"] == "paper"
+        assert 0.0 < sim["file_reduction"] < 1.0 and sim["studies_iteration"] == n
+        assert sim["file_reduction"] == pytest.approx(
+            1 - sim["file_peak_to_peak_m"] / sim["nominal_peak_to_peak_m"]
+        )
+        capsys.readouterr()
+        assert main(["check-trajectory", str(out), "--config", str(wide)]) == 0
+        assert "OK" in capsys.readouterr().out
+
+    def test_robot_terminal_paper_refused(self, tmp_path, wide, capsys):
+        cfg = tmp_path / "paper.yaml"
+        cfg.write_text(wide.read_text() + "shaping:\n  robot_terminal: paper\n")
+        out = tmp_path / "p.csv"
+        assert main(["shape", "--simulate", "--iteration", "1", "--config", str(cfg),
+                     "--out", str(out)]) == 1  # fmt: skip
+        assert "shaping.robot_terminal" in capsys.readouterr().err and not out.exists()
+
+    def test_playback_matches_sidecar(self, iter3, tmp_path):
+        """The written file through ``flycast simulate`` gives the sidecar's peak-to-peak.
+
+        The peak-to-peak is measured here by brute force (all pairs of tip
+        positions in [arm stop, arm stop + W]), independently of the package's
+        convex-hull diameter; the window start is the sidecar's arm stop, which
+        must lie within 10 ms of the file's last row (the arm holds after it).
+        Both simulate the same %.9g values: agreement to 1e-6 m.
+        """
+        out, cfg = iter3
+        side = json.loads(out.with_suffix(".json").read_text())
+        sim = side["simulated"]
+        pq = tmp_path / "sim.parquet"
+        args = ["simulate", "--trajectory", str(out), "--config", str(cfg),
+                "--duration-s", str(sim["duration_s"]), "--dt-s", str(sim["dt_s"]),
+                "--out", str(pq)]  # fmt: skip
+        assert main(args) == 0
+        frame, _ = read_sim_parquet(pq)
+        t = frame["t"].to_numpy()
+        tip = [c for c in frame.columns if c.startswith("x_J")][-1].removeprefix("x_")
+        x, y = frame[f"x_{tip}"].to_numpy(), frame[f"y_{tip}"].to_numpy()
+        t_last = side["trajectory"]["t_end_s"]
+        t0 = sim["file_arm_stop_time_s"]
+        assert abs(t0 - t_last) <= 0.010
+        w = (t >= t0 - 1e-9) & (t <= t0 + sim["peak_to_peak_window_s"] + 1e-9)
+        pts = np.column_stack([x[w], y[w]])
+        d = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(-1)).max()
+        assert d == pytest.approx(sim["file_peak_to_peak_m"], abs=1e-6)
+        # After the last row the simulated arm holds the last angles, at rest.
+        _, q, *_ = read_trajectory_csv(out)
+        after = t > t_last + 1e-9
+        for k, s in enumerate("sew"):
+            assert np.all(frame[f"arm_{s}_rate"].to_numpy()[after] == 0.0)
+            np.testing.assert_allclose(frame[f"arm_{s}"].to_numpy()[after], q[-1, k], atol=1e-12)
+
+    def test_start_like(self, iter3, tmp_path, capsys):
+        """A file starting mid-motion passes with --start-like a base that starts there."""
+        out, cfg = iter3
+        lines = out.read_text().splitlines()
+        tail = tmp_path / "tail.csv"
+        tail.write_text("\n".join([lines[0], *lines[301:]]) + "\n")
+        assert main(["check-trajectory", str(tail), "--config", str(cfg)]) == 1
+        assert "row 1 (t = 0.3 s)" in capsys.readouterr().err
+        assert main(["check-trajectory", str(tail), "--config", str(cfg), "--start-like",
+                     str(tail)]) == 0  # fmt: skip
+        assert main(["check-trajectory", str(tail), "--config", str(cfg), "--start-like",
+                     str(out)]) == 1  # fmt: skip
+        assert "differs from the state the robot starts in" in capsys.readouterr().err
+
+
+def _table(path):
+    lines = path.read_text().splitlines()
+    return lines[0], np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+
+
+def _write_table(path, header, table):
+    body = "\n".join(",".join(f"{v:.9g}" for v in row) for row in table)
+    path.write_text(header + "\n" + body + "\n")
+
+
+AW = COLUMNS.index("alpha_w_rad_s2")
+OW = COLUMNS.index("omega_w_rad_s")
+
+
+class TestHandBroken:
+    """Each hand-broken copy of a good iteration-3 file is refused, in one line naming all."""
+
+    @pytest.mark.parametrize(
+        "case,match",
+        [
+            ("cut500", r"row 500 \(t = 0\.499 s\): wrist velocity [-\d.]+ deg/s at the last row, "
+                       r"not at rest \(\|velocity\| < 0\.5 deg/s"),
+            ("start-mid", r"row 1 \(t = 0\.4 s\): \w+ velocity [-\d.]+ deg/s at the first row, "
+                          r"not at rest \(\|velocity\| < 0\.5 deg/s"),
+            ("spike600", r"row 401 \(t = 0\.4 s\): wrist jerk \(acceleration step / h\) "
+                         r"[-\d.e+]+ deg/s\^3 is beyond the limit \+-1e\+06 deg/s\^3"),
+            ("sign-flip", r"row \d+ \(t = [\d.]+ s\): wrist acceleration [-\d.]+ deg/s\^2 "
+                          r"disagrees with the central difference of the velocity column, "
+                          r"[-\d.]+ deg/s\^2 \(tolerance 500 deg/s\^2\)"),
+            ("zero", r"wrist acceleration 0 deg/s\^2 disagrees with the central difference"),
+            ("acc-step", r"row 40\d \(t = 0\.40\d s\): wrist velocity changed by [-\d.]+ deg/s "
+                         r"since row 1, the acceleration column integrates to [-\d.]+ deg/s "
+                         r"\(tolerance 1 deg/s\)"),
+            ("ends-moving", r"row 1161 \(t = 1\.16 s\): wrist velocity 2\.86479 deg/s at the last "
+                            r"row, not at rest"),
+            ("starts-moving", r"row 1 \(t = 0 s\): wrist velocity 2\.86479 deg/s at the first row"),
+        ],
+    )  # fmt: skip
+    def test_refused(self, iter3, tmp_path, case, match, capsys):
+        out, cfg = iter3
+        header, tab = _table(out)
+        if case == "cut500":
+            tab = tab[:500]
+        elif case == "start-mid":
+            tab = tab[400:]
+        elif case == "spike600":
+            tab[400, AW] += 600.0  # [rad/s^2] at one row
+        elif case == "sign-flip":
+            tab[:, AW] *= -1
+        elif case == "zero":
+            tab[:, AW] = 0.0
+        elif case == "acc-step":
+            tab[400:600, AW] += 5.0  # [rad/s^2] on rows 401-600, velocity unchanged
+        elif case == "ends-moving":
+            tab[-1, OW] = 0.05  # [rad/s]: 2.9 deg/s, inside every continuity bound
+        else:
+            tab[0, OW] = 0.05
+        broken = tmp_path / f"{case}.csv"
+        _write_table(broken, header, tab)
+        capsys.readouterr()
+        assert main(["check-trajectory", str(broken), "--config", str(cfg)]) == 1
+        err = capsys.readouterr().err
+        assert re.search(match, err), err
+        assert all(line.startswith(f"{broken}: row ") for line in err.splitlines())
+
+    def test_good_copy_passes(self, iter3, tmp_path, capsys):
+        """The rewriting itself breaks nothing: an unchanged copy is OK."""
+        out, cfg = iter3
+        copy = tmp_path / "copy.csv"
+        _write_table(copy, *_table(out))
+        assert main(["check-trajectory", str(copy), "--config", str(cfg)]) == 0
+        assert "last row max |velocity|" in capsys.readouterr().out

@@ -127,11 +127,13 @@ class TestCheckTrajectory:
     def test_angle_jump(self, limits):
         t, q, qd, qdd = _traj()
         q[400:, 1] += 0.01  # a 0.57 deg step in the elbow angle
-        jump, cd = check_trajectory(t, q, qd, qdd, limits, RATE)
+        jump, cd, integral = check_trajectory(t, q, qd, qdd, limits, RATE)
         assert jump.startswith("row 401 (t = 0.4 s): elbow angle jumps by")
         # ... and the central differences at rows 400 and 401 are 5 rad/s off the velocity
         assert cd.startswith("row 400 (t = 0.399 s): elbow velocity") and "(and 1 more rows)" in cd
         assert "disagrees with the central difference of the angle column" in cd
+        assert integral.startswith("row 401 (t = 0.4 s): elbow angle changed by")
+        assert integral.endswith("(tolerance 0.01 deg)")
 
     def test_velocity_jump(self, limits):
         t, q, qd, qdd = _traj()
@@ -234,6 +236,20 @@ class TestJerkAndConsistency:
             "wrist acceleration" in p and "central difference of the velocity column" in p
             for p in problems
         ), problems
+
+    def test_small_long_offset(self):
+        """2 rad/s^2 (115 deg/s^2) on 100 rows: below the row-by-row bounds, not integrated.
+
+        With a wrist jerk limit of 1e6 deg/s^3 the step (1.1e5 deg/s^3) is legal
+        and the central-difference tolerance is 500 deg/s^2; the integral drifts
+        by 2 rad/s^2 x 1 ms per row and passes 1 deg/s after 9 rows.
+        """
+        cfg = {**LIMITS_CFG, "wrist": {**LIMITS_CFG["wrist"], "jerk_max_deg_s3": 1.0e6}}
+        t, q, qd, qdd = _traj()
+        qdd[400:500, 2] += 2.0
+        (msg,) = check_trajectory(t, q, qd, qdd, JointLimits.from_config(cfg), RATE)
+        assert msg.startswith("row 410 (t = 0.409 s): wrist velocity changed by")
+        assert "the acceleration column integrates to" in msg
 
     def test_tolerance_known_answer(self):
         """A V-shaped acceleration, |jerk| = J: the central difference misses qdd by J h / 2.

@@ -87,6 +87,11 @@ REST_ACCELERATION_DEG_S2 = 100.0
 #: Largest disagreement between the central difference of the angle column and
 #: the velocity column [deg/s] (issue 9; see :func:`consistency_tolerances`).
 ANGLE_RATE_TOL_DEG_S = 1.0
+#: Largest disagreement between the velocity change since row 1 and the
+#: trapezoid integral of the acceleration column [deg/s], and the same for the
+#: angle and the velocity column [deg] (heuristics; see :func:`_check_integrals`).
+INTEGRAL_RATE_TOL_DEG_S = 1.0
+INTEGRAL_ANGLE_TOL_DEG = 0.01
 
 
 @dataclass(frozen=True)
@@ -380,6 +385,45 @@ def _check_consistency(t: _F64, q: _F64, qd: _F64, qdd: _F64, j_max: _F64) -> li
     return out
 
 
+def _check_integrals(t: _F64, q: _F64, qd: _F64, qdd: _F64) -> list[str]:
+    """Each column, integrated from row 1 (trapezoid), follows the one it is the rate of.
+
+    This catches what a central difference cannot see row by row: an
+    acceleration (velocity) column off by less than the pointwise tolerance,
+    but for many rows. Tolerances (heuristic, Euler-Maclaurin): the trapezoid
+    sum of a C² acceleration misses the velocity change by
+    (h²/12) (jerk(t_k) - jerk(t_1)) + O(h⁴), at most J h²/6 = 0.17 deg/s at
+    J = 1e6 deg/s³ and h = 1 ms, and each acceleration kink (a jerk step) adds
+    at most |jerk step| h²/8; INTEGRAL_RATE_TOL_DEG_S = 1 deg/s leaves room for
+    a few kinks (measured: at most 0.16 deg/s on the package's shaped files,
+    0.33 deg/s on the fixed_end reading's at J = 4.4e6 deg/s³). For the angle,
+    (h²/12) |qdd(t_k) - qdd(t_1)| <= a h²/6 = 0.006 deg at a = 36,000 deg/s²:
+    INTEGRAL_ANGLE_TOL_DEG = 0.01 deg (measured at most 3e-4 deg). %.9g
+    round-off adds ROUND_REL |x| per value (a few 1e-8 here, far below).
+    """
+    h = np.diff(t)[:, None]
+    out: list[str] = []
+    for x, xd, name, of, tol, unit in (
+        (qd, qdd, "velocity", "acceleration", np.deg2rad(INTEGRAL_RATE_TOL_DEG_S), "deg/s"),
+        (q, qd, "angle", "velocity", np.deg2rad(INTEGRAL_ANGLE_TOL_DEG), "deg"),
+    ):
+        change = x[1:] - x[0]
+        integral = np.cumsum(h * (xd[1:] + xd[:-1]) / 2, axis=0)
+        err = np.abs(change - integral)
+        lim = tol + ROUND_REL * (np.abs(x[1:]) + np.abs(x[0]))
+        for j, joint in enumerate(JOINTS):
+            bad = np.flatnonzero(err[:, j] > lim[:, j])
+            if bad.size:
+                k = int(bad[0])
+                out.append(
+                    f"{_row(t, k + 1)}: {joint} {name} changed by {np.rad2deg(change[k, j]):.6g} "
+                    f"{unit} since row 1, the {of} column integrates to "
+                    f"{np.rad2deg(integral[k, j]):.6g} {unit} (tolerance {np.rad2deg(tol):.3g} "
+                    f"{unit})"
+                )
+    return out
+
+
 def check_trajectory(
     t: ArrayLike,
     q: ArrayLike,
@@ -437,7 +481,11 @@ def check_trajectory(
     * consistency: central differences of the angle match the velocity within
       1 deg/s, and of the velocity match the acceleration within
       jerk_max h / 2 plus %.9g round-off (derived in
-      :func:`consistency_tolerances`).
+      :func:`consistency_tolerances`); and, integrated from the first row by
+      the trapezoid rule, the acceleration column follows the velocity within
+      1 deg/s and the velocity column the angle within 0.01 deg (heuristic
+      tolerances, :func:`_check_integrals`), which catches a column off by
+      less than the row-by-row tolerance for many rows.
     """
     tt = np.asarray(t, dtype=float)
     arrs = {n: np.asarray(a, dtype=float) for n, a in (("angle", q), ("velocity", qd),
@@ -466,6 +514,7 @@ def check_trajectory(
     out += _check_rest(tt, qd_, qdd_, st, q_[0])
     out += _check_continuity(tt, q_, qd_, a_max)
     out += _check_consistency(tt, q_, qd_, qdd_, j_max)
+    out += _check_integrals(tt, q_, qd_, qdd_)
     return out[:max_problems]
 
 
