@@ -4,7 +4,9 @@
 time t_s and the identified second-order model, designs the correction of the
 wrist acceleration on [t_s, t_s + T] (:mod:`flycast_analysis.shaping`) and
 returns the next trajectory, sampled at the controller rate, with the
-shoulder and elbow unchanged and every sample before t_s bit-identical.
+shoulder and elbow unchanged and every sample before t_s bit-identical; with a
+velocity terminal (the robot's) the wrist is at rest at its last row, where the
+arm holds (see :func:`shape_step`, Notes).
 :func:`shape_from_trial` does the same from measured trial analyses
 (:mod:`flycast_analysis.analysis` JSON). The iteration on the simulator is
 :mod:`flycast_analysis.iterative`.
@@ -140,7 +142,8 @@ class ShapeStep:
     Attributes
     ----------
     trajectory : SampledTrajectory
-        The next commanded trajectory on [0, t_s + T] (held afterwards).
+        The next commanded trajectory on [0, max(t_s + T, end of the previous)]
+        (held afterwards).
     correction : shaping.Correction
         The designed correction (for beta = 1) on [0, T] from t_s.
     t_s : float

@@ -159,8 +159,11 @@ def design_correction(
         Nominal wrist acceleration theta''_w on the grid [rad/s^2].
     design : ShapingDesign
     wrist_rate_at_end : float, optional
-        Nominal wrist velocity theta'_w,nom(t_s + T) [rad/s]; required when
-        ``design.terminal`` is not "paper".
+        Nominal wrist velocity the correction must cancel [rad/s]; required
+        when ``design.terminal`` is not "paper". theta'_w,nom(t_s + T) stops
+        the wrist at t_s + T; since the velocity offset beta dv is constant
+        afterwards, :func:`flycast_analysis.iterative.shape_step` passes the
+        nominal rate at the last row of the written trajectory (issue 9).
 
     Returns
     -------
