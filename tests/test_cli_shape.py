@@ -86,6 +86,7 @@ class TestShape:
         assert side["config_hash"] == config_hash(load_config(wide))
         assert side["source"]["trials"] == [str(analysis_json)]
         assert side["shaping"]["terminal"] == "velocity"
+        assert side["terminal"]["file"] == "velocity" and side["terminal"]["studies"] == "paper"
         for k in ("gamma_in", "beta", "m", "lambdas", "interval_reading"):
             assert k in side["shaping"]
         assert abs(qd[-1, 2]) < 1e-6  # zero terminal wrist velocity: the arm can hold

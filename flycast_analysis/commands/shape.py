@@ -26,7 +26,7 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -43,6 +43,9 @@ from ..io.trajectory import (
     write_trajectory_csv,
 )
 from ..sim.casts import JointTrajectory, SampledTrajectory, cast_from_config
+
+if TYPE_CHECKING:  # studies is imported when --simulate needs it (it pulls in the simulator)
+    from ..studies import StudySettings
 
 
 def register(sub: Any) -> None:
@@ -136,12 +139,22 @@ def _provenance(cfg: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]
             f"{REST_ACCELERATION_DEG_S2:g} deg/s^2 per joint, checked before writing), so the "
             "hold joins smoothly"
         ),
+        "terminal": {
+            "file": cfg["shaping"]["robot_terminal"],
+            "studies": cfg["shaping"]["terminal"],
+            "why": "the robot file must end at rest; the studies (Table 2) use the paper's rows",
+        },
     }
+
+
+def _num(v: float) -> float | None:
+    """A finite float, or None (JSON has no NaN: a measure that failed)."""
+    return float(v) if math.isfinite(v) else None
 
 
 def _simulated(
     cfg: dict[str, Any],
-    st: Any,
+    st: StudySettings,
     res: iterative.IterativeResult,
     traj: SampledTrajectory,
     k: int,
@@ -185,17 +198,17 @@ def _simulated(
         "peak_to_peak_window_s": st.window_s,
         "duration_s": st.duration_s,
         "dt_s": st.dt_s,
-        "nominal_peak_to_peak_m": p0,
-        "file_peak_to_peak_m": p_file,
-        "file_reduction": 1.0 - p_file / p0,
+        "nominal_peak_to_peak_m": _num(p0),
+        "file_peak_to_peak_m": _num(p_file),
+        "file_reduction": _num(1.0 - p_file / p0),
         "file_arm_stop_time_s": rec.measurement.arm_stop_t_s,
         "file_window_clipped": bool(rec.measurement.p2p_stop.clipped),
         "file_terminal": robot_terminal,
         "studies_terminal": study_terminal,
         "studies_iteration": study.records[-1].n,
         "studies_stopped": study.stopped,
-        "studies_peak_to_peak_m": p_study,
-        "studies_reduction": 1.0 - p_study / p0,
+        "studies_peak_to_peak_m": _num(p_study),
+        "studies_reduction": _num(1.0 - p_study / p0),
         "note": (
             f"this file uses shaping.robot_terminal = {robot_terminal!r}, so it ends at rest; "
             f"flycast study iterations (Table 2) shapes with shaping.terminal = "
@@ -287,8 +300,9 @@ def run_shape(args: argparse.Namespace) -> int:
     side.update(_provenance(cfg, args))
     write_trajectory_csv(out, traj.t, traj.q, traj.qd, traj.qdd, side, limits, start=start)
     msg = f"{out}: {traj.t.size} rows, {traj.t[-1]:.3f} s, iteration {k}"
-    if "simulated" in side:
-        s = side["simulated"]
+    s = side.get("simulated")
+    keys = ("nominal_peak_to_peak_m", "file_peak_to_peak_m", "studies_peak_to_peak_m")
+    if s and all(s[k] is not None for k in keys):
         msg += (
             f"; simulated peak-to-peak {s['file_peak_to_peak_m']:.3f} m "
             f"({100 * s['file_reduction']:.0f} % below the nominal "
