@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from flycast_analysis.io.motive import read_motive_csv
+from flycast_analysis.io import read_motive_csv
 
 
 def write_take(path: Path, n_frames: int, n_markers: int, rate_hz: float, seed: int = 0) -> int:

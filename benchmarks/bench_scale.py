@@ -41,12 +41,8 @@ from pathlib import Path
 import numpy as np
 
 from flycast_analysis.config import load_config
-from flycast_analysis.io.motive import marker_positions, read_motive_csv
-from flycast_analysis.io.synthetic import export_motive_csv
-from flycast_analysis.sim.arm import ArmParams
-from flycast_analysis.sim.casts import cast_from_config
-from flycast_analysis.sim.params import RodParams
-from flycast_analysis.sim.simulate import simulate_cast
+from flycast_analysis.io import export_motive_csv, marker_positions, read_motive_csv
+from flycast_analysis.sim import ArmParams, RodParams, cast_from_config, simulate_cast
 
 TARGET_WALL_S = 60.0
 TARGET_RSS_MIB = 2048.0

@@ -28,9 +28,12 @@ sys.path.insert(0, str(ROOT / "tests"))
 from conftest_sim_dynamics import cast_base  # noqa: E402
 
 from flycast_analysis.config import load_config  # noqa: E402
-from flycast_analysis.sim.integrate import simulate_rod, simulate_rod_batch  # noqa: E402
-from flycast_analysis.sim.modes import static_equilibrium  # noqa: E402
-from flycast_analysis.sim.params import RodParams  # noqa: E402
+from flycast_analysis.sim import (  # noqa: E402
+    RodParams,
+    simulate_rod,
+    simulate_rod_batch,
+    static_equilibrium,
+)
 
 REPEATS = 51
 
@@ -38,9 +41,9 @@ _FRESH = """
 import time, numpy as np
 t0 = time.perf_counter()
 from flycast_analysis.sim import dynamics
-from flycast_analysis.sim.integrate import BaseMotion, simulate_rod
+from flycast_analysis.sim import BaseMotion, simulate_rod
 from flycast_analysis.config import load_config
-from flycast_analysis.sim.params import RodParams
+from flycast_analysis.sim import RodParams
 rod = RodParams.from_config(load_config()["rod"])
 t1 = time.perf_counter()
 simulate_rod(rod, BaseMotion.held(2000, 1e-3), np.zeros(5), np.zeros(5))
@@ -90,13 +93,7 @@ def main() -> None:
     try:
         import mujoco
         from mujoco import rollout
-
-        from flycast_analysis.sim.mujoco_chain import (
-            NATIVE_BASE_ARMATURE,
-            chain_mjcf,
-            native_controls,
-            native_rollout,
-        )
+        from mujoco_chain import NATIVE_BASE_ARMATURE, chain_mjcf, native_controls, native_rollout
 
         model = mujoco.MjModel.from_xml_string(chain_mjcf(rod, base.dt_s, NATIVE_BASE_ARMATURE))
         data = mujoco.MjData(model)

@@ -15,8 +15,7 @@ import sys
 import time
 
 from flycast_analysis.config import load_config
-from flycast_analysis.studies import study_settings
-from flycast_analysis.studies_sweep import grid_axis, sweep_study
+from flycast_analysis.studies import grid_axis, study_settings, sweep_study
 
 
 def main() -> int:

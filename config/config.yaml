@@ -3,7 +3,7 @@
 # One file drives both the workflow and the package: every `flycast` step gets
 # `--config config/config.yaml`. The `workflow` section below is checked by
 # workflow/schemas/config.schema.yaml; any other section overrides the
-# package defaults (flycast_analysis/data/defaults.yaml: rod, arm, casts,
+# package defaults (flycast_analysis/config/defaults.yaml: rod, arm, casts,
 # simulation, export, tracks, analysis, shaping, limits, studies) and is
 # checked by the package (an unknown key stops the run before any job, naming
 # the key). Every key is documented in config/README.md.
@@ -24,7 +24,7 @@ workflow:
   studies: true                   # simulation studies (Table 2, Figs. 6-10) in the report
   study_names: [fig6, iterations, sweep, terminal-angle, rebound]
 
-# Package sections: any subset of flycast_analysis/data/defaults.yaml.
+# Package sections: any subset of flycast_analysis/config/defaults.yaml.
 #
 # The synthetic takes record 2.5 s from the cast start (package default 2.0 s,
 # the paper's recording): a shaped cast's arm stops later (t_end := t_s + T,

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import ndtr
 
-from flycast_analysis.sim.integrate import BaseMotion
+from flycast_analysis.sim import BaseMotion
 
 #: Handle angle: theta0 + scale (Phi((t - mu)/sigma) - Phi(-mu/sigma)) [rad], [s].
 HANDLE = {"theta0": 0.0, "scale": np.deg2rad(90.0), "mu": 0.48, "sigma": 0.08}

@@ -90,11 +90,8 @@ def base_takes() -> tuple[tuple[str, bytes, tuple[float, float] | None], ...]:
     maximum and of the RSP [s] (from analysing the unmutated take).
     """
     from flycast_analysis.config import load_config
-    from flycast_analysis.io.synthetic import export_motive_csv
-    from flycast_analysis.sim.arm import ArmParams
-    from flycast_analysis.sim.casts import cast_from_config
-    from flycast_analysis.sim.params import RodParams
-    from flycast_analysis.sim.simulate import simulate_cast
+    from flycast_analysis.io import export_motive_csv
+    from flycast_analysis.sim import ArmParams, RodParams, cast_from_config, simulate_cast
 
     cfg = load_config()
     rod, arm = RodParams.from_config(cfg["rod"]), ArmParams.from_config(cfg["arm"])
@@ -409,7 +406,7 @@ VALUES = [math.inf, -math.inf, math.nan, 1e308, -1e308, 1e-320, 0.0, 1e30]
 
 @lru_cache(maxsize=1)
 def base_frames() -> tuple[tuple[pd.DataFrame, object], ...]:
-    from flycast_analysis.io.motive import read_motive_csv
+    from flycast_analysis.io import read_motive_csv
 
     out = []
     for name, raw, _ in base_takes()[:3]:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest_analysis import FS, cast_signals, make_rod, make_take
 
-from flycast_analysis.analysis import analysis_kwargs_from_config, analyze_take
+from flycast_analysis.analysis import analysis_kwargs_from_config, analyze_take, point_set_diameter
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import (
     ConfigError,
@@ -19,7 +19,6 @@ from flycast_analysis.errors import (
     IdentificationError,
     TrackError,
 )
-from flycast_analysis.metrics import point_set_diameter
 
 F_D, ZETA, T_MAX = 1.8, 0.05, 0.3
 REQUIRED = {

@@ -11,9 +11,9 @@ import pandas as pd
 import pytest
 from conftest_analysis import make_rod
 
+from flycast_analysis.analysis import read_track_parquet
 from flycast_analysis.cli import main
-from flycast_analysis.io.synthetic import export_motive_csv
-from flycast_analysis.tracks import read_track_parquet
+from flycast_analysis.io import export_motive_csv
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 EMPTY_TAKE = SHARED / "motive_samples" / "nmotive_v1.23_360Hz_mm_empty_no_assets.csv"

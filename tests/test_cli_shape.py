@@ -8,11 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from flycast_analysis import __version__, iterative
+from flycast_analysis import __version__
 from flycast_analysis.cli import main
 from flycast_analysis.config import config_hash, load_config
-from flycast_analysis.io.trajectory import COLUMNS, read_trajectory_csv
-from flycast_analysis.studies import study_settings
+from flycast_analysis.io import COLUMNS, read_trajectory_csv
+from flycast_analysis.studies import measure_trajectory, study_settings
 
 #: Generous joint limits (the default ones are placeholders for a lightweight arm).
 _J = "angle_min_deg: -360, angle_max_deg: {hi}, velocity_max_deg_s: 20000, "
@@ -32,7 +32,7 @@ TIGHT = (
 def analysis_json(tmp_path_factory):
     """A trial analysis (as flycast analyze writes it) of the simulated Table 1 cast."""
     st = study_settings(load_config())
-    rec = iterative.measure_trajectory(
+    rec = measure_trajectory(
         st.rod, st.arm, st.cast, 0, sysid_rate_hz=120.0, fit_window_s=st.fit_window_s
     )
     f = rec.measurement.fit

@@ -9,8 +9,12 @@ import pytest
 
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
-from flycast_analysis.sim.casts import TRAJECTORY_CSV_COLUMNS, SampledTrajectory, cast_from_config
-from flycast_analysis.sim.simulate import read_sim_parquet
+from flycast_analysis.sim import (
+    TRAJECTORY_CSV_COLUMNS,
+    SampledTrajectory,
+    cast_from_config,
+    read_sim_parquet,
+)
 
 
 class TestSimulate:

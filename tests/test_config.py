@@ -6,7 +6,7 @@ import pytest
 
 from flycast_analysis.config import config_hash, load_config
 from flycast_analysis.errors import ConfigError
-from flycast_analysis.sim.params import RodParams
+from flycast_analysis.sim import RodParams
 
 
 def _write(tmp_path, text):

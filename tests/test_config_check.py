@@ -1,4 +1,4 @@
-"""Range checks of a whole config (flycast_analysis.config_check), ``flycast check-config``,
+"""Range checks of a whole config (flycast_analysis.config.check_config), ``flycast check-config``,
 and the workflow refusing a bad value before any job starts."""
 
 from __future__ import annotations
@@ -7,7 +7,6 @@ import copy
 import math
 import re
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,7 @@ import yaml
 from test_workflow import ENV, REPO, SNAKEMAKE, _copy_repo
 
 from flycast_analysis.cli import main
-from flycast_analysis.config import default_config, load_config, merge_config
-from flycast_analysis.config_check import check_config
+from flycast_analysis.config import check_config, default_config, load_config, merge_config
 from flycast_analysis.errors import ConfigError
 from flycast_analysis.shaping import (
     SecondOrderModel,
@@ -207,14 +205,10 @@ class TestWorkflowRefusesBadConfig:
         assert not (ws / "logs").exists()
 
 
-def test_module_docstring_lists_every_section():
-    """Every package section of the defaults is checked by some consumer."""
-    import flycast_analysis.config_check as cc
-
-    doc = cc.__doc__ or ""
-    for section in default_config():
-        assert f"``{section}" in doc, section
-    assert Path(cc.__file__).name == "config_check.py"
+def test_every_section_has_a_refused_value():
+    """The BAD cases (each refused above) reach every package section of the defaults."""
+    covered = {next(iter(overrides)) for overrides, _ in BAD.values()}
+    assert set(default_config()) <= covered
 
 
 class TestBetaRangeReason:

@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.events: RSP and arm stop on analytic signals."""
+"""Tests of flycast_analysis.analysis: RSP and arm stop on analytic signals."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from flycast_analysis.errors import EventNotFound
-from flycast_analysis.events import (
+from flycast_analysis.analysis import (
     ARM_STOP_SMOOTH_S,
     ARM_STOP_THRESHOLD_RAD_S,
     angular_speed,
@@ -16,6 +15,7 @@ from flycast_analysis.events import (
     detect_rod_straight,
     wrap_angle,
 )
+from flycast_analysis.errors import EventNotFound
 
 FS = 120.0
 HANDLE_M = 0.328  # J0-J1, Table 1

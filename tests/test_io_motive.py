@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.io.motive (the Motive CSV reader) and ``flycast inspect``.
+"""Tests of flycast_analysis.io (the Motive CSV reader) and ``flycast inspect``.
 
 Fixtures in tests/data/motive/ are written by make_fixtures.py there: every value
 is ``100 * (asset + 1) + 10 * slot + 0.5 * frame`` in file units (quaternions
@@ -20,14 +20,14 @@ import pytest
 
 from flycast_analysis.cli import main as cli_main
 from flycast_analysis.errors import MotiveFormatError, TrackError
-from flycast_analysis.io import motive_block
-from flycast_analysis.io.motive import (
+from flycast_analysis.io import _motive_block as motive_block
+from flycast_analysis.io import (
     list_markers,
     marker_positions,
     parse_capture_start,
+    parse_header,
     read_motive_csv,
 )
-from flycast_analysis.io.motive_header import parse_header
 
 DATA = Path(__file__).resolve().parent / "data" / "motive"
 SAMPLES = Path(__file__).resolve().parents[2] / "shared" / "motive_samples"

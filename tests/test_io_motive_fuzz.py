@@ -25,9 +25,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from flycast_analysis.errors import MotiveFormatError
-from flycast_analysis.io import motive_block
-from flycast_analysis.io.motive import read_motive_csv
-from flycast_analysis.io.motive_header import parse_header
+from flycast_analysis.io import _motive_block as motive_block
+from flycast_analysis.io import parse_header, read_motive_csv
 
 settings.register_profile(
     "motive-ci",

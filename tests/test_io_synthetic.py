@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.io.synthetic (synthetic Motive exports) and ``flycast export-motive``.
+"""Tests of flycast_analysis.io (synthetic Motive exports) and ``flycast export-motive``.
 
 The input is an analytic motion in the simulator's column convention: a
 straight rod of the Table 1 link lengths rotating about a fixed wrist with a
@@ -24,12 +24,7 @@ from scipy.spatial.transform import Rotation
 
 from flycast_analysis.cli import main
 from flycast_analysis.errors import ConfigError, SimulationError
-from flycast_analysis.io.synthetic import (
-    ExportInfo,
-    export_motive_csv,
-    parse_gaps,
-    parse_stations,
-)
+from flycast_analysis.io import ExportInfo, export_motive_csv, parse_gaps, parse_stations
 
 L = np.array([0.328, 0.760, 0.559, 0.623, 0.388])  # Table 1 link lengths [m]
 WRIST = (0.45, 0.10)  # J0 in the cast frame [m]
@@ -388,9 +383,8 @@ class TestExportMotiveCsv:
         export_motive_csv(sim.drop(columns="x_elbow"), tmp_path / "a.csv", arm_markers=False)
 
     def test_round_trip_reader(self, sim, tmp_path):
-        motive = pytest.importorskip(
-            "flycast_analysis.io.motive", reason="the Motive reader is not importable yet"
-        )
+        import flycast_analysis.io as motive
+
         gaps = [("Rod:Tip", 0.9, 0.95)]
         for version in ("1.23", "1.25"):
             path = tmp_path / f"{version}.csv"
@@ -413,11 +407,9 @@ class TestExportMotiveCsv:
             assert np.abs(Rotation.from_quat(q).apply([1, 0, 0]) - d).max() < 1e-2
 
     def test_real_simulation(self, tmp_path):
-        simulate = pytest.importorskip("flycast_analysis.sim.simulate")
+        import flycast_analysis.sim as simulate
         from flycast_analysis.config import load_config
-        from flycast_analysis.sim.arm import ArmParams
-        from flycast_analysis.sim.casts import cast_from_config
-        from flycast_analysis.sim.params import RodParams
+        from flycast_analysis.sim import ArmParams, RodParams, cast_from_config
 
         cfg = load_config()
         res = simulate.simulate_cast(
@@ -507,7 +499,6 @@ def _write_parquet(df, path, meta):
 class TestCli:
     @pytest.fixture
     def parquet(self, tmp_path):
-        pytest.importorskip("flycast_analysis.sim.simulate")
         p = tmp_path / "sim.parquet"
         _write_parquet(_sim(1.5), p, {"kind": "flycast.sim", "arm": {"shoulder_height_m": 1.3}})
         return p

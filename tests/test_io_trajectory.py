@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.io.trajectory: robot trajectory CSV + JSON sidecar."""
+"""Tests of flycast_analysis.io: robot trajectory CSV + JSON sidecar."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, TrajectoryError
-from flycast_analysis.io.trajectory import (
+from flycast_analysis.io import (
     COLUMNS,
     JointLimits,
     check_trajectory,

@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.iterative: a shaping step, the simulator loop, shaping from trials."""
+"""Tests of flycast_analysis.studies: a shaping step, the simulator loop, shaping from trials."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from flycast_analysis import iterative
+from flycast_analysis.analysis import tip_lag
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import (
     ConfigError,
@@ -16,11 +16,16 @@ from flycast_analysis.errors import (
     IdentificationError,
     ShapingError,
 )
-from flycast_analysis.io.trajectory import check_trajectory
-from flycast_analysis.sim.arm import ArmParams
-from flycast_analysis.sim.casts import SampledTrajectory, cast_from_config
-from flycast_analysis.sim.params import RodParams
-from flycast_analysis.studies import study_settings
+from flycast_analysis.io import check_trajectory
+from flycast_analysis.shaping import (
+    ShapingSettings,
+    sample_on_grid,
+    sample_trajectory,
+    shape_from_trial,
+    shape_step,
+)
+from flycast_analysis.sim import ArmParams, RodParams, SampledTrajectory, cast_from_config
+from flycast_analysis.studies import measure_trajectory, shape_iteratively, study_settings
 
 
 @pytest.fixture(scope="module")
@@ -37,7 +42,7 @@ def setup(cfg):
 @pytest.fixture(scope="module")
 def nominal(setup):
     st = setup
-    return iterative.measure_trajectory(
+    return measure_trajectory(
         st.rod,
         st.arm,
         st.cast,
@@ -53,7 +58,7 @@ def nominal(setup):
 def _step(nominal, settings, **kw):
     m = nominal.measurement
     d0, dd0 = m.x0("fit")
-    return iterative.shape_step(
+    return shape_step(
         nominal.trajectory,
         t_s=m.rsp.t_s,
         omega_n_rad_s=m.fit.omega_n_rad_s,
@@ -70,7 +75,7 @@ class TestTipLag:
         # At t = 0 the handle is horizontal (theta_1 = 0): the lag is minus the tip's
         # height above the wrist (gravity sag: the tip hangs below, lag > 0).
         sim = nominal.sim
-        lag, chord, length = iterative.tip_lag(sim)
+        lag, chord, length = tip_lag(sim)
         assert sim.theta[0, 0] == pytest.approx(0.0, abs=1e-12)
         assert lag[0] == pytest.approx(-(sim.tip_y[0] - sim.joint_y[0, 0]), rel=1e-12)
         assert lag[0] > 0
@@ -89,7 +94,7 @@ class TestDetectRspSim:
 
     def test_same_after_shaping(self, nominal, setup):
         step = _step(nominal, setup.shaping)
-        rec = iterative.measure_trajectory(
+        rec = measure_trajectory(
             setup.rod, setup.arm, step.trajectory, 1, sysid_rate_hz=120.0, fit_window_s=0.6
         )
         # the crossing is interpolated through samples just after t_s, which shaping moves
@@ -98,9 +103,9 @@ class TestDetectRspSim:
 
 class TestSampleOnGrid:
     def test_copies_knots(self, setup):
-        tr = iterative.sample_trajectory(setup.cast, 1e-3)
+        tr = sample_trajectory(setup.cast, 1e-3)
         t = np.arange(1000) * 1e-3
-        q, qd, qdd = iterative.sample_on_grid(tr, t)
+        q, qd, qdd = sample_on_grid(tr, t)
         n = tr.t.size
         assert np.array_equal(q[:n], tr.q) and np.array_equal(qd[:n], tr.qd)
         assert np.array_equal(qdd[:n], tr.qdd)
@@ -123,7 +128,7 @@ class TestShapeStep:
         assert np.array_equal(new.qd[:, :2], qd_all[:, :2])
         # second step on a sampled trajectory: its samples before t_s are copied exactly
         m = nominal.measurement
-        step2 = iterative.shape_step(
+        step2 = shape_step(
             new,
             t_s=t_s,
             omega_n_rad_s=m.fit.omega_n_rad_s,
@@ -182,22 +187,22 @@ class TestShapeStep:
         )
         kw[field] = value
         with pytest.raises(ShapingError):
-            iterative.shape_step(nominal.trajectory, settings=setup.shaping, **kw)
+            shape_step(nominal.trajectory, settings=setup.shaping, **kw)
 
 
 class TestShapingSettings:
     def test_from_config(self, cfg):
-        s = iterative.ShapingSettings.from_config(cfg["shaping"])
+        s = ShapingSettings.from_config(cfg["shaping"])
         assert s.gamma_in == cfg["shaping"]["gamma_in"]
         assert s.design.terminal == cfg["shaping"]["terminal"]
-        r = iterative.ShapingSettings.from_config(cfg["shaping"], terminal_key="robot_terminal")
+        r = ShapingSettings.from_config(cfg["shaping"], terminal_key="robot_terminal")
         assert r.design.terminal == "velocity"
 
     def test_exceptions(self, cfg):
         with pytest.raises(ConfigError, match="shaping"):
-            iterative.ShapingSettings.from_config({**cfg["shaping"], "gamma_in": 0.0})
+            ShapingSettings.from_config({**cfg["shaping"], "gamma_in": 0.0})
         with pytest.raises(ConfigError, match=r"shaping\.grid_dt_s"):
-            iterative.ShapingSettings.from_config(
+            ShapingSettings.from_config(
                 {k: v for k, v in cfg["shaping"].items() if k != "grid_dt_s"}
             )
 
@@ -226,7 +231,7 @@ class TestShapeIteratively:
         with pytest.raises(ConfigError, match="n_max"):
             setup.run(-1)
         with pytest.raises(ConfigError, match="x0_source"):
-            iterative.shape_iteratively(
+            shape_iteratively(
                 setup.rod, setup.arm, setup.cast, n_max=1, settings=setup.shaping, x0_source="guess"
             )
 
@@ -267,9 +272,7 @@ def _analysis(nominal, **over):
 
 class TestShapeFromTrial:
     def test_same_as_simulator(self, nominal, setup):
-        traj, side = iterative.shape_from_trial(
-            [_analysis(nominal)], setup.cast, settings=setup.shaping
-        )
+        traj, side = shape_from_trial([_analysis(nominal)], setup.cast, settings=setup.shaping)
         step = _step(nominal, setup.shaping)
         assert np.array_equal(traj.q, step.trajectory.q)
         assert np.array_equal(traj.qdd, step.trajectory.qdd)
@@ -279,7 +282,7 @@ class TestShapeFromTrial:
     def test_mean_of_trials(self, nominal, setup):
         a = _analysis(nominal)
         b = _analysis(nominal, zeta=a["zeta"] * 1.5, rsp_time_s=a["rsp_time_s"] + 0.002)
-        traj, side = iterative.shape_from_trial(
+        traj, side = shape_from_trial(
             [a, b], setup.cast, settings=setup.shaping, labels=["a.json", "b.json"]
         )
         assert side["identified"]["zeta"] == pytest.approx(1.25 * a["zeta"])
@@ -291,21 +294,19 @@ class TestShapeFromTrial:
     def test_exceptions(self, nominal, setup):
         kw = dict(settings=setup.shaping)
         with pytest.raises(EventNotFound, match="no rod straight position"):
-            iterative.shape_from_trial([_analysis(nominal, rsp_time_s=None)], setup.cast, **kw)
+            shape_from_trial([_analysis(nominal, rsp_time_s=None)], setup.cast, **kw)
         no_rsp = {k: v for k, v in _analysis(nominal).items() if k != "rsp_time_s"}
         with pytest.raises(EventNotFound):
-            iterative.shape_from_trial([no_rsp], setup.cast, **kw)
+            shape_from_trial([no_rsp], setup.cast, **kw)
         with pytest.raises(IdentificationError, match="omega_n_rad_s"):
-            iterative.shape_from_trial(
-                [_analysis(nominal, omega_n_rad_s=math.nan)], setup.cast, **kw
-            )
+            shape_from_trial([_analysis(nominal, omega_n_rad_s=math.nan)], setup.cast, **kw)
         missing = {k: v for k, v in _analysis(nominal).items() if k != "zeta"}
         with pytest.raises(IdentificationError, match="zeta"):
-            iterative.shape_from_trial([missing], setup.cast, **kw)
+            shape_from_trial([missing], setup.cast, **kw)
         with pytest.raises(ShapingError, match="at least one"):
-            iterative.shape_from_trial([], setup.cast, **kw)
+            shape_from_trial([], setup.cast, **kw)
         with pytest.raises(ShapingError):
-            iterative.shape_from_trial([_analysis(nominal, zeta=1.2)], setup.cast, **kw)
+            shape_from_trial([_analysis(nominal, zeta=1.2)], setup.cast, **kw)
 
 
 def test_rod_and_arm_from_config(cfg):

@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.metrics: diameter vs brute force, windows, deflection stats."""
+"""Tests of flycast_analysis.analysis: diameter vs brute force, windows, deflection stats."""
 
 from __future__ import annotations
 
@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from flycast_analysis.errors import DataQualityWarning, TrackError
-from flycast_analysis.metrics import (
+from flycast_analysis.analysis import (
     WINDOW_S,
     decay_rate,
     deflection_stats,
     point_set_diameter,
     residual_peak_to_peak,
 )
+from flycast_analysis.errors import DataQualityWarning, TrackError
 
 
 def brute_diameter(p):

@@ -17,11 +17,18 @@ import pytest
 
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
-from flycast_analysis.report import build_content, write_report
-from flycast_analysis.report.content import FigureItem, Table, Text, table3
-from flycast_analysis.report.figures import modal_values, track_view
-from flycast_analysis.report.html import render_html
-from flycast_analysis.tables import write_tables
+from flycast_analysis.report import (
+    FigureItem,
+    Table,
+    Text,
+    build_content,
+    modal_values,
+    render_html,
+    table3,
+    track_view,
+    write_report,
+    write_tables,
+)
 
 MARKERS = ("Rod:J0", "Rod:J1", "Rod:J2", "Rod:J3", "Rod:J4", "Rod:Tip")
 PNG_1PX = base64.b64decode(

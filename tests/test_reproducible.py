@@ -3,7 +3,7 @@
 * Reproducible: two runs from two clean copies (at different paths) give
   byte-identical ``results/`` files: the tables, the per-trial analysis JSON,
   and also the synthetic takes, tracks and trajectories. The only provenance
-  timestamp is the report's "generated (UTC)" row (flycast_analysis.report.content);
+  timestamp is the report's "generated (UTC)" row (flycast_analysis.report);
   the HTML reports are compared with it masked.
 * Interruptible: a run killed with SIGKILL (the whole process group) while
   one job has finished and another is running leaves no partial file in
@@ -32,8 +32,7 @@ import pyarrow.parquet as pq
 import pytest
 from test_workflow import ENV, REPO, SNAKEMAKE, _copy_repo, snakemake
 
-from flycast_analysis.io.motive import read_motive_csv
-from flycast_analysis.io.trajectory import read_trajectory_csv
+from flycast_analysis.io import read_motive_csv, read_trajectory_csv
 
 pytestmark = pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed")
 

@@ -15,17 +15,18 @@ import warnings
 import numpy as np
 import pytest
 
-from flycast_analysis.analysis import analysis_kwargs_from_config, analyze_file
+from flycast_analysis.analysis import (
+    analysis_kwargs_from_config,
+    analyze_file,
+    detect_arm_stop,
+    detect_rod_straight,
+    fit_second_order,
+    residual_peak_to_peak,
+)
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import DataQualityWarning
-from flycast_analysis.events import detect_arm_stop, detect_rod_straight
-from flycast_analysis.io.synthetic import export_motive_csv
-from flycast_analysis.metrics import residual_peak_to_peak
-from flycast_analysis.sim.arm import ArmParams
-from flycast_analysis.sim.casts import cast_from_config
-from flycast_analysis.sim.params import RodParams
-from flycast_analysis.sim.simulate import simulate_cast
-from flycast_analysis.sysid import fit_second_order
+from flycast_analysis.io import export_motive_csv
+from flycast_analysis.sim import ArmParams, RodParams, cast_from_config, simulate_cast
 
 VARIANTS = [("1.23", "m"), ("1.23", "mm"), ("1.25", "m"), ("1.25", "mm")]
 RATE_HZ = 120.0

@@ -26,10 +26,12 @@ from flycast_analysis.shaping import (
     difference_matrix,
     interval_T,
     kernels,
+    propagate_piecewise_linear,
     residual_state,
+    solve_kkt,
     state_matrices,
+    trapezoid_weights,
 )
-from flycast_analysis.shaping_kkt import propagate_piecewise_linear, solve_kkt, trapezoid_weights
 
 # The reference case of the report: T = 0.25 s, f_n = 1.5 Hz, m = 8.
 MODEL = SecondOrderModel(omega_n_rad_s=2 * math.pi * 1.5, zeta=0.05, gamma_in=1.3)

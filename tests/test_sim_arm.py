@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.sim.arm: arm parameters and closed-form hand kinematics."""
+"""Tests of flycast_analysis.sim: arm parameters and closed-form hand kinematics."""
 
 from __future__ import annotations
 
@@ -7,12 +7,7 @@ import pytest
 
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, TrajectoryError
-from flycast_analysis.sim.arm import (
-    ArmParams,
-    from_link_angles,
-    hand_kinematics,
-    to_link_angles,
-)
+from flycast_analysis.sim import ArmParams, from_link_angles, hand_kinematics, to_link_angles
 
 ARM_ABS = ArmParams(0.30, 0.25, "absolute")
 ARM_REL = ArmParams(0.30, 0.25, "relative")

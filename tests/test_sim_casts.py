@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.sim.casts: Gaussian casts and sampled trajectories."""
+"""Tests of flycast_analysis.sim: Gaussian casts and sampled trajectories."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from scipy.integrate import quad
 
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, TrajectoryError
-from flycast_analysis.sim.casts import (
+from flycast_analysis.sim import (
     TRAJECTORY_CSV_COLUMNS,
     GaussianCast,
     JointTrajectory,

@@ -13,21 +13,19 @@ from conftest_sim_dynamics import cast_base, cast_base_fn
 
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import SimulationError
-from flycast_analysis.sim.dynamics import (
+from flycast_analysis.sim import (
+    BaseMotion,
+    RodParams,
+    RodTrajectory,
     chain_coefficients,
     free_accelerations,
     free_accelerations_kernel,
-)
-from flycast_analysis.sim.integrate import (
-    BaseMotion,
-    RodTrajectory,
     mechanical_energy,
     simulate_rod,
     simulate_rod_batch,
     simulate_rod_reference,
+    static_equilibrium,
 )
-from flycast_analysis.sim.modes import static_equilibrium
-from flycast_analysis.sim.params import RodParams
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,17 @@ from scipy.optimize import brentq
 
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import SimulationError
-from flycast_analysis.sim.dynamics import chain_coefficients, free_accelerations
-from flycast_analysis.sim.integrate import BaseMotion, simulate_rod
-from flycast_analysis.sim.modes import Mode, linear_modes, modal_system, static_equilibrium
-from flycast_analysis.sim.params import RodParams
+from flycast_analysis.sim import (
+    BaseMotion,
+    Mode,
+    RodParams,
+    chain_coefficients,
+    free_accelerations,
+    linear_modes,
+    modal_system,
+    simulate_rod,
+    static_equilibrium,
+)
 
 
 @pytest.fixture(scope="module")

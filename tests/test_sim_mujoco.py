@@ -1,31 +1,29 @@
-"""Independent check of the rod dynamics: the same chain built in MuJoCo (sim.mujoco_chain)."""
+"""Independent check of the rod dynamics: the same chain built in MuJoCo (tests/mujoco_chain.py)."""
 
 from __future__ import annotations
-
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 from conftest_sim_dynamics import cast_base  # noqa: E402
-
-from flycast_analysis.config import load_config  # noqa: E402
-from flycast_analysis.errors import SimulationError  # noqa: E402
-from flycast_analysis.sim.dynamics import full_system  # noqa: E402
-from flycast_analysis.sim.integrate import simulate_rod  # noqa: E402
-from flycast_analysis.sim.modes import static_equilibrium  # noqa: E402
-from flycast_analysis.sim.mujoco_chain import (  # noqa: E402
+from mujoco_chain import (  # noqa: E402
     NATIVE_BASE_ARMATURE,
     chain_mjcf,
     native_rollout,
     simulate_rod_mujoco,
     tip_positions_mujoco,
 )
-from flycast_analysis.sim.params import RodParams  # noqa: E402
+
+from flycast_analysis.config import load_config  # noqa: E402
+from flycast_analysis.errors import SimulationError  # noqa: E402
+from flycast_analysis.sim import (  # noqa: E402
+    RodParams,
+    full_system,
+    simulate_rod,
+    static_equilibrium,
+)
 
 pytestmark = pytest.mark.mujoco
 

@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.sim.simulate: the simulation front end and its Parquet file."""
+"""Tests of flycast_analysis.sim: the simulation front end and its Parquet file."""
 
 from __future__ import annotations
 
@@ -12,16 +12,20 @@ import pytest
 from flycast_analysis import __version__
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, SimulationError
-from flycast_analysis.sim.arm import ArmParams, from_link_angles, hand_kinematics
-from flycast_analysis.sim.casts import JointTrajectory, SampledTrajectory, cast_from_config
-from flycast_analysis.sim.modes import static_equilibrium
-from flycast_analysis.sim.params import RodParams
-from flycast_analysis.sim.simulate import (
+from flycast_analysis.sim import (
+    ArmParams,
+    JointTrajectory,
+    RodParams,
+    SampledTrajectory,
     SimulationSettings,
     base_motion_from_trajectory,
+    cast_from_config,
+    from_link_angles,
+    hand_kinematics,
     read_sim_parquet,
     simulate_cast,
     simulate_casts,
+    static_equilibrium,
 )
 
 CFG = load_config()

@@ -7,16 +7,22 @@ import json
 import numpy as np
 import pytest
 
-from flycast_analysis import studies
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError
-from flycast_analysis.studies_sweep import grid_axis, sweep_study
+from flycast_analysis.studies import (
+    detect_rebound,
+    grid_axis,
+    model_comparison,
+    rebound_study,
+    study_settings,
+    sweep_study,
+)
 
 
 @pytest.fixture(scope="module")
 def settings():
-    return studies.study_settings(load_config())
+    return study_settings(load_config())
 
 
 def _files(d, stem, fig):
@@ -29,7 +35,7 @@ class TestDetectRebound:
     def test_known_answer(self):
         # falls from 3 to 1 at t = 0.3, then rises to 4 at t = 0.6, then stops
         w = np.interp(self.t, [0, 0.3, 0.6, 1.0], [3.0, 1.0, 4.0, 0.0])
-        r = studies.detect_rebound(self.t, w, 0.0, 0.5)
+        r = detect_rebound(self.t, w, 0.0, 0.5)
         assert r["rebound"] is True
         assert r["t_min_s"] == pytest.approx(0.3, abs=2e-3)
         assert r["rise_rad_s"] == pytest.approx(3.0, abs=1e-6)
@@ -45,7 +51,7 @@ class TestDetectRebound:
         ids=["monotone-stop", "rise-below-threshold", "negative-direction"],
     )
     def test_cases(self, w, expected):
-        assert studies.detect_rebound(self.t, w, 0.0, 0.5)["rebound"] is expected
+        assert detect_rebound(self.t, w, 0.0, 0.5)["rebound"] is expected
 
 
 class TestStudySettings:
@@ -56,17 +62,17 @@ class TestStudySettings:
     def test_exceptions(self):
         cfg = load_config()
         with pytest.raises(ConfigError, match=r"studies\.sysid_method"):
-            studies.study_settings(cfg, sysid_method="magic")
+            study_settings(cfg, sysid_method="magic")
         with pytest.raises(ConfigError, match=r"studies\.peak_to_peak_reading"):
-            studies.study_settings(cfg, reading="sometimes")
+            study_settings(cfg, reading="sometimes")
         with pytest.raises(ConfigError, match="unknown cast"):
-            studies.study_settings(cfg, cast="nope")
+            study_settings(cfg, cast="nope")
 
 
 class TestModelComparison:
     def test_close_to_simulation(self, settings):
         res = settings.run(0)
-        cmp = studies.model_comparison(res.records[0], settings.shaping.gamma_in)
+        cmp = model_comparison(res.records[0], settings.shaping.gamma_in)
         amp = np.max(np.abs(cmp.lag_sim_m))
         assert cmp.t_rel[0] >= 0 and cmp.t_rel.shape == cmp.lag_sim_m.shape
         # the identified model follows the simulated tip after the RSP (Fig. 6)
@@ -240,7 +246,7 @@ class TestCommands:
 class TestReboundAtThree:
     def test_rebound(self, settings):
         thr = load_config()["studies"]["rebound_threshold_rad_s"]
-        r = studies.rebound_study(settings, 3, thr)
+        r = rebound_study(settings, 3, thr)
         assert r.rebound_shaped["rebound"] and not r.rebound_nominal["rebound"]
         # the handle re-accelerates right after the RSP (measured: 2.57 rad/s at 0.62 s,
         # rising by 0.65 rad/s to 0.73 s), not only when the shaped interval ends

@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.synthetic_trials and ``flycast make-trial``."""
+"""Tests of flycast_analysis.studies and ``flycast make-trial``."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError
-from flycast_analysis.sim.params import RodParams
-from flycast_analysis.synthetic_trials import make_trial, perturb_rod, trial_seed
+from flycast_analysis.sim import RodParams
+from flycast_analysis.studies import make_trial, perturb_rod, trial_seed
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.sysid: known answers on analytic damped sinusoids."""
+"""Tests of flycast_analysis.analysis: known answers on analytic damped sinusoids."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import warnings
 import numpy as np
 import pytest
 
+from flycast_analysis.analysis import STDERR_NAMES, fit_second_order, matrix_pencil
 from flycast_analysis.errors import DataQualityWarning, IdentificationError
-from flycast_analysis.sysid import STDERR_NAMES, fit_second_order, matrix_pencil
 
 FS = 120.0
 NOISE_M = 1e-4  # 0.1 mm, the paper's motion-capture accuracy

@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.tables: trial metadata and the result tables."""
+"""Tests of flycast_analysis.report: trial metadata and the result tables."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 
 from flycast_analysis.cli import main
 from flycast_analysis.errors import ConfigError
-from flycast_analysis.tables import (
+from flycast_analysis.report import (
     build_tables,
     format_value,
     parse_trial_name,

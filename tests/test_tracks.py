@@ -1,4 +1,4 @@
-"""Tests of flycast_analysis.tracks on synthetic takes built in the tests."""
+"""Tests of flycast_analysis.analysis on synthetic takes built in the tests."""
 
 from __future__ import annotations
 
@@ -10,14 +10,14 @@ import pandas as pd
 import pytest
 from conftest_analysis import FS, cast_signals, make_rod, make_take
 
-from flycast_analysis.errors import DataQualityWarning, TrackError
-from flycast_analysis.tracks import (
+from flycast_analysis.analysis import (
     extract_track,
     fill_short_gaps,
     read_track_parquet,
     sanitize_name,
     write_track_parquet,
 )
+from flycast_analysis.errors import DataQualityWarning, TrackError
 
 
 @pytest.fixture(scope="module")

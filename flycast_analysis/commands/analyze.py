@@ -37,9 +37,8 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``flycast analyze``; returns the exit code."""
-    from ..analysis import analysis_kwargs_from_config, analyze_file
-    from ..io.atomic import write_text_atomic
-    from ..tracks import write_track_parquet
+    from ..analysis import analysis_kwargs_from_config, analyze_file, write_track_parquet
+    from ..io import write_text_atomic
 
     kwargs = analysis_kwargs_from_config(load_config(args.config))
     if args.tip_marker:

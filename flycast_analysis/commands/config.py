@@ -2,7 +2,7 @@
 
 Loads the file over the defaults (:func:`flycast_analysis.config.load_config`:
 unknown keys, wrong types) and runs every range check
-(:func:`flycast_analysis.config_check.check_config`). Prints ``OK`` and exits
+(:func:`flycast_analysis.config.check_config`). Prints ``OK`` and exits
 0, or exits 1 with one line naming the dotted key and the bad value.
 """
 
@@ -11,8 +11,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..config import load_config
-from ..config_check import check_config
+from ..config import check_config, load_config
 
 
 def register(sub: Any) -> None:

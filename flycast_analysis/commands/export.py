@@ -5,7 +5,7 @@
 [--rate-hz X] [--yaw-deg X] [--interpolation cubic|linear] [--gaps "Rod:Tip@0.9-0.95,..."]
 [--stations J0,J1,0.5,tip] [--[no-]arm-markers] [--[no-]rigid-body-handle]
 [--take-name TEXT] [--json]`` reads a ``flycast simulate`` Parquet file and
-writes the take with :func:`flycast_analysis.io.synthetic.export_motive_csv`.
+writes the take with :func:`flycast_analysis.io.export_motive_csv`.
 Every option left out takes its value from the ``export`` config section.
 """
 
@@ -66,7 +66,7 @@ def export_kwargs(section: dict[str, Any], args: argparse.Namespace | None = Non
         A value is out of range or a gap/station list does not parse; the
         message names the ``export.*`` key (or flag) and the bad text.
     """
-    from ..io.synthetic import parse_gaps, parse_stations
+    from ..io import parse_gaps, parse_stations
 
     def pick(flag: str, key: str) -> Any:
         value = getattr(args, flag, None) if args is not None else None
@@ -116,8 +116,8 @@ def export_kwargs(section: dict[str, Any], args: argparse.Namespace | None = Non
 
 def run_export_motive(args: argparse.Namespace) -> int:
     """Run ``flycast export-motive``; returns the exit code."""
-    from ..io.synthetic import export_motive_csv
-    from ..sim.simulate import read_sim_parquet
+    from ..io import export_motive_csv
+    from ..sim import read_sim_parquet
 
     cfg = load_config(args.config)
     kw = export_kwargs(cfg["export"], args)

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..io.motive import MotiveMeta, read_motive_csv
+from ..io import MotiveMeta, read_motive_csv
 
 
 def register(sub: Any) -> None:

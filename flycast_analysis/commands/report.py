@@ -47,7 +47,7 @@ def register(sub: Any) -> None:
 
 
 def _tables(args: argparse.Namespace) -> int:
-    from ..tables import write_tables
+    from ..report import write_tables
 
     n_ok, n_rej = write_tables(
         args.analyses,

@@ -22,11 +22,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .. import __version__, iterative
+from .. import __version__
 from ..config import config_hash, load_config
 from ..errors import ConfigError, IdentificationError, TrajectoryError
-from ..io.trajectory import JointLimits, check_trajectory, read_trajectory_csv, write_trajectory_csv
-from ..sim.casts import JointTrajectory, SampledTrajectory, cast_from_config
+from ..io import JointLimits, check_trajectory, read_trajectory_csv, write_trajectory_csv
+from ..shaping import ShapingSettings, sample_trajectory, shape_from_trial, trajectory_to_dict
+from ..sim import JointTrajectory, SampledTrajectory, cast_from_config
 
 
 def register(sub: Any) -> None:
@@ -118,7 +119,7 @@ def run_shape(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     limits = JointLimits.from_config(cfg["limits"])
     dt = 1.0 / limits.controller_rate_hz
-    settings = iterative.ShapingSettings.from_config(
+    settings = ShapingSettings.from_config(
         cfg["shaping"], terminal_key="robot_terminal", grid_dt_s=dt
     )
     out = Path(args.out)
@@ -139,11 +140,11 @@ def run_shape(args: argparse.Namespace) -> int:
         rec = res.records[-1]
         traj = rec.trajectory
         if not isinstance(traj, SampledTrajectory):  # k = 0: sample the nominal cast
-            traj = iterative.sample_trajectory(traj, dt)
+            traj = sample_trajectory(traj, dt)
         side: dict[str, Any] = {
             "source": {
                 "kind": "simulation",
-                "cast": iterative.trajectory_to_dict(st.cast),
+                "cast": trajectory_to_dict(st.cast),
                 "sysid_method": st.sysid_method,
                 "x0_source": st.x0_source,
                 "fit_start": st.fit_start,
@@ -170,7 +171,7 @@ def run_shape(args: argparse.Namespace) -> int:
         analyses = [a for _, a in accepted]
         commanded, it0 = _commanded(args, cfg)
         k = it0 + 1 if args.iteration is None else int(args.iteration)
-        traj, side = iterative.shape_from_trial(
+        traj, side = shape_from_trial(
             analyses,
             commanded,
             settings=settings,

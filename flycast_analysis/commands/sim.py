@@ -76,10 +76,14 @@ def _finite_positive(value: float | None, flag: str) -> float | None:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Run ``flycast simulate``; returns the exit code."""
-    from ..sim.arm import ArmParams
-    from ..sim.casts import SampledTrajectory, cast_from_config
-    from ..sim.params import RodParams
-    from ..sim.simulate import SimulationSettings, simulate_cast
+    from ..sim import (
+        ArmParams,
+        RodParams,
+        SampledTrajectory,
+        SimulationSettings,
+        cast_from_config,
+        simulate_cast,
+    )
 
     cfg = load_config(args.config)
     rod = RodParams.from_config(cfg["rod"])
@@ -105,8 +109,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 def run_modes(args: argparse.Namespace) -> int:
     """Run ``flycast modes``; returns the exit code."""
-    from ..sim.modes import linear_modes
-    from ..sim.params import RodParams
+    from ..sim import RodParams, linear_modes
 
     if not math.isfinite(args.handle_angle_deg):
         raise ConfigError(f"--handle-angle-deg must be finite, got {args.handle_angle_deg!r}")

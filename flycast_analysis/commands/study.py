@@ -24,7 +24,7 @@ from typing import Any
 
 from ..config import load_config
 from ..errors import ConfigError
-from ..io.atomic import atomic_open, write_text_atomic
+from ..io import atomic_open, write_text_atomic
 
 _SHAPING_FLAGS = (
     ("--gamma-in", "gamma_in", float, "input gain gamma_in [1]"),
@@ -150,7 +150,7 @@ def write_csv(path: Path, columns: Mapping[str, Sequence[Any]]) -> None:
 
 
 def _figure(build: Callable[[], Any], base: Path) -> list[str]:
-    from ..report.study_figures import save_figure
+    from ..report import save_figure
 
     return [str(p) for p in save_figure(build(), base)]
 
@@ -163,7 +163,7 @@ def _done(out_json: Path, files: list[str]) -> int:
 # ------------------------------------------------------------- studies
 def run_iterations(args: argparse.Namespace) -> int:
     """``flycast study iterations``: Table 2 + Fig. 7."""
-    from ..report.study_figures import fig7_tip_paths
+    from ..report import fig7_tip_paths
     from ..studies import iterations_study
 
     cfg, st, out_json, out_dir = _setup(args)
@@ -181,7 +181,7 @@ def run_iterations(args: argparse.Namespace) -> int:
 
 def run_fig6(args: argparse.Namespace) -> int:
     """``flycast study fig6``: the full model vs the identified second-order model."""
-    from ..report.study_figures import fig6_model_comparison
+    from ..report import fig6_model_comparison
     from ..studies import model_comparison
 
     _, st, out_json, out_dir = _setup(args)
@@ -209,8 +209,8 @@ def run_fig6(args: argparse.Namespace) -> int:
 
 def run_sweep(args: argparse.Namespace) -> int:
     """``flycast study sweep``: Fig. 8, with progress on stderr."""
-    from ..report.study_figures import fig8_sweep
-    from ..studies_sweep import grid_axis, sweep_study
+    from ..report import fig8_sweep
+    from ..studies import grid_axis, sweep_study
 
     cfg, st, out_json, out_dir = _setup(args)
     g_lo, g_hi = _studies_cfg(cfg, "sweep_gamma_range", args.gamma_range)
@@ -260,7 +260,7 @@ def run_sweep(args: argparse.Namespace) -> int:
 
 def run_terminal_angle(args: argparse.Namespace) -> int:
     """``flycast study terminal-angle``: Fig. 9."""
-    from ..report.study_figures import fig9_terminal_angle
+    from ..report import fig9_terminal_angle
     from ..studies import terminal_angle_study
 
     cfg, st, out_json, out_dir = _setup(args)
@@ -285,7 +285,7 @@ def run_terminal_angle(args: argparse.Namespace) -> int:
 
 def run_rebound(args: argparse.Namespace) -> int:
     """``flycast study rebound``: Fig. 10 and the rebound test."""
-    from ..report.study_figures import fig10_rebound
+    from ..report import fig10_rebound
     from ..studies import rebound_study
 
     cfg, st, out_json, out_dir = _setup(args)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import load_config
-from ..io.atomic import atomic_path, write_text_atomic
+from ..io import atomic_path, write_text_atomic
 
 
 def register(sub: Any) -> None:
@@ -60,7 +60,7 @@ def register(sub: Any) -> None:
 
 
 def _make_trial(args: argparse.Namespace) -> int:
-    from ..synthetic_trials import make_trial
+    from ..studies import make_trial
 
     cfg = load_config(args.config)
     make_trial(

@@ -1,1 +1,54 @@
-"""File formats: Motive CSV in, synthetic Motive CSV out, robot trajectories, Parquet."""
+"""File formats: Motive CSV in, synthetic Motive CSV out, robot trajectories, atomic writes.
+
+* :func:`read_motive_csv` reads a Motive export (format versions 1.21 to 1.25)
+  into a take DataFrame in SI units and a :class:`MotiveMeta`
+  (``_motive_header``, ``_motive_layout`` and ``_motive_block`` parse its parts).
+* :func:`export_motive_csv` writes a simulated cast as a Motive export
+  (``_synthetic_markers`` places the markers).
+* :func:`read_trajectory_csv`, :func:`write_trajectory_csv` and
+  :func:`check_trajectory`: the robot's joint trajectory CSV and its JSON sidecar.
+* :func:`atomic_path`, :func:`atomic_open`, :func:`write_text_atomic`: every
+  output is written to a temporary file, then renamed.
+"""
+
+from __future__ import annotations
+
+from ._atomic import atomic_open, atomic_path, write_text_atomic
+from ._motive import (
+    MotiveMeta,
+    list_markers,
+    marker_positions,
+    parse_capture_start,
+    read_motive_csv,
+)
+from ._motive_header import parse_header
+from ._synthetic import ExportInfo, export_motive_csv, parse_gaps
+from ._synthetic_markers import parse_stations
+from ._trajectory import (
+    COLUMNS,
+    JointLimits,
+    check_trajectory,
+    read_trajectory_csv,
+    write_trajectory_csv,
+)
+
+__all__ = [
+    "COLUMNS",
+    "ExportInfo",
+    "JointLimits",
+    "MotiveMeta",
+    "atomic_open",
+    "atomic_path",
+    "check_trajectory",
+    "export_motive_csv",
+    "list_markers",
+    "marker_positions",
+    "parse_capture_start",
+    "parse_gaps",
+    "parse_header",
+    "parse_stations",
+    "read_motive_csv",
+    "read_trajectory_csv",
+    "write_text_atomic",
+    "write_trajectory_csv",
+]

@@ -1,7 +1,9 @@
 """The summary report: tables, figures (matplotlib), a self-contained HTML file and a PDF.
 
-:func:`write_report` gathers the content once (:mod:`.content`) and renders it
-twice, as HTML (:mod:`.html`) and as PDF (:mod:`.pdf`), so both say the same.
+:func:`write_tables` (``_tables``) gathers the analysis JSONs into the CSV
+tables. :func:`write_report` gathers the content once (``_content``, figures in
+``_figures``) and renders it twice, as HTML (``_html``) and as PDF (``_pdf``),
+so both say the same. ``_study_figures`` draws the simulation studies' figures.
 """
 
 from __future__ import annotations
@@ -9,11 +11,51 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .content import ReportContent, build_content
-from .html import write_html
-from .pdf import write_pdf
+from ._content import FigureItem, ReportContent, Table, Text, build_content, table3
+from ._figures import modal_values, track_view
+from ._html import render_html, write_html
+from ._pdf import write_pdf
+from ._study_figures import (
+    fig6_model_comparison,
+    fig7_tip_paths,
+    fig8_sweep,
+    fig9_terminal_angle,
+    fig10_rebound,
+    save_figure,
+)
+from ._tables import (
+    build_tables,
+    format_value,
+    parse_trial_name,
+    read_trials_sheet,
+    trial_metadata,
+    write_tables,
+)
 
-__all__ = ["ReportContent", "build_content", "write_report"]
+__all__ = [
+    "FigureItem",
+    "ReportContent",
+    "Table",
+    "Text",
+    "build_content",
+    "build_tables",
+    "fig6_model_comparison",
+    "fig7_tip_paths",
+    "fig8_sweep",
+    "fig9_terminal_angle",
+    "fig10_rebound",
+    "format_value",
+    "modal_values",
+    "parse_trial_name",
+    "read_trials_sheet",
+    "render_html",
+    "save_figure",
+    "table3",
+    "track_view",
+    "trial_metadata",
+    "write_report",
+    "write_tables",
+]
 
 
 def write_report(*, html: str | Path, pdf: str | Path, **kwargs: Any) -> ReportContent:

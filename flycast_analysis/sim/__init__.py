@@ -1,5 +1,10 @@
 """The bundled rod simulator: link-chain rod, 3-DOF arm, Gaussian cast profiles.
 
+Rod parameters (``_params``), equations of motion (``_dynamics``, numba), the
+RK4 integrator (``_integrate``), linear modes (``_modes``), arm kinematics
+(``_arm``), cast trajectories (``_casts``) and the front end that simulates a
+cast and writes its Parquet file (``_simulate``).
+
 Simulation result convention (``SimResult.to_frame()``, and the Parquet file
 ``flycast simulate`` writes), one row per integration step, float64:
 
@@ -18,3 +23,75 @@ Simulation result convention (``SimResult.to_frame()``, and the Parquet file
 The Parquet file carries JSON metadata under the key ``flycast``: the rod
 parameters, arm parameters, cast name/trajectory, dt and package version.
 """
+
+from __future__ import annotations
+
+from ._arm import ArmParams, from_link_angles, hand_kinematics, to_link_angles
+from ._casts import (
+    TRAJECTORY_CSV_COLUMNS,
+    GaussianCast,
+    JointTrajectory,
+    SampledTrajectory,
+    cast_from_config,
+    list_casts,
+)
+from ._dynamics import (
+    chain_coefficients,
+    free_accelerations,
+    free_accelerations_kernel,
+    full_system,
+)
+from ._integrate import (
+    BaseMotion,
+    RodTrajectory,
+    check_initial,
+    mechanical_energy,
+    simulate_rod,
+    simulate_rod_batch,
+    simulate_rod_reference,
+)
+from ._modes import Mode, linear_modes, modal_system, static_equilibrium
+from ._params import RodParams
+from ._simulate import (
+    SimResult,
+    SimulationSettings,
+    base_motion_from_trajectory,
+    read_sim_parquet,
+    simulate_cast,
+    simulate_casts,
+)
+
+__all__ = [
+    "TRAJECTORY_CSV_COLUMNS",
+    "ArmParams",
+    "BaseMotion",
+    "GaussianCast",
+    "JointTrajectory",
+    "Mode",
+    "RodParams",
+    "RodTrajectory",
+    "SampledTrajectory",
+    "SimResult",
+    "SimulationSettings",
+    "base_motion_from_trajectory",
+    "cast_from_config",
+    "chain_coefficients",
+    "check_initial",
+    "free_accelerations",
+    "free_accelerations_kernel",
+    "from_link_angles",
+    "full_system",
+    "hand_kinematics",
+    "linear_modes",
+    "list_casts",
+    "mechanical_energy",
+    "modal_system",
+    "read_sim_parquet",
+    "simulate_cast",
+    "simulate_casts",
+    "simulate_rod",
+    "simulate_rod_batch",
+    "simulate_rod_reference",
+    "static_equilibrium",
+    "to_link_angles",
+]

@@ -1,6 +1,6 @@
 # Helpers: which trials exist, where each comes from, and the per-trial flags.
-# Parsing and validation live in the package (flycast_analysis.tables); this
-# file only maps them to paths.
+# Parsing and validation live in the package (flycast_analysis.report.read_trials_sheet);
+# this file only maps them to paths.
 
 import hashlib
 import os
@@ -13,11 +13,10 @@ from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
 
 from flycast_analysis import __version__ as FLYCAST_VERSION
-from flycast_analysis.config import config_hash, load_config
-from flycast_analysis.config_check import check_config
+from flycast_analysis.config import check_config, config_hash, load_config
 from flycast_analysis.errors import ConfigError
-from flycast_analysis.synthetic_trials import trial_seed
-from flycast_analysis.tables import read_trials_sheet, trial_metadata
+from flycast_analysis.report import read_trials_sheet, trial_metadata
+from flycast_analysis.studies import trial_seed
 
 
 wildcard_constraints:
@@ -230,7 +229,7 @@ def remove_stale_temporaries():
     """Delete the `.NAME.*.tmp` files a killed step left beside its outputs.
 
     flycast writes every output to such a temporary file and renames it
-    (flycast_analysis.io.atomic), so a SIGKILL can leave one behind; no step
+    (flycast_analysis.io.atomic_path), so a SIGKILL can leave one behind; no step
     reads them, and the rerun (rerun-incomplete) writes the outputs anew.
     Safe because a run owns these folders (the profile's nolock: one run at a time).
     """

@@ -3,10 +3,10 @@ description: >
   config/config.yaml of the flycast-analysis workflow. The `workflow` section
   (checked here, key by key) says which trials exist and what the pipeline
   makes; every other section is a section of the package configuration
-  (flycast_analysis/data/defaults.yaml): listed here, and checked key by key
+  (flycast_analysis/config/defaults.yaml): listed here, and checked key by key
   by the package before any job starts (workflow/rules/common.smk):
   flycast_analysis.config.load_config refuses unknown keys and wrong types,
-  flycast_analysis.config_check.check_config out-of-range values (also
+  flycast_analysis.config.check_config out-of-range values (also
   `flycast check-config --config FILE`); the message names the dotted key.
 type: object
 additionalProperties: false

@@ -1,0 +1,104 @@
+"""Take -> track -> RSP and arm stop -> second-order model -> residual metrics.
+
+The stages, in the order a take goes through them:
+
+* ``_tracks`` (:func:`extract_track`; marker choice in ``_tracks_choice``,
+  rigid-body axes and the track Parquet file in ``_tracks_io``): the rod in its
+  casting plane, tip and handle axis [m], [rad];
+* ``_events`` (:func:`detect_rod_straight`, :func:`detect_arm_stop`): the RSP
+  and the arm stop;
+* ``_sysid`` (:func:`fit_second_order`; the estimators in ``_sysid_methods``):
+  the first mode's omega_n [rad/s] and zeta after the RSP;
+* ``_metrics`` (:func:`residual_peak_to_peak`, :func:`deflection_stats`): the
+  residual vibration;
+* ``_pipeline`` (:func:`analyze_take`, :func:`analyze_file`): all of the above on
+  one Motive take -> :class:`TrialAnalysis`;
+* ``_sim_measure`` (:func:`measure_sim`): the same measurements on a simulated cast.
+"""
+
+from __future__ import annotations
+
+from ._events import (
+    ARM_STOP_SMOOTH_S,
+    ARM_STOP_THRESHOLD_RAD_S,
+    ArmStopEvent,
+    RodStraightEvent,
+    angular_speed,
+    detect_arm_stop,
+    detect_rod_straight,
+    wrap_angle,
+)
+from ._metrics import (
+    WINDOW_S,
+    DeflectionStats,
+    PeakToPeak,
+    alternating_extrema,
+    decay_rate,
+    deflection_stats,
+    point_set_diameter,
+    residual_peak_to_peak,
+)
+from ._pipeline import (
+    FIT_WINDOW_S,
+    SHAPING_INTERVAL_S,
+    TrialAnalysis,
+    analysis_kwargs_from_config,
+    analyze_file,
+    analyze_take,
+)
+from ._sim_measure import (
+    PEAK_TO_PEAK_READINGS,
+    PeakToPeakReading,
+    SimMeasurement,
+    detect_rsp_sim,
+    measure_sim,
+    tip_lag,
+)
+from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
+from ._sysid_methods import matrix_pencil
+from ._tracks import MAX_GAP_S, TrackInfo, extract_track, fill_short_gaps, sanitize_name
+from ._tracks_io import read_track_parquet, write_track_parquet
+
+__all__ = [
+    "ARM_STOP_SMOOTH_S",
+    "ARM_STOP_THRESHOLD_RAD_S",
+    "FIT_WINDOW_S",
+    "MAX_GAP_S",
+    "METHODS",
+    "PEAK_TO_PEAK_READINGS",
+    "SHAPING_INTERVAL_S",
+    "STDERR_NAMES",
+    "WINDOW_S",
+    "ArmStopEvent",
+    "DeflectionStats",
+    "Method",
+    "PeakToPeak",
+    "PeakToPeakReading",
+    "RodStraightEvent",
+    "SecondOrderFit",
+    "SimMeasurement",
+    "TrackInfo",
+    "TrialAnalysis",
+    "alternating_extrema",
+    "analysis_kwargs_from_config",
+    "analyze_file",
+    "analyze_take",
+    "angular_speed",
+    "decay_rate",
+    "deflection_stats",
+    "detect_arm_stop",
+    "detect_rod_straight",
+    "detect_rsp_sim",
+    "extract_track",
+    "fill_short_gaps",
+    "fit_second_order",
+    "matrix_pencil",
+    "measure_sim",
+    "point_set_diameter",
+    "read_track_parquet",
+    "residual_peak_to_peak",
+    "sanitize_name",
+    "tip_lag",
+    "wrap_angle",
+    "write_track_parquet",
+]

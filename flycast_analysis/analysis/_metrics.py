@@ -1,0 +1,348 @@
+"""Residual-vibration metrics of a cast (Tables 2 and 3 of the paper).
+
+Definitions (all over a window [t0, t0 + W], samples with t0 <= t <= t0 + W):
+
+* **peak-to-peak** [m]: the largest Euclidean distance between two rod-tip
+  positions (x, y) in the casting plane within the window, i.e. the diameter
+  of the point set (exact: convex hull, then all pairs of hull vertices). The
+  paper's figures mark these two points ("the two ends of the vibration after
+  the RSP"). The window starts at the arm stop (the handle's smoothed angular
+  speed stays below a threshold, :func:`flycast_analysis.analysis.detect_arm_stop`;
+  fallback t_RSP + T) and lasts W = 1.2 s by default: the paper records 2 s
+  from the start of a 0.8 s cast, 2.0 - 0.8 = 1.2 s (our reading). The same
+  measure from the RSP is also reported.
+* **deflection range** [m]: max - min of the tip's lag deflection from the
+  handle axis (handle frame) within the window.
+* **RMS** [m]: root mean square of that deflection about its window mean.
+* **decay rate** [1/s]: the rate r of the exponential envelope A e^{-r t}
+  fitted (least squares on log) to the half-swing amplitudes |p_{k+1} - p_k| / 2
+  of successive extrema of the deflection in the window (NaN with fewer than
+  two half swings); compare with the model's alpha = zeta omega_n.
+
+NaN samples are excluded from every measure and counted in the result.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.signal import find_peaks
+from scipy.spatial import ConvexHull, QhullError
+
+from ..errors import DataQualityWarning, TrackError
+
+#: Default window length [s]: 2 s recorded - 0.8 s cast (our reading of section 6).
+WINDOW_S = 1.2
+#: A window clipped by the record end is flagged (warning) only when it keeps
+#: less than 1 - this fraction of W (heuristic: the largest swings come first,
+#: so losing the tail barely changes the peak-to-peak); ``clipped`` is always set.
+CLIP_TOLERANCE_FRAC = 0.1
+
+
+@dataclass(frozen=True)
+class PeakToPeak:
+    """The residual-vibration peak-to-peak of the rod tip.
+
+    Attributes
+    ----------
+    value_m : float
+        Diameter of the tip positions in the window [m].
+    t_start_s, t_end_s : float
+        The window actually used (clipped to the record) [s].
+    i_a, i_b : int
+        Sample indices of the two end points (into the input arrays).
+    point_a, point_b : tuple of float
+        The two end points (x, y) [m].
+    n_samples : int
+        Finite samples in the window.
+    n_nan : int
+        NaN samples excluded from the window.
+    clipped : bool
+        The record ended before t_start + W.
+    """
+
+    value_m: float
+    t_start_s: float
+    t_end_s: float
+    i_a: int
+    i_b: int
+    point_a: tuple[float, float]
+    point_b: tuple[float, float]
+    n_samples: int = 0
+    n_nan: int = 0
+    clipped: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able plain types."""
+        return {
+            "value_m": self.value_m,
+            "t_start_s": self.t_start_s,
+            "t_end_s": self.t_end_s,
+            "i_a": self.i_a,
+            "i_b": self.i_b,
+            "point_a": list(self.point_a),
+            "point_b": list(self.point_b),
+            "n_samples": self.n_samples,
+            "n_nan": self.n_nan,
+            "clipped": self.clipped,
+        }
+
+
+def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
+    """Largest distance between two points of a 2-D set, exactly.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+        Finite points [m].
+
+    Returns
+    -------
+    diameter : float
+        [m] (0 for a single point).
+    i, j : int
+        Indices of the two points.
+
+    Notes
+    -----
+    The farthest pair lies on the convex hull, so all pairs of hull vertices
+    are compared (O(h^2), h the hull size). A degenerate set (fewer than three
+    points, or all collinear) has no 2-D hull: then its two extremes along the
+    principal direction are the farthest pair.
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise TrackError(f"points must have shape (N, 2), got {p.shape}")
+    n = p.shape[0]
+    if n == 0:
+        raise TrackError("no points: the diameter of an empty set is undefined")
+    if not np.all(np.isfinite(p)):
+        raise TrackError("points must be finite (drop NaN samples first)")
+    if n == 1:
+        return 0.0, 0, 0
+    verts: NDArray[np.intp] | None = None
+    if n >= 3:
+        try:
+            verts = ConvexHull(p).vertices
+        except QhullError:
+            verts = None
+    if verts is None:
+        c = p - p.mean(axis=0)
+        _, _, vt = np.linalg.svd(c, full_matrices=False)
+        s = c @ vt[0]
+        i, j = int(np.argmin(s)), int(np.argmax(s))
+        return float(np.hypot(*(p[i] - p[j]))), min(i, j), max(i, j)
+    q = p[verts]
+    big = float(np.max(np.abs(q)))
+    if big > 1e150:  # scale by a power of two (exact) so that the squares cannot overflow
+        q = np.ldexp(q, -int(np.frexp(big)[1]))
+    d2 = np.sum((q[:, None, :] - q[None, :, :]) ** 2, axis=-1)
+    a, b = np.unravel_index(int(np.argmax(d2)), d2.shape)
+    i, j = int(verts[a]), int(verts[b])
+    d = float(np.hypot(*(p[i] - p[j])))  # no overflow of the square for huge coordinates
+    return d, min(i, j), max(i, j)
+
+
+def _window(t: NDArray[np.float64], t_start_s: float, window_s: float) -> tuple[NDArray, bool]:
+    if not window_s > 0:
+        raise TrackError(f"window_s must be > 0, got {window_s!r}")
+    t_end = t_start_s + window_s
+    sel = (t >= t_start_s - 1e-12) & (t <= t_end + 1e-12)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    clipped = bool(t.size and t[-1] < t_end - 0.5 * dt)
+    return sel, clipped
+
+
+def residual_peak_to_peak(
+    tip_x: ArrayLike,
+    tip_y: ArrayLike,
+    t: ArrayLike,
+    t_start_s: float,
+    window_s: float = WINDOW_S,
+) -> PeakToPeak:
+    """Peak-to-peak of the rod tip: the diameter of its positions in [t_start, t_start + W].
+
+    Parameters
+    ----------
+    tip_x, tip_y : array_like, shape (N,)
+        Tip position in the casting plane [m] (NaN = missing).
+    t : array_like, shape (N,)
+        Time [s].
+    t_start_s : float
+        Window start (the arm stop, or the RSP) [s].
+    window_s : float
+        Window length W [s].
+
+    Returns
+    -------
+    PeakToPeak
+
+    Raises
+    ------
+    TrackError
+        No finite tip sample in the window.
+
+    Warns
+    -----
+    DataQualityWarning
+        The record ends before 90 % of the window, or NaN samples were excluded.
+    """
+    tt = np.asarray(t, dtype=float).ravel()
+    x = np.asarray(tip_x, dtype=float).ravel()
+    y = np.asarray(tip_y, dtype=float).ravel()
+    if not (tt.shape == x.shape == y.shape):
+        raise TrackError(f"tip_x, tip_y and t differ in length: {x.size}, {y.size}, {tt.size}")
+    sel, clipped = _window(tt, t_start_s, window_s)
+    idx = np.nonzero(sel)[0]
+    fin = idx[np.isfinite(x[idx]) & np.isfinite(y[idx])]
+    n_nan = int(idx.size - fin.size)
+    if fin.size == 0:
+        raise TrackError(
+            f"no finite tip sample in the window [{t_start_s:.4f}, {t_start_s + window_s:.4f}] s"
+        )
+    d, a, b = point_set_diameter(np.column_stack([x[fin], y[fin]]))
+    ia, ib = int(fin[a]), int(fin[b])
+    covered = (float(tt[-1]) - t_start_s) / window_s
+    if clipped and covered < 1.0 - CLIP_TOLERANCE_FRAC:
+        warnings.warn(
+            f"peak-to-peak window clipped: the record ends at {tt[-1]:.4f} s, before "
+            f"{t_start_s + window_s:.4f} s",
+            DataQualityWarning,
+            stacklevel=2,
+        )
+    if n_nan:
+        warnings.warn(
+            f"peak-to-peak: {n_nan} NaN tip samples excluded from the window",
+            DataQualityWarning,
+            stacklevel=2,
+        )
+    return PeakToPeak(
+        value_m=d,
+        t_start_s=float(t_start_s),
+        t_end_s=float(min(t_start_s + window_s, tt[-1])),
+        i_a=ia,
+        i_b=ib,
+        point_a=(float(x[ia]), float(y[ia])),
+        point_b=(float(x[ib]), float(y[ib])),
+        n_samples=int(fin.size),
+        n_nan=n_nan,
+        clipped=clipped,
+    )
+
+
+@dataclass(frozen=True)
+class DeflectionStats:
+    """Handle-frame deflection measures in a window.
+
+    Attributes
+    ----------
+    range_m : float
+        max - min of the deflection [m].
+    rms_m : float
+        RMS about the window mean [m].
+    decay_rate_1_s : float
+        Exponential envelope rate of the half-swing amplitudes [1/s] (NaN if < 2 swings).
+    n_swings : int
+        Half swings used for the decay rate.
+    """
+
+    range_m: float
+    rms_m: float
+    decay_rate_1_s: float
+    n_swings: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able plain types (NaN becomes None)."""
+        r = self.decay_rate_1_s
+        return {
+            "range_m": self.range_m,
+            "rms_m": self.rms_m,
+            "decay_rate_1_s": r if math.isfinite(r) else None,
+            "n_swings": self.n_swings,
+        }
+
+
+def deflection_stats(
+    deflection_m: ArrayLike, t: ArrayLike, t_start_s: float, window_s: float = WINDOW_S
+) -> DeflectionStats:
+    """Range, RMS and decay envelope of the handle-frame tip deflection in a window.
+
+    Parameters
+    ----------
+    deflection_m : array_like, shape (N,)
+        Tip deflection from the handle axis [m] (NaN = missing).
+    t : array_like, shape (N,)
+        Time [s].
+    t_start_s, window_s : float
+        Window start and length [s].
+
+    Returns
+    -------
+    DeflectionStats
+
+    Raises
+    ------
+    TrackError
+        No finite sample in the window.
+    """
+    tt = np.asarray(t, dtype=float).ravel()
+    d = np.asarray(deflection_m, dtype=float).ravel()
+    if tt.shape != d.shape:
+        raise TrackError(f"deflection and t differ in length: {d.size} != {tt.size}")
+    sel, _ = _window(tt, t_start_s, window_s)
+    sel &= np.isfinite(d)
+    if not sel.any():
+        raise TrackError(
+            f"no finite deflection sample in the window [{t_start_s:.4f}, "
+            f"{t_start_s + window_s:.4f}] s"
+        )
+    dw, tw = d[sel], tt[sel]
+    rng = float(dw.max() - dw.min())
+    rms = float(np.sqrt(np.mean((dw - dw.mean()) ** 2)))
+    rate, n_sw = decay_rate(tw, dw)
+    return DeflectionStats(range_m=rng, rms_m=rms, decay_rate_1_s=rate, n_swings=n_sw)
+
+
+def alternating_extrema(y: NDArray[np.float64], prominence_frac: float) -> NDArray[np.intp]:
+    """Indices of the prominent extrema of ``y``, maxima and minima alternating.
+
+    Heuristic (a reader of the waveform sees the big swings, not noise or the
+    ripple of higher modes): an extremum counts only if its prominence is at
+    least ``prominence_frac`` of the record's range; of two successive extrema
+    of the same kind the more extreme one is kept.
+    """
+    prom = prominence_frac * float(np.ptp(y))
+    i_max, _ = find_peaks(y, prominence=prom)
+    i_min, _ = find_peaks(-y, prominence=prom)
+    cand = sorted([(int(i), 1) for i in i_max] + [(int(i), -1) for i in i_min])
+    kept: list[tuple[int, int]] = []
+    for i, sgn in cand:
+        if kept and kept[-1][1] == sgn:
+            if sgn * y[i] > sgn * y[kept[-1][0]]:
+                kept[-1] = (i, sgn)
+            continue
+        kept.append((i, sgn))
+    return np.asarray([i for i, _ in kept], dtype=np.intp)
+
+
+def decay_rate(t: NDArray[np.float64], y: NDArray[np.float64]) -> tuple[float, int]:
+    """Exponential envelope rate from the half swings of successive extrema [1/s].
+
+    Heuristic: extrema count only with a prominence >= 10 % of the record's
+    range, and maxima/minima alternate (:func:`alternating_extrema`), so that
+    measurement noise and small higher-mode ripple do not create swings.
+    """
+    if y.size < 5 or not np.ptp(y) > 0:
+        return math.nan, 0
+    ii = alternating_extrema(y, 0.1)
+    if ii.size < 3:
+        return math.nan, max(ii.size - 1, 0)
+    half = 0.5 * np.abs(np.diff(y[ii]))
+    tm = 0.5 * (t[ii[:-1]] + t[ii[1:]])
+    slope = np.polyfit(tm, np.log(half), 1)[0]
+    return float(-slope), int(half.size)

@@ -1,0 +1,443 @@
+"""The per-trial pipeline: take -> track -> RSP -> second-order model -> metrics.
+
+:func:`analyze_take` runs :mod:`._tracks`, :mod:`._events`, :mod:`._sysid` and
+:mod:`._metrics` on one Motive take and returns a :class:`TrialAnalysis`;
+:func:`analyze_file` reads the CSV first. :func:`analysis_kwargs_from_config`
+maps the ``tracks`` and ``analysis`` config sections to their keyword
+arguments (the CLI and the workflow use it).
+
+Windows (t in the take's time [s]):
+
+* identification record: [t_RSP, t_RSP + fit_window_s], clipped to the record;
+  y = lag deflection of the tip from the handle axis, t shifted so t_RSP = 0.
+* residual-vibration window: [t_stop, t_stop + window_s], t_stop = the arm
+  stop (fallback t_RSP + shaping_interval_s); and [t_RSP, t_RSP + window_s].
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..config import require_choice, require_positive
+from ..errors import ConfigError, DataQualityWarning, FlycastError, IdentificationError
+from ._events import (
+    ARM_STOP_SMOOTH_S,
+    ARM_STOP_THRESHOLD_RAD_S,
+    ArmStopEvent,
+    RodStraightEvent,
+    detect_arm_stop,
+    detect_rod_straight,
+)
+from ._metrics import (
+    WINDOW_S,
+    DeflectionStats,
+    PeakToPeak,
+    deflection_stats,
+    residual_peak_to_peak,
+)
+from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order, nan_to_none
+from ._tracks import MAX_GAP_S, TrackInfo, extract_track
+
+#: Default identification record after the RSP [s]: ~1.8 cycles of the
+#: 1.8 Hz first mode of the Table 1 rod (our choice; 1.5-2 cycles suit NLS).
+FIT_WINDOW_S = 1.0
+#: Default shaping interval T for the arm-stop fallback t_RSP + T [s]: about
+#: one damped period of the ~1.8 Hz first mode (our choice; the paper gives none).
+SHAPING_INTERVAL_S = 0.5
+#: Default least maximum bend of a cast [deg].
+MIN_BEND_DEG = 3.0
+
+
+@dataclass(frozen=True)
+class TrialAnalysis:
+    """Everything measured on one trial.
+
+    Attributes
+    ----------
+    trial : str
+        Trial name.
+    source_file : str
+        The take's file.
+    rsp : RodStraightEvent
+        Rod straight position.
+    rsp_frame : int
+        Motive frame number of the sample nearest the RSP.
+    fit : SecondOrderFit
+        Identified first mode (t = 0 at the RSP).
+    fit_window_s : float
+        Identification record actually used (clipped to the record) [s].
+    arm_stop : ArmStopEvent
+        Start of the residual-vibration window.
+    peak_to_peak : PeakToPeak
+        Tip diameter in [t_stop, t_stop + W].
+    peak_to_peak_from_rsp : PeakToPeak
+        Tip diameter in [t_RSP, t_RSP + W].
+    deflection : DeflectionStats
+        Lag-deflection range, RMS and decay rate in [t_stop, t_stop + W].
+    window_s : float
+        W [s].
+    track_info : TrackInfo
+        How the track was made.
+    n_frames : int
+        Frames in the take.
+    rate_hz : float
+        Frame rate [Hz].
+    warnings : tuple of str
+        Data-quality notes (reader, track, sysid, metrics).
+    track : pandas.DataFrame
+        The 2-D track (not serialised by :meth:`to_dict`).
+    """
+
+    trial: str
+    source_file: str
+    rsp: RodStraightEvent
+    rsp_frame: int
+    fit: SecondOrderFit
+    fit_window_s: float
+    arm_stop: ArmStopEvent
+    peak_to_peak: PeakToPeak
+    peak_to_peak_from_rsp: PeakToPeak
+    deflection: DeflectionStats
+    window_s: float
+    track_info: TrackInfo
+    n_frames: int
+    rate_hz: float
+    warnings: tuple[str, ...] = ()
+    track: pd.DataFrame | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able summary with stable keys (NaN becomes None)."""
+        f = self.fit
+        d: dict[str, Any] = {
+            "trial": self.trial,
+            "source_file": self.source_file,
+            "rsp_time_s": self.rsp.t_s,
+            "rsp_frame": self.rsp_frame,
+            "rsp_confidence": self.rsp.confidence,
+            "f_d_hz": f.f_d_hz,
+            "f_n_hz": f.f_n_hz,
+            "zeta": f.zeta,
+            "omega_n_rad_s": f.omega_n_rad_s,
+            "omega_d_rad_s": f.omega_d_rad_s,
+            "L2_m": f.L2_m,
+            "delta0": f.delta0,
+            "delta_dot0": f.delta_dot0,
+            "stderr": {k: f.stderr.get(k, math.nan) for k in STDERR_NAMES},
+            "arm_stop_time_s": self.arm_stop.t_s,
+            "arm_stop_method": self.arm_stop.method,
+            "peak_to_peak_m": self.peak_to_peak.value_m,
+            "peak_to_peak_from_rsp_m": self.peak_to_peak_from_rsp.value_m,
+            "deflection_range_m": self.deflection.range_m,
+            "rms_m": self.deflection.rms_m,
+            "decay_rate_1_s": self.deflection.decay_rate_1_s,
+            "decay_rate_model_1_s": f.alpha_1_s,
+            "window_s": self.window_s,
+            "identification_method": f.method,
+            "fit_window_s": self.fit_window_s,
+            "n_frames": self.n_frames,
+            "rate_hz": self.rate_hz,
+            "tip_marker": self.track_info.tip_marker,
+            "handle": self.track_info.handle,
+            "warnings": list(self.warnings),
+            "details": {
+                "rsp": self.rsp.to_dict(),
+                "fit": f.to_dict(),
+                "arm_stop": self.arm_stop.to_dict(),
+                "peak_to_peak": self.peak_to_peak.to_dict(),
+                "peak_to_peak_from_rsp": self.peak_to_peak_from_rsp.to_dict(),
+                "deflection": self.deflection.to_dict(),
+                "track": self.track_info.to_dict(),
+            },
+        }
+        return nan_to_none(d)
+
+    def to_json(self) -> str:
+        """Deterministic JSON text (sorted keys, no NaN)."""
+        return json.dumps(self.to_dict(), sort_keys=True, indent=2, allow_nan=False) + "\n"
+
+
+def analyze_take(
+    data: pd.DataFrame,
+    meta: Any = None,
+    *,
+    trial: str,
+    tip_marker: str | None = None,
+    handle_markers: Sequence[str] | None = None,
+    handle_rigid_body: str | None = None,
+    max_gap_s: float = MAX_GAP_S,
+    lowpass_hz: float | None = None,
+    up_axis: str = "Y",
+    min_bend_deg: float = MIN_BEND_DEG,
+    fit_window_s: float = FIT_WINDOW_S,
+    method: Method = "nls",
+    window_s: float = WINDOW_S,
+    shaping_interval_s: float = SHAPING_INTERVAL_S,
+    arm_stop_threshold_rad_s: float = ARM_STOP_THRESHOLD_RAD_S,
+    arm_stop_smooth_s: float = ARM_STOP_SMOOTH_S,
+    arm_stop_hold_s: float | None = None,
+) -> TrialAnalysis:
+    """Analyse one take: RSP, second-order model, residual-vibration metrics.
+
+    Parameters
+    ----------
+    data, meta
+        As returned by :func:`flycast_analysis.io.read_motive_csv`.
+    trial : str
+        Trial name (recorded in the result).
+    tip_marker, handle_markers, handle_rigid_body, max_gap_s, lowpass_hz, up_axis
+        Passed to :func:`flycast_analysis.analysis.extract_track`.
+    min_bend_deg : float
+        Least maximum bend of a cast [deg].
+    fit_window_s : float
+        Identification record length after the RSP [s] (clipped to the record).
+    method : {"nls", "pencil", "paper"}
+        Identification method (:func:`flycast_analysis.analysis.fit_second_order`).
+    window_s : float
+        Residual-vibration window W [s].
+    shaping_interval_s : float
+        T of the arm-stop fallback t_RSP + T [s].
+    arm_stop_threshold_rad_s, arm_stop_smooth_s, arm_stop_hold_s
+        Passed to :func:`flycast_analysis.analysis.detect_arm_stop` [rad/s], [s], [s].
+
+    Returns
+    -------
+    TrialAnalysis
+
+    Raises
+    ------
+    TrackError, EventNotFound, IdentificationError
+        The messages are prefixed with the take's file.
+
+    Warns
+    -----
+    DataQualityWarning
+        Every data-quality note (also in ``TrialAnalysis.warnings``).
+    """
+    src = str(getattr(meta, "path", "") or "<data>")
+    if method not in METHODS:
+        raise IdentificationError(
+            f"{src}: method must be one of {', '.join(METHODS)}, got {method!r}"
+        )
+    for name, val in (("fit_window_s", fit_window_s), ("window_s", window_s)):
+        if not (isinstance(val, int | float) and val > 0):
+            raise IdentificationError(f"{src}: {name} must be > 0, got {val!r}")
+    notes: list[str] = [f"reader: {w}" for w in getattr(meta, "warnings", ()) or ()]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataQualityWarning)
+        try:
+            res = _run(
+                data, meta, src, trial, tip_marker, handle_markers, handle_rigid_body,
+                max_gap_s, lowpass_hz, up_axis, min_bend_deg, fit_window_s, method,
+                window_s, shaping_interval_s, arm_stop_threshold_rad_s, arm_stop_smooth_s,
+                arm_stop_hold_s,
+            )  # fmt: skip
+        except FlycastError as exc:
+            # name the file in every message (sysid/events work on arrays)
+            if exc.args and not str(exc.args[0]).startswith(src):
+                exc.args = (f"{src}: {exc.args[0]}", *exc.args[1:])
+            raise
+    others = [w for w in caught if not issubclass(w.category, DataQualityWarning)]
+    notes += [str(w.message) for w in caught if issubclass(w.category, DataQualityWarning)]
+    for w in others:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    for n in notes:
+        warnings.warn(n, DataQualityWarning, stacklevel=2)
+    return _replace_warnings(res, tuple(notes))
+
+
+def _replace_warnings(res: TrialAnalysis, notes: tuple[str, ...]) -> TrialAnalysis:
+    from dataclasses import replace
+
+    return replace(res, warnings=notes)
+
+
+def _run(
+    data: pd.DataFrame,
+    meta: Any,
+    src: str,
+    trial: str,
+    tip_marker: str | None,
+    handle_markers: Sequence[str] | None,
+    handle_rigid_body: str | None,
+    max_gap_s: float,
+    lowpass_hz: float | None,
+    up_axis: str,
+    min_bend_deg: float,
+    fit_window_s: float,
+    method: Method,
+    window_s: float,
+    shaping_interval_s: float,
+    thr: float,
+    smooth_s: float,
+    hold_s: float | None,
+) -> TrialAnalysis:
+    track, info = extract_track(
+        data,
+        meta,
+        tip_marker=tip_marker,
+        handle_markers=handle_markers,
+        handle_rigid_body=handle_rigid_body,
+        max_gap_s=max_gap_s,
+        lowpass_hz=lowpass_hz,
+        up_axis=up_axis,
+    )
+    t = track["t"].to_numpy()
+    rsp = detect_rod_straight(
+        t,
+        track["handle_angle"].to_numpy(),
+        track["chord_angle"].to_numpy(),
+        min_bend_rad=math.radians(min_bend_deg),
+    )
+    t_fit_end = min(rsp.t_s + fit_window_s, float(t[-1]))
+    sel = (t >= rsp.t_s) & (t <= t_fit_end + 1e-9)
+    if t_fit_end < rsp.t_s + fit_window_s - 0.5 / info.rate_hz:
+        warnings.warn(
+            f"identification record clipped to {t_fit_end - rsp.t_s:.3f} s by the record end "
+            f"(fit_window_s = {fit_window_s} s)",
+            DataQualityWarning,
+            stacklevel=2,
+        )
+    fit = fit_second_order(
+        t[sel] - rsp.t_s,
+        track["lag_deflection_m"].to_numpy()[sel],
+        track["chord_length_m"].to_numpy()[sel],
+        method=method,
+    )
+    stop = detect_arm_stop(
+        t,
+        track["handle_angle"].to_numpy(),
+        after_t_s=rsp.t_s,
+        threshold_rad_s=thr,
+        smooth_s=smooth_s,
+        hold_s=hold_s,
+        fallback_t_s=rsp.t_s + shaping_interval_s,
+    )
+    if stop.method == "fallback":
+        warnings.warn(
+            f"the arm never stops by the speed test ({thr} rad/s); window starts at "
+            f"t_RSP + T = {stop.t_s:.4f} s",
+            DataQualityWarning,
+            stacklevel=2,
+        )
+    tx, ty = track["tip_x"].to_numpy(), track["tip_y"].to_numpy()
+    ptp = residual_peak_to_peak(tx, ty, t, stop.t_s, window_s)
+    ptp_rsp = residual_peak_to_peak(tx, ty, t, rsp.t_s, window_s)
+    defl = deflection_stats(track["lag_deflection_m"].to_numpy(), t, stop.t_s, window_s)
+    frames = getattr(meta, "frames", None)
+    rsp_frame = (
+        int(frames[rsp.index]) if frames is not None and len(frames) == t.size else rsp.index
+    )
+    return TrialAnalysis(
+        trial=trial,
+        source_file=src,
+        rsp=rsp,
+        rsp_frame=rsp_frame,
+        fit=fit,
+        fit_window_s=float(t_fit_end - rsp.t_s),
+        arm_stop=stop,
+        peak_to_peak=ptp,
+        peak_to_peak_from_rsp=ptp_rsp,
+        deflection=defl,
+        window_s=float(window_s),
+        track_info=info,
+        n_frames=int(t.size),
+        rate_hz=float(info.rate_hz),
+        track=track,
+    )
+
+
+def analyze_file(path: str | Path, *, trial: str | None = None, **kwargs: Any) -> TrialAnalysis:
+    """Read a Motive CSV and analyse it (:func:`analyze_take`); trial defaults to the file stem."""
+    from ..io import read_motive_csv
+
+    data, meta = read_motive_csv(path)
+    return analyze_take(data, meta, trial=trial or Path(path).stem, **kwargs)
+
+
+_TRACK_KEYS = (
+    "tip_marker",
+    "handle_markers",
+    "handle_rigid_body",
+    "max_gap_s",
+    "lowpass_hz",
+    "up_axis",
+)
+_ANALYSIS_KEYS = (
+    "method",
+    "fit_window_s",
+    "window_s",
+    "shaping_interval_s",
+    "min_bend_deg",
+    "arm_stop_threshold_rad_s",
+    "arm_stop_smooth_s",
+    "arm_stop_hold_s",
+)
+
+
+def analysis_kwargs_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """Keyword arguments of :func:`analyze_take` from the ``tracks`` and ``analysis`` sections.
+
+    Raises
+    ------
+    ConfigError
+        A value of the wrong type or out of range (names the dotted key).
+    """
+    tr = dict(cfg.get("tracks") or {})
+    an = dict(cfg.get("analysis") or {})
+    out: dict[str, Any] = {}
+    for key in ("tip_marker", "handle_rigid_body"):
+        v = tr.get(key)
+        if v is not None and not isinstance(v, str):
+            raise ConfigError(f"tracks.{key} must be a marker name or null, got {v!r}")
+        out[key] = v
+    hm = tr.get("handle_markers")
+    if hm is not None:
+        if isinstance(hm, str):
+            hm = [s.strip() for s in hm.split(",")]
+        if not (isinstance(hm, list) and len(hm) == 2 and all(isinstance(s, str) for s in hm)):
+            raise ConfigError(f"tracks.handle_markers must be two marker names or null, got {hm!r}")
+    out["handle_markers"] = hm
+    if hm is not None and out["handle_rigid_body"] is not None:
+        raise ConfigError("tracks.handle_markers and tracks.handle_rigid_body are exclusive")
+    out["max_gap_s"] = require_positive(
+        tr.get("max_gap_s", MAX_GAP_S), "tracks.max_gap_s", allow_zero=True
+    )
+    lp = tr.get("lowpass_hz")
+    out["lowpass_hz"] = None if lp is None else require_positive(lp, "tracks.lowpass_hz")
+    out["up_axis"] = require_choice(tr.get("up_axis", "Y"), "tracks.up_axis", ("Y", "Z"))
+    out["method"] = require_choice(an.get("method", "nls"), "analysis.method", METHODS)
+    for key, default in (
+        ("fit_window_s", FIT_WINDOW_S),
+        ("window_s", WINDOW_S),
+        ("shaping_interval_s", SHAPING_INTERVAL_S),
+        ("min_bend_deg", MIN_BEND_DEG),
+        ("arm_stop_threshold_rad_s", ARM_STOP_THRESHOLD_RAD_S),
+        ("arm_stop_smooth_s", ARM_STOP_SMOOTH_S),
+    ):
+        out[key] = require_positive(an.get(key, default), f"analysis.{key}")
+    hold = an.get("arm_stop_hold_s")
+    out["arm_stop_hold_s"] = (
+        None if hold is None else require_positive(hold, "analysis.arm_stop_hold_s")
+    )
+    unknown = sorted(set(tr) - set(_TRACK_KEYS)) + sorted(set(an) - set(_ANALYSIS_KEYS))
+    if unknown:
+        raise ConfigError(f"unknown tracks/analysis config key {unknown[0]!r}")
+    return out
+
+
+__all__ = [
+    "FIT_WINDOW_S",
+    "SHAPING_INTERVAL_S",
+    "TrialAnalysis",
+    "analysis_kwargs_from_config",
+    "analyze_file",
+    "analyze_take",
+]

@@ -1,0 +1,228 @@
+"""What the analysis pipeline measures on a simulated cast (for the iterative studies).
+
+The RSP from the handle angle and the J0 -> Jn chord angle
+(:func:`detect_rsp_sim`), the second-order model fitted to the tip's lag
+deflection in the handle frame (subsampled to the camera rate by default),
+the arm stop, and the residual peak-to-peak of the tip path in two readings
+(:data:`PEAK_TO_PEAK_READINGS`).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import ConfigError, DataQualityWarning, IdentificationError
+from ..sim import SimResult
+from ._events import RodStraightEvent, detect_arm_stop, detect_rod_straight
+from ._metrics import WINDOW_S, PeakToPeak, residual_peak_to_peak
+from ._sysid import SecondOrderFit, fit_second_order
+
+_F64 = NDArray[np.float64]
+PeakToPeakReading = Literal["rsp", "arm_stop"]
+#: "rsp": the tip path from the RSP to the end of the record (the paper: "the
+#: peak-to-peak value after the RSP"); "arm_stop": the analysis pipeline's
+#: window, W seconds from the arm stop.
+PEAK_TO_PEAK_READINGS: tuple[str, ...] = ("rsp", "arm_stop")
+
+
+# ------------------------------------------------------ measuring a sim
+def tip_lag(sim: SimResult) -> tuple[_F64, _F64, _F64]:
+    """Tip lag deflection, chord angle and chord length of a simulated cast.
+
+    Returns
+    -------
+    lag_m : ndarray
+        Lag deflection of the tip in the handle frame [m]: minus the
+        counter-clockwise-positive displacement of the tip J_n perpendicular
+        to the handle axis, measured from J0 (the sysid convention: > 0 when
+        the tip trails a handle accelerating counter-clockwise).
+    chord_angle : ndarray
+        Direction of J0 -> J_n from +x [rad].
+    chord_length_m : ndarray
+        |J0 -> J_n| [m].
+    """
+    h = sim.theta[:, 0]
+    dx = sim.joint_x[:, -1] - sim.joint_x[:, 0]
+    dy = sim.joint_y[:, -1] - sim.joint_y[:, 0]
+    perp = -np.sin(h) * dx + np.cos(h) * dy
+    return -perp, np.arctan2(dy, dx), np.hypot(dx, dy)
+
+
+def detect_rsp_sim(sim: SimResult, chord_angle: _F64 | None = None) -> RodStraightEvent:
+    """The RSP of a simulated cast: :func:`detect_rod_straight` on the sim's own angles.
+
+    The handle angle is theta_1 and the chord the J0 -> Jn direction, at the
+    integration step; the detector anchors the loading bend at the handle's
+    peak speed, so the larger ringing after a hard stop is not taken for it.
+
+    Raises
+    ------
+    EventNotFound
+        The rod never straightens after its loading bend.
+    """
+    if chord_angle is None:
+        chord_angle = tip_lag(sim)[1]
+    return detect_rod_straight(sim.t, sim.theta[:, 0], chord_angle)
+
+
+@dataclass(frozen=True)
+class SimMeasurement:
+    """What the analysis pipeline measures on one simulated cast.
+
+    Attributes
+    ----------
+    rsp : RodStraightEvent
+        The rod straight position.
+    fit : SecondOrderFit or None
+        The model fitted to the lag deflection from the RSP to the record end
+        (None if it could not be identified; see ``fit_error``).
+    fit_error : str or None
+        Why the identification failed.
+    arm_stop_t_s : float
+        Arm stop [s] (:func:`detect_arm_stop`, fallback: the trajectory end).
+    p2p_rsp : PeakToPeak
+        Peak-to-peak of the tip path from the RSP to the record end [m].
+    p2p_stop : PeakToPeak
+        Peak-to-peak over ``window_s`` from the arm stop [m].
+    x0_measured : tuple of 2 floats
+        The simulated lag deflection and its rate at the RSP over the mean
+        chord L2 [rad, rad/s] (the model state read off the record instead of
+        the fit, whose free-response model is biased by the forced motion
+        right after the RSP).
+    warnings : tuple of str
+        Data-quality messages raised while measuring (sysid, metrics).
+    """
+
+    rsp: RodStraightEvent
+    fit: SecondOrderFit | None
+    fit_error: str | None
+    arm_stop_t_s: float
+    p2p_rsp: PeakToPeak
+    p2p_stop: PeakToPeak
+    x0_measured: tuple[float, float] = (math.nan, math.nan)
+    warnings: tuple[str, ...] = ()
+
+    def x0(self, source: str = "fit") -> tuple[float, float]:
+        """(delta0 [rad], delta_dot0 [rad/s]) at the RSP: from the fit, or "measured"."""
+        if source == "measured":
+            return self.x0_measured
+        if source != "fit":
+            raise ConfigError(f"x0 source must be 'fit' or 'measured', got {source!r}")
+        if self.fit is None:
+            raise IdentificationError(str(self.fit_error))
+        return (self.fit.delta0, self.fit.delta_dot0)
+
+    def peak_to_peak_m(self, reading: str) -> float:
+        """The peak-to-peak [m] in ``reading`` ("rsp" or "arm_stop")."""
+        if reading not in PEAK_TO_PEAK_READINGS:
+            raise ConfigError(
+                f"peak-to-peak reading must be one of {PEAK_TO_PEAK_READINGS}, got {reading!r}"
+            )
+        return self.p2p_rsp.value_m if reading == "rsp" else self.p2p_stop.value_m
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able plain types."""
+        return {
+            "rsp": self.rsp.to_dict(),
+            "fit": self.fit.to_dict() if self.fit is not None else None,
+            "fit_error": self.fit_error,
+            "arm_stop_time_s": self.arm_stop_t_s,
+            "peak_to_peak_rsp": self.p2p_rsp.to_dict(),
+            "peak_to_peak_arm_stop": self.p2p_stop.to_dict(),
+            "x0_measured": list(self.x0_measured),
+            "warnings": list(self.warnings),
+        }
+
+
+def measure_sim(
+    sim: SimResult,
+    traj_end_s: float,
+    *,
+    sysid_method: str = "nls",
+    window_s: float = WINDOW_S,
+    sysid_rate_hz: float | None = None,
+    fit_start: str = "rsp",
+    fit_window_s: float | None = None,
+) -> SimMeasurement:
+    """Detect the RSP, identify the model and measure the peak-to-peak on one sim.
+
+    Parameters
+    ----------
+    sim : SimResult
+    traj_end_s : float
+        End of the commanded trajectory [s] (fallback for the arm stop).
+    sysid_method : {"nls", "pencil", "paper"}
+    window_s : float
+        Peak-to-peak window from the arm stop [s].
+    sysid_rate_hz : float, optional
+        Rate the lag deflection is subsampled to for the identification
+        [Hz] (every k-th sample, k = round(sim rate / rate)); None = the
+        simulator's rate. 120 Hz is the camera rate of the paper and keeps the
+        matrix pencil cheap (its SVD grows with the square of the samples).
+    fit_start : {"rsp", "arm_stop"}
+        Where the identified record starts: at the RSP (the paper; the first
+        part is then forced by the decelerating or shaped wrist, which the
+        free-response model does not contain), or at the arm stop (a free
+        decay; the fit's delta0, delta_dot0 then refer to the arm stop, so
+        use ``x0_measured``).
+    fit_window_s : float, optional
+        Length of the identified record [s]; None = to the end of the record.
+        Section 4.2 approximates the tip "during the time interval
+        [t_s, t_s + T]", which this reads as a window of about T.
+
+    Raises
+    ------
+    EventNotFound
+        The rod never straightens.
+
+    Notes
+    -----
+    Identification failures do not raise: ``fit`` is None and ``fit_error``
+    says why (a shaped cast may leave too little vibration to identify).
+    DataQualityWarnings from sysid and metrics are caught and listed.
+    """
+    lag, chord, chord_len = tip_lag(sim)
+    t = sim.t
+    rsp = detect_rsp_sim(sim, chord)
+    msgs: list[str] = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataQualityWarning)
+        stop = detect_arm_stop(
+            t, sim.theta[:, 0], after_t_s=rsp.t_s, fallback_t_s=float(traj_end_s)
+        )
+        if fit_start not in ("rsp", "arm_stop"):
+            raise ConfigError(f"fit_start must be 'rsp' or 'arm_stop', got {fit_start!r}")
+        t0 = rsp.t_s if fit_start == "rsp" else stop.t_s
+        k = int(np.searchsorted(t, t0))
+        k_end = t.size if fit_window_s is None else int(np.searchsorted(t, t0 + fit_window_s))
+        step = 1
+        if sysid_rate_hz is not None:
+            step = max(1, round(1.0 / (float(t[1] - t[0]) * sysid_rate_hz)))
+        fit: SecondOrderFit | None = None
+        err: str | None = None
+        try:
+            fit = fit_second_order(
+                t[k:k_end:step] - t0,
+                lag[k:k_end:step],
+                chord_len[k:k_end:step],
+                method=sysid_method,  # type: ignore[arg-type]
+            )
+        except IdentificationError as exc:
+            err = str(exc)
+        p_rsp = residual_peak_to_peak(sim.tip_x, sim.tip_y, t, rsp.t_s, float(t[-1] - rsp.t_s))
+        p_stop = residual_peak_to_peak(sim.tip_x, sim.tip_y, t, stop.t_s, window_s)
+    for w in caught:
+        if issubclass(w.category, DataQualityWarning):
+            msgs.append(str(w.message))
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    L2 = float(np.mean(chord_len[int(np.searchsorted(t, rsp.t_s)) :]))
+    rate = np.gradient(lag, t)
+    x0m = (float(np.interp(rsp.t_s, t, lag)) / L2, float(np.interp(rsp.t_s, t, rate)) / L2)
+    return SimMeasurement(rsp, fit, err, float(stop.t_s), p_rsp, p_stop, x0m, tuple(msgs))

@@ -1,0 +1,130 @@
+"""Track inputs and outputs: checked take values, rigid-body axes, Parquet files.
+
+:func:`check_values` refuses implausible cells of a take,
+:func:`rigid_body_axis` turns a rigid body's rotation columns into its local
++X direction (the handle axis), and :func:`handle_angles` gives the handle
+axis direction in the 2-D frame, all for
+:func:`flycast_analysis.analysis.extract_track`; :func:`write_track_parquet` and
+:func:`read_track_parquet` store a track with its :class:`TrackInfo` as
+Parquet metadata.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+from ..errors import TrackError
+from ..io import atomic_path
+
+if TYPE_CHECKING:
+    from ._tracks import TrackInfo
+
+#: Largest accepted |coordinate| of a tracked point [m]. Heuristic: capture
+#: volumes are tens of metres, so a value beyond 10 km is a corrupt cell (and
+#: squares of much larger values overflow float64 in the track geometry).
+MAX_COORD_M = 1e4
+#: Largest accepted |rotation value| of a rigid body: quaternion components
+#: are <= 1 and Euler angles a few radians (heuristic bound, well above both).
+MAX_ROTATION_VALUE = 1e3
+_EULER = frozenset({"XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"})
+
+
+def check_values(
+    values: NDArray[np.float64], t: NDArray[np.float64], what: str, limit: float, src: str
+) -> None:
+    """Refuse infinite values and |value| > ``limit`` (NaN = missing is fine)."""
+    with np.errstate(invalid="ignore"):
+        bad = np.isinf(values) | (np.abs(values) > limit)
+    if bad.any():
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        v = values[i, j] if values.ndim == 2 else values[i]
+        raise TrackError(
+            f"{src}: {what} value {float(v)!r} at t = {t[i]:.4f} s is implausible "
+            f"(|value| must be <= {limit:g}): a corrupt cell?"
+        )
+
+
+def rigid_body_axis(
+    data: pd.DataFrame,
+    name: str,
+    rotation_type: str,
+    t: NDArray[np.float64] | None = None,
+    src: str = "<data>",
+) -> tuple[NDArray, NDArray]:
+    """Position (N,3) [m] and local +X direction (N,3) of a rigid body in world coordinates.
+
+    With ``t`` given, implausible values raise :class:`TrackError` (``check_values``).
+    """
+    rot_cols = [
+        c for c in data.columns if c[0] == "Rigid Body" and c[1] == name and c[2] == "Rotation"
+    ]
+    axes = [c[3] for c in rot_cols]
+    pos = data.loc[:, [("Rigid Body", name, "Position", a) for a in "XYZ"]].to_numpy(float)
+    if t is not None:
+        check_values(pos, t, f"rigid body {name!r} position [m]", MAX_COORD_M, src)
+        rot = data.loc[:, rot_cols].to_numpy(float)
+        check_values(rot, t, f"rigid body {name!r} rotation", MAX_ROTATION_VALUE, src)
+    if "W" in axes:
+        q = data.loc[:, [("Rigid Body", name, "Rotation", a) for a in "XYZW"]].to_numpy(float)
+        ok = np.all(np.isfinite(q), axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 0)
+        ax = np.full((q.shape[0], 3), np.nan)
+        if ok.any():
+            ax[ok] = Rotation.from_quat(q[ok]).apply([1.0, 0.0, 0.0])
+    else:
+        # Euler angles (the reader gives radians) in the file's order; intrinsic
+        # rotations assumed (heuristic: Motive's Euler convention is unverified).
+        order = rotation_type.upper() if rotation_type.upper() in _EULER else "XYZ"
+        e = data.loc[:, [("Rigid Body", name, "Rotation", a) for a in order]].to_numpy(float)
+        ok = np.all(np.isfinite(e), axis=1)
+        ax = np.full((e.shape[0], 3), np.nan)
+        if ok.any():
+            ax[ok] = Rotation.from_euler(order, e[ok]).apply([1.0, 0.0, 0.0])
+    ax[~np.all(np.isfinite(pos), axis=1)] = np.nan
+    return pos, ax
+
+
+def handle_angles(
+    to2d: Any,
+    rb: str,
+    rb_ax: NDArray | None,
+    pos: dict[str, NDArray],
+    hm: tuple[str, ...],
+) -> NDArray[np.float64]:
+    """Handle axis direction in the 2-D frame (wrapped) [rad]."""
+    if rb and rb_ax is not None:
+        ax, ay = to2d(rb_ax)
+    else:
+        x0, y0 = to2d(pos[hm[0]])
+        x1, y1 = to2d(pos[hm[1]])
+        ax, ay = x1 - x0, y1 - y0
+    return np.arctan2(ay, ax)
+
+
+def write_track_parquet(track: pd.DataFrame, info: TrackInfo, path: str | Path) -> None:
+    """Write a track to Parquet atomically, ``info`` as JSON under the key ``flycast_track``."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pandas(track, preserve_index=False)
+    md = dict(table.schema.metadata or {})
+    md[b"flycast_track"] = json.dumps(info.to_dict(), sort_keys=True).encode("utf-8")
+    table = table.replace_schema_metadata(md)
+    with atomic_path(path) as tmp:
+        pq.write_table(table, tmp)
+
+
+def read_track_parquet(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """Read a track written by :func:`write_track_parquet`: (track, info as a dict)."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    md = table.schema.metadata or {}
+    info = json.loads(md.get(b"flycast_track", b"{}").decode("utf-8"))
+    return table.to_pandas(), info

@@ -1,0 +1,234 @@
+"""Range checks of a whole configuration, before any work starts.
+
+:func:`flycast_analysis.config.load_config` checks keys and shapes (unknown
+keys, wrong types). The physical ranges (a negative sigma, beta outside
+(0, 2], T <= 0, a joint limit <= 0, ...) are checked by the constructors that
+consume each section. :func:`check_config` runs every one of them on a merged
+configuration, so that one call, made by ``flycast check-config`` and by the
+workflow before it schedules a job, refuses any out-of-range value with a
+:class:`~flycast_analysis.errors.ConfigError` naming the dotted key and the
+value.
+
+The consumers checked:
+
+* ``rod``: :meth:`flycast_analysis.sim.RodParams.from_config`;
+* ``arm``: :meth:`flycast_analysis.sim.ArmParams.from_config`;
+* ``casts.*``: :func:`flycast_analysis.sim.cast_from_config`, every entry;
+* ``simulation``: :meth:`flycast_analysis.sim.SimulationSettings.from_config`
+  (and its ``cast`` must be a known cast);
+* ``export``: :func:`flycast_analysis.commands.export.export_kwargs`;
+* ``tracks``, ``analysis``: :func:`flycast_analysis.analysis.analysis_kwargs_from_config`;
+* ``shaping``: :meth:`flycast_analysis.shaping.ShapingSettings.from_config`
+  with both terminal keys (``terminal`` and ``robot_terminal``);
+* ``limits``: :meth:`flycast_analysis.io.JointLimits.from_config`;
+* ``studies``: :func:`flycast_analysis.studies.study_settings`.
+
+A few keys are read as they are by the commands that use them (``shaping.n_max``
+by ``flycast shape``, the study sizes and ranges by ``flycast study``); their
+ranges are checked here (:data:`_COUNT_KEYS`, :func:`_check_studies`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from ..errors import ConfigError
+
+Config = Mapping[str, Any]
+
+#: Integer keys read as they are by a command: dotted key -> least value.
+_COUNT_KEYS: dict[str, int] = {
+    "shaping.n_max": 0,
+    "studies.n_max": 0,
+    "studies.sweep_n_gamma": 1,
+    "studies.sweep_n_beta": 1,
+    "studies.sweep_n_max": 0,
+    "studies.workers": 1,
+    "studies.terminal_angle_n_max": 0,
+    "studies.rebound_n_max": 0,
+}
+
+
+def _section(cfg: Config, name: str) -> Mapping[str, Any]:
+    sec = cfg.get(name)
+    if not isinstance(sec, Mapping):
+        raise ConfigError(f"{name} must be a mapping, got {sec!r:.60}")
+    return sec
+
+
+def _get(cfg: Config, dotted: str) -> Any:
+    node: Any = cfg
+    for part in dotted.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            raise ConfigError(f"{dotted} is missing")
+        node = node[part]
+    return node
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _check_rod(cfg: Config) -> None:
+    from ..sim import RodParams
+
+    RodParams.from_config(_section(cfg, "rod"))
+
+
+def _check_arm(cfg: Config) -> None:
+    from ..sim import ArmParams
+
+    ArmParams.from_config(_section(cfg, "arm"))
+
+
+def _check_casts(cfg: Config) -> None:
+    from ..sim import cast_from_config
+
+    casts = _section(cfg, "casts")
+    if not casts:
+        raise ConfigError("casts must name at least one cast")
+    for name in casts:
+        cast_from_config(cfg, name)
+
+
+def _known_cast(cfg: Config, key: str, name: Any) -> None:
+    casts = cfg.get("casts") or {}
+    if name not in casts:
+        raise ConfigError(f"{key}: unknown cast {name!r} (known casts: {', '.join(sorted(casts))})")
+
+
+def _check_simulation(cfg: Config) -> None:
+    from ..sim import SimulationSettings
+
+    settings = SimulationSettings.from_config(_section(cfg, "simulation"))
+    _known_cast(cfg, "simulation.cast", settings.cast)
+
+
+def _check_export(cfg: Config) -> None:
+    from ..commands.export import export_kwargs
+
+    export_kwargs(dict(_section(cfg, "export")))
+
+
+def _check_analysis(cfg: Config) -> None:
+    from ..analysis import analysis_kwargs_from_config
+
+    analysis_kwargs_from_config(cfg)
+
+
+def _check_shaping(cfg: Config) -> None:
+    from ..shaping import ShapingSettings
+
+    sec = _section(cfg, "shaping")
+    for terminal_key in ("terminal", "robot_terminal"):
+        ShapingSettings.from_config(sec, terminal_key=terminal_key)
+
+
+def _check_limits(cfg: Config) -> None:
+    from ..io import JointLimits
+
+    JointLimits.from_config(_section(cfg, "limits"))
+
+
+def _check_counts(cfg: Config) -> None:
+    for key, least in _COUNT_KEYS.items():
+        v = _get(cfg, key)
+        if not _is_number(v) or int(v) != v or v < least:
+            raise ConfigError(f"{key} must be an integer >= {least}, got {v!r}")
+
+
+def _range(cfg: Config, key: str, lo_min: float, hi_max: float) -> None:
+    """A [lo, hi] pair with lo_min < lo <= hi <= hi_max."""
+    v = _get(cfg, key)
+    if not (isinstance(v, list | tuple) and len(v) == 2 and all(_is_number(x) for x in v)):
+        raise ConfigError(f"{key} must be two numbers [lo, hi], got {v!r}")
+    lo, hi = v
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo_min < lo <= hi <= hi_max):
+        raise ConfigError(
+            f"{key} must satisfy {lo_min:g} < lo <= hi <= {hi_max:g}, got {list(v)!r}"
+        )
+
+
+def _check_studies(cfg: Config) -> None:
+    from ..studies import study_settings
+
+    st = _section(cfg, "studies")
+    if st.get("cast") is not None:
+        _known_cast(cfg, "studies.cast", st["cast"])
+    study_settings(cfg)
+    # The sweep's axes: gamma_in > 0 and beta in (0, 2], as shaping.gamma_in
+    # and shaping.beta (see ShapingDesign.from_config for the beta range).
+    _range(cfg, "studies.sweep_gamma_range", 0.0, math.inf)
+    _range(cfg, "studies.sweep_beta_range", 0.0, 2.0)
+    scales = _get(cfg, "studies.terminal_angle_scales_deg")
+    if not (
+        isinstance(scales, list)
+        and scales
+        and all(_is_number(x) and math.isfinite(x) for x in scales)
+    ):
+        raise ConfigError(
+            f"studies.terminal_angle_scales_deg must be a non-empty list of numbers, got {scales!r}"
+        )
+    thr = _get(cfg, "studies.rebound_threshold_rad_s")
+    if not _is_number(thr) or not (math.isfinite(thr) and thr > 0):
+        raise ConfigError(f"studies.rebound_threshold_rad_s must be a number > 0, got {thr!r}")
+
+
+def _check_workflow_casts(cfg: Config) -> None:
+    """Each workflow.synthetic.casts entry must be a preset of ``casts`` (if given)."""
+    wf = cfg.get("workflow")
+    if not isinstance(wf, Mapping):
+        return
+    syn = wf.get("synthetic")
+    if isinstance(syn, Mapping) and isinstance(syn.get("casts"), list):
+        for name in syn["casts"]:
+            _known_cast(cfg, "workflow.synthetic.casts", name)
+
+
+#: Every check, in the order of the sections in the defaults.
+CHECKS: tuple[Callable[[Config], None], ...] = (
+    _check_rod,
+    _check_arm,
+    _check_casts,
+    _check_simulation,
+    _check_export,
+    _check_analysis,
+    _check_shaping,
+    _check_limits,
+    _check_counts,
+    _check_studies,
+    _check_workflow_casts,
+)
+
+
+def check_config(cfg: Config, source: str | None = None) -> None:
+    """Check every range of a merged configuration; return None if it is usable.
+
+    Parameters
+    ----------
+    cfg : mapping
+        A merged configuration (:func:`flycast_analysis.config.load_config`).
+    source : str, optional
+        Where the configuration came from (a file name), put in front of the
+        message.
+
+    Raises
+    ------
+    ConfigError
+        The first out-of-range or inconsistent value, the message naming the
+        dotted key (``casts.forward.sigma_frac[0]``, ``shaping.beta``,
+        ``limits.wrist.velocity_max_deg_s``, ...) and the value.
+    """
+    prefix = f"{source}: " if source else ""
+    for check in CHECKS:
+        try:
+            check(cfg)
+        except ConfigError as exc:
+            raise ConfigError(f"{prefix}{exc}") from None
+        except (TypeError, ValueError, KeyError) as exc:
+            # A consumer tripped over a value load_config let through (a null
+            # where a number is needed): still one line, naming the section.
+            section = check.__name__.removeprefix("_check_")
+            raise ConfigError(f"{prefix}{section}: bad value ({exc})") from None

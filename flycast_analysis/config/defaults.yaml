@@ -1,0 +1,176 @@
+# Built-in defaults of flycast_analysis. A user config (flycast --config FILE,
+# or the workflow's config/config.yaml) overrides any subset of these keys;
+# an unknown key is an error. Units are in the key names; they are converted
+# to SI once, when the config is read.
+
+rod:
+  # Table 1 of Hakamata et al. (2026), n = 5 links, base (handle) first.
+  length_mm: [328, 760, 559, 623, 388]           # l_i, J_{i-1} to J_i
+  com_from_base_mm: [116, 370, 270, 285, 210]    # l_i^L, J_{i-1} to G_i
+  stiffness_Nm_per_rad: [24.3, 7.93, 3.23, 0.631]            # k_i at J_i (links i, i+1)
+  damping_Nms_per_rad: [4.91e-2, 1.60e-2, 5.43e-3, 7.31e-4]   # c_i at J_i
+  mass_g: [37.7, 28.8, 12.5, 11.5, 6.52]
+  inertia_kgm2: [32.7e-4, 13.8e-4, 3.23e-4, 3.52e-4, 0.761e-4]   # about G_i
+  gravity_m_s2: 9.80665
+
+arm:
+  # The paper gives no link lengths; ours are an adult's (and a lightweight
+  # robot arm's) proportions. The hand is the rod's base link (rod.length_mm[0]).
+  upper_arm_length_m: 0.30
+  forearm_length_m: 0.25
+  # absolute: theta_s, theta_e, theta_w are the angles of upper arm, forearm and
+  #   hand (rod handle) from the horizontal;
+  # relative: they are joint angles (the handle angle is their sum).
+  angle_reading: absolute
+  shoulder_height_m: 1.40   # above the floor; only places the synthetic take in the room
+
+casts:
+  # Gaussian velocity profile of section 2: per joint i in (s, e, w)
+  # dtheta_i/dt = theta_scale_i / (sqrt(2 pi) sigma_i) exp(-(t - mu_i)^2 / (2 sigma_i^2)),
+  # angles in the arm.angle_reading; after t_end_s the arm holds its final angles.
+  table1:          # section 5.1 / Table 1: the simulated lifting cast
+    theta0_deg: [0.0, 0.0, 0.0]
+    theta_scale_deg: [10.0, 30.0, 90.0]
+    t_end_s: 0.8
+    mu_frac: [0.45, 0.50, 0.60]      # mu_i / t_end (Table 1)
+    sigma_frac: [0.10, 0.10, 0.10]   # sigma_i / t_end (not in the paper: our choice)
+  forward:         # section 6.1 experimental cast
+    theta0_deg: [10.0, 60.0, 95.0]
+    theta_scale_deg: [20.0, 30.0, 35.0]
+    t_end_s: 0.8
+    mu_frac: [0.45, 0.50, 0.60]
+    sigma_frac: [0.10, 0.10, 0.10]
+  back:            # the reverse swing between the same end angles (our reading; same
+                   # shoulder-first timing, not the time-reversed forward cast)
+    theta0_deg: [30.0, 90.0, 130.0]
+    theta_scale_deg: [-20.0, -30.0, -35.0]
+    t_end_s: 0.8
+    mu_frac: [0.45, 0.50, 0.60]
+    sigma_frac: [0.10, 0.10, 0.10]
+
+simulation:
+  dt_s: 0.001          # paper: 1 ms
+  duration_s: 2.0      # the paper records 2 s from the cast start
+  cast: table1         # the cast `flycast simulate` runs without --cast (our choice)
+
+# ---- sections below are owned by the areas that consume them ----
+export:
+  # flycast export-motive: a simulation as a synthetic Motive CSV export.
+  format_version: "1.25"   # quoted; "1.25" = Motive 3.2 (our lab's), "1.23" = Motive 2.3 (late)
+  units: mm                # Length Units of the file: mm (Millimeters) or m (Meters); our choice
+  rate_hz: 120.0           # capture = export frame rate [Hz]: the paper's capture rate (section 6.1)
+  noise_mm: 0.1            # Gaussian noise sd per coordinate [mm]: the accuracy the paper states (6.1)
+  seed: 0                  # seed of the noise generator (numpy PCG64): same seed, same bytes
+  yaw_deg: 30.0            # casting plane yaw about world +Y [deg] (+ turns cast +x toward -Z);
+                           #   our choice: off-axis, so readers must fit the plane, not assume it
+  interpolation: cubic     # resampling of the 1 ms steps: cubic (spline) or linear; linear errs
+                           #   ~0.5 mm at the tip of the table1 cast (io/synthetic.py docstring)
+  origin_m: null           # shoulder in the world [m], [x, y, z]; null: [0, arm.shoulder_height_m, 0]
+  stations: null           # rod markers: Jk, tip, or fractions of the rod length (0.5 -> Rod:S050);
+                           #   null: J0 ... J(n-1) and the tip (Rod:J0 ... Rod:J4, Rod:Tip)
+  arm_markers: true        # add Arm:Shoulder and Arm:Elbow (the wrist is Rod:J0)
+  rigid_body_handle: false # add a "Handle" rigid body (quaternion + position of the handle link)
+  gaps: []                 # occlusions, "NAME@T_START-T_END" [s], e.g. "Rod:Tip@0.9-0.95"
+
+tracks:
+  # flycast analyze: from a take to the 2-D rod track (flycast_analysis/tracks.py).
+  tip_marker: null         # tip marker name; null: the marker named *tip*, else the one farthest
+                           #   from the others (heuristic; the track JSON says what was chosen)
+  handle_markers: null     # [butt, far end] of the rigid handle link (J0, J1); null: automatic
+  handle_rigid_body: null  # rigid body whose local +X is the handle axis; exclusive with the above
+  max_gap_s: 0.05          # longest gap filled by cubic interpolation [s]: 6 frames at 120 Hz
+                           #   (our choice); longer gaps stay NaN and are flagged
+  lowpass_hz: null         # zero-phase Butterworth cut-off on marker positions [Hz]; null = off
+  up_axis: "Y"             # world up axis of the take (Motive default Y; "Z" for Z-up exports)
+
+analysis:
+  # flycast analyze: RSP, second-order model, residual-vibration metrics (analysis.py).
+  method: nls              # identification: nls (default), pencil, or paper (section 4.2 reading)
+  fit_window_s: 1.0        # identification record after the RSP [s]: ~1.8 cycles of the 1.8 Hz
+                           #   first mode of the Table 1 rod (our choice)
+  window_s: 1.2            # peak-to-peak window W [s]: 2 s recorded - 0.8 s cast (paper 6.2; our reading)
+  shaping_interval_s: 0.5  # T of the arm-stop fallback t_RSP + T [s]: ~1 damped period (our choice)
+  min_bend_deg: 3.0        # a cast must bend the rod at least this much [deg] (our choice)
+  arm_stop_threshold_rad_s: 0.05  # handle angular speed below which the arm has stopped [rad/s]:
+                           #   13x the 3.8e-3 rad/s noise sd of 0.1 mm marker noise (events.py)
+  arm_stop_smooth_s: 0.1   # Savitzky-Golay derivative span of that speed [s] (our choice)
+  arm_stop_hold_s: null    # the speed must stay low this long [s]; null: until the record end
+
+shaping:
+  # Trajectory shaping of section 4 (flycast_analysis.shaping).
+  m: 8                  # Bernstein degree, m + 1 coefficients (eq. 18). Not in the paper: our
+                        # choice. At T = 0.25 s, f_n = 1.5 Hz the cost is within 0.2 % (paper rows)
+                        # / 5 % (velocity row) of m = 16, and the equilibrated KKT condition
+                        # number is 2e5 (it grows ~x16 per 2 degrees; m >= 20 is refused).
+  lambda_0: 1.0e-3      # weight on |u|^2 (eq. 21), Table 1 (minus sign of the exponent restored)
+  lambda_1: 1.0e-4      # weight on |D1 u|^2, Table 1
+  lambda_2: 1.0e-6      # weight on |D2 u|^2, Table 1
+  gamma_in: 0.7         # input gain of eq. 10 [1]; the paper sweeps it (Fig. 8) but gives no
+                        # value. Ours: the best of the default 15 x 15 sweep at n_max = 3
+                        # (flycast study sweep: 0.442 m, on a valley beta ~ gamma_in - 0.2)
+  beta: 0.486           # gain on the correction (eq. 26) [1]; the sweep's best, with gamma_in
+  interval_reading: period_multiple   # T = t_end - t_s (fixed_end) or T = period_multiple * 2 pi /
+                                # omega_d (period_multiple); the paper leaves T open: our two
+                                # readings. Measured (flycast study iterations/sweep): only
+                                # period_multiple reproduces Table 2's trend on our rod
+  t_end_s: 0.8          # fixed end of the interval (fixed_end) [s]: the cast end, section 5.1
+  period_multiple: 1.0  # T in damped periods (period_multiple) [1]: our choice
+  n_max: 3              # shaping iterations (section 4.6); Table 2's best
+  terminal: paper       # constraint rows for the studies: paper (x(T) = 0 only), velocity (also
+                        # zero wrist velocity at t_s + T), velocity+acceleration (also u_corr'(T) = 0)
+  robot_terminal: velocity   # the same for trajectories written for the robot (issue 4 item 5)
+  quadrature: trapezoid # trapezoid (the paper's eq. 23 on the grid) or exact (piecewise-linear
+                        # nominal, Gauss-Legendre for the polynomial correction)
+  grid_dt_s: 0.001      # discretisation step h of section 4.5 [s]: the paper's 1 ms
+
+limits:
+  # Joint limits a written robot trajectory must respect (flycast_analysis.io).
+  # PLACEHOLDERS for a lightweight robot arm, not from the paper: a lab must set its own.
+  # Angles are in the arm's configured reading (arm.angle_reading).
+  controller_rate_hz: 1000   # sample rate of written trajectories [Hz]: the paper's 1 ms step
+  shoulder:
+    angle_min_deg: -30.0
+    angle_max_deg: 200.0
+    velocity_max_deg_s: 720.0
+    acceleration_max_deg_s2: 20000.0
+  elbow:
+    angle_min_deg: -30.0
+    angle_max_deg: 200.0
+    velocity_max_deg_s: 720.0
+    acceleration_max_deg_s2: 20000.0
+  wrist:             # wider: the shaped Table 1 cast (3 iterations, both terminal modes) reaches
+                     # ~200 deg, ~775 deg/s and ~25,000 deg/s^2 at the wrist
+    angle_min_deg: -90.0
+    angle_max_deg: 270.0
+    velocity_max_deg_s: 1080.0
+    acceleration_max_deg_s2: 36000.0
+
+studies:
+  # Simulation studies of section 5 (flycast_analysis.studies, flycast study ...).
+  cast: table1                 # the Table 1 lifting cast (section 5.1)
+  n_max: 5                     # Table 2: n_max = 0 ... 5
+  peak_to_peak_reading: arm_stop   # reported peak-to-peak: arm_stop (window_s from the arm stop,
+                               # as the analysis pipeline) or rsp (RSP to record end); both are
+                               # always computed. Measured: only arm_stop can fall near Table 2
+  peak_to_peak_window_s: 1.2   # window from the arm stop [s]: 2 s record - 0.8 s cast (our reading)
+  sysid_method: nls            # identification on the simulated tip (nls, pencil, paper)
+  sysid_rate_hz: 120.0         # the simulated lag deflection is subsampled to this rate [Hz] for
+                               # the fit: the paper's camera rate; keeps the pencil's SVD cheap
+  x0_source: fit               # model state at the RSP: the fit's (delta0, delta_dot0) or measured
+  fit_start: rsp               # identified record starts at the RSP (paper) or the arm stop
+  fit_window_s: 0.8            # identified record length from its start [s] (0: to the record
+                               # end). Section 4.2 models y(t) on [t_s, t_s + T]; T is one damped
+                               # period (0.50-0.55 s) here. Measured: 0.8 s (1.5 periods) gives
+                               # Table 2's trend; 0.6 s stops at 72 %, the whole record zig-zags
+  sweep_n_gamma: 15            # Fig. 8 grid (issue: at least 15 x 15)
+  sweep_n_beta: 15
+  sweep_gamma_range: [0.2, 1.2]    # gamma_in axis [1]: our choice (the paper gives no values)
+  sweep_beta_range: [0.1, 1.0]     # beta axis [1]: our choice
+  sweep_n_max: 3               # section 5.3.1: three iterations
+  workers: 2                   # sweep worker processes
+  terminal_angle_scales_deg: [60.0, 70.0, 80.0, 90.0, 100.0, 110.0, 120.0]   # theta_w,scale, Fig. 9
+  terminal_angle_n_max: 3      # shapings per terminal-angle case
+  rebound_n_max: 3             # section 5.4: n_max = 3
+  rebound_threshold_rad_s: 0.25  # least rise of the handle rate from its first minimum after
+                               # the RSP to the next maximum that counts as a rebound [rad/s]
+                               # (heuristic: 3 % of the 7.8 rad/s peak; round-off is ~1e-9)

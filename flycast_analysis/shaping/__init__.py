@@ -1,0 +1,68 @@
+"""Trajectory shaping (paper section 4): a correction of the wrist acceleration that
+zeroes the identified model's terminal state, and its application to a trajectory.
+
+* ``_kkt``: the second-order model (:class:`SecondOrderModel`), its state
+  matrices and kernels, the Bernstein basis, the difference penalties and the
+  KKT solve; :class:`ShapingDesign` holds the design parameters.
+* ``_design``: :func:`design_correction` (one correction on a grid),
+  :func:`apply_correction`, :func:`interval_T`, :func:`residual_state`.
+* ``_step``: :class:`ShapingSettings` from the config, :func:`shape_step` (one
+  correction of a joint trajectory from an RSP and a model) and
+  :func:`shape_from_trial` (the next robot trajectory from analysed trials).
+"""
+
+from __future__ import annotations
+
+from ._design import apply_correction, design_correction, design_grid, interval_T, residual_state
+from ._kkt import (
+    Correction,
+    SecondOrderModel,
+    ShapingDesign,
+    basis_integrals,
+    bernstein_basis,
+    difference_matrix,
+    kernels,
+    propagate_piecewise_linear,
+    solve_kkt,
+    state_matrices,
+    trapezoid_weights,
+)
+from ._step import (
+    TRIAL_FIELDS,
+    ShapeStep,
+    ShapingSettings,
+    interval_length,
+    sample_on_grid,
+    sample_trajectory,
+    shape_from_trial,
+    shape_step,
+    trajectory_to_dict,
+)
+
+__all__ = [
+    "TRIAL_FIELDS",
+    "Correction",
+    "SecondOrderModel",
+    "ShapeStep",
+    "ShapingDesign",
+    "ShapingSettings",
+    "apply_correction",
+    "basis_integrals",
+    "bernstein_basis",
+    "design_correction",
+    "design_grid",
+    "difference_matrix",
+    "interval_T",
+    "interval_length",
+    "kernels",
+    "propagate_piecewise_linear",
+    "residual_state",
+    "sample_on_grid",
+    "sample_trajectory",
+    "shape_from_trial",
+    "shape_step",
+    "solve_kkt",
+    "state_matrices",
+    "trajectory_to_dict",
+    "trapezoid_weights",
+]

@@ -1,0 +1,52 @@
+"""The paper's simulation studies and the synthetic trials, all on the bundled simulator.
+
+* ``_iteration``: :func:`shape_iteratively` (paper section 4.6): simulate,
+  measure, shape, repeat; every iteration kept as an :class:`IterationRecord`.
+* ``_studies``: :class:`StudySettings` from the config and the studies of
+  Table 2 and Figs. 6, 7, 9 and 10.
+* ``_sweep``: the gamma_in x beta sweep of Fig. 8.
+* ``_synthetic_trials``: the synthetic Motive takes of the default workflow.
+"""
+
+from __future__ import annotations
+
+from ._iteration import IterationRecord, IterativeResult, measure_trajectory, shape_iteratively
+from ._studies import (
+    IterationsStudy,
+    ModelComparison,
+    ReboundStudy,
+    StudySettings,
+    TerminalAngleStudy,
+    detect_rebound,
+    iterations_study,
+    model_comparison,
+    rebound_study,
+    study_settings,
+    terminal_angle_study,
+)
+from ._sweep import SweepResult, grid_axis, sweep_study
+from ._synthetic_trials import make_trial, perturb_rod, trial_seed
+
+__all__ = [
+    "IterationRecord",
+    "IterationsStudy",
+    "IterativeResult",
+    "ModelComparison",
+    "ReboundStudy",
+    "StudySettings",
+    "SweepResult",
+    "TerminalAngleStudy",
+    "detect_rebound",
+    "grid_axis",
+    "iterations_study",
+    "make_trial",
+    "measure_trajectory",
+    "model_comparison",
+    "perturb_rod",
+    "rebound_study",
+    "shape_iteratively",
+    "study_settings",
+    "sweep_study",
+    "terminal_angle_study",
+    "trial_seed",
+]

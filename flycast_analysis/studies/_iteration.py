@@ -1,0 +1,305 @@
+"""Iterative trajectory shaping on the simulator (paper section 4.6).
+
+:func:`shape_iteratively`: iteration 0 simulates the nominal cast; for
+n = 1 ... n_max the previous iteration's RSP and identified model give the
+correction (:func:`flycast_analysis.shaping.shape_step`), and the new
+trajectory is simulated and measured again
+(:func:`flycast_analysis.analysis.measure_sim`); every iteration's
+trajectory, simulation, RSP, fit, correction and peak-to-peak is kept.
+
+This module also re-exports the step and measurement API, so
+``flycast_analysis.studies`` is the one import for shaping work:
+:class:`ShapingSettings`, :func:`shape_step`, :func:`shape_from_trial`,
+:func:`measure_sim`, :func:`tip_lag`, :func:`detect_rsp_sim`, ...
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from ..analysis import (
+    WINDOW_S,
+    SimMeasurement,
+    measure_sim,
+)
+from ..errors import (
+    ConfigError,
+    EventNotFound,
+    IdentificationError,
+    ShapingError,
+    SimulationError,
+    TrackError,
+)
+from ..shaping import (
+    ShapeStep,
+    ShapingSettings,
+    shape_step,
+    trajectory_to_dict,
+)
+from ..sim import ArmParams, JointTrajectory, RodParams, SimResult, simulate_cast
+
+__all__ = [
+    "IterationRecord",
+    "IterativeResult",
+    "measure_trajectory",
+    "shape_iteratively",
+]
+
+
+# ---------------------------------------------------------- the iteration
+@dataclass(frozen=True)
+class IterationRecord:
+    """One iteration of :func:`shape_iteratively`.
+
+    Attributes
+    ----------
+    n : int
+        Shapings applied to the trajectory (0 = nominal).
+    trajectory : JointTrajectory
+        The trajectory simulated in this iteration.
+    sim : SimResult
+        Its simulation.
+    measurement : SimMeasurement
+        RSP, fit and peak-to-peak of ``sim``.
+    step : ShapeStep or None
+        The shaping designed from this iteration (giving iteration n + 1);
+        None for the last one.
+    """
+
+    n: int
+    trajectory: JointTrajectory
+    sim: SimResult
+    measurement: SimMeasurement
+    step: ShapeStep | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able summary (no time series)."""
+        return {
+            "n": self.n,
+            "trajectory": trajectory_to_dict(self.trajectory),
+            "measurement": self.measurement.to_dict(),
+            "step": self.step.to_dict() if self.step is not None else None,
+        }
+
+
+@dataclass(frozen=True)
+class IterativeResult:
+    """Every iteration of the shaping of one cast.
+
+    Attributes
+    ----------
+    records : tuple of IterationRecord
+        Iterations 0 (nominal) ... n (n <= n_max).
+    settings : ShapingSettings
+    sysid_method : str
+    stopped : str or None
+        Why the iteration stopped before n_max (None if it reached it).
+    """
+
+    records: tuple[IterationRecord, ...]
+    settings: ShapingSettings
+    sysid_method: str = "nls"
+    stopped: str | None = None
+    x0_source: str = "fit"
+    fit_start: str = "rsp"
+
+    def table(self, reading: str = "rsp") -> dict[str, list[Any]]:
+        """The Table 2 analog: one entry per iteration n (NaN -> None)."""
+
+        def num(v: float | None) -> float | None:
+            return None if v is None or not math.isfinite(v) else float(v)
+
+        out: dict[str, list[Any]] = {
+            k: []
+            for k in (
+                "n_max",
+                "peak_to_peak_m",
+                "peak_to_peak_rsp_m",
+                "peak_to_peak_arm_stop_m",
+                "f_d_hz",
+                "zeta",
+                "rsp_time_s",
+                "arm_stop_time_s",
+                "T_s",
+            )
+        }
+        for r in self.records:
+            m = r.measurement
+            out["n_max"].append(r.n)
+            out["peak_to_peak_m"].append(num(m.peak_to_peak_m(reading)))
+            out["peak_to_peak_rsp_m"].append(num(m.p2p_rsp.value_m))
+            out["peak_to_peak_arm_stop_m"].append(num(m.p2p_stop.value_m))
+            out["f_d_hz"].append(num(m.fit.f_d_hz) if m.fit else None)
+            out["zeta"].append(num(m.fit.zeta) if m.fit else None)
+            out["rsp_time_s"].append(num(m.rsp.t_s))
+            out["arm_stop_time_s"].append(num(m.arm_stop_t_s))
+            out["T_s"].append(num(r.step.T_s) if r.step else None)
+        return out
+
+    def best(self, reading: str = "rsp") -> IterationRecord:
+        """The iteration with the least peak-to-peak in ``reading``."""
+        return min(self.records, key=lambda r: r.measurement.peak_to_peak_m(reading))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able summary (no time series)."""
+        return {
+            "settings": self.settings.to_dict(),
+            "sysid_method": self.sysid_method,
+            "x0_source": self.x0_source,
+            "fit_start": self.fit_start,
+            "stopped": self.stopped,
+            "iterations": [r.to_dict() for r in self.records],
+        }
+
+
+def measure_trajectory(
+    rod: RodParams,
+    arm: ArmParams,
+    traj: JointTrajectory,
+    n: int = 0,
+    *,
+    sysid_method: str = "nls",
+    dt_s: float = 1e-3,
+    duration_s: float = 2.0,
+    window_s: float = WINDOW_S,
+    sysid_rate_hz: float | None = None,
+    fit_start: str = "rsp",
+    fit_window_s: float | None = None,
+) -> IterationRecord:
+    """Simulate ``traj`` and measure it: an :class:`IterationRecord` without a step."""
+    sim = simulate_cast(rod, arm, traj, dt_s=dt_s, duration_s=duration_s)
+    meas = measure_sim(
+        sim,
+        traj.t_end_s,
+        sysid_method=sysid_method,
+        window_s=window_s,
+        sysid_rate_hz=sysid_rate_hz,
+        fit_start=fit_start,
+        fit_window_s=fit_window_s,
+    )
+    return IterationRecord(n, traj, sim, meas)
+
+
+def shape_iteratively(
+    rod: RodParams,
+    arm: ArmParams,
+    cast: JointTrajectory,
+    *,
+    n_max: int,
+    settings: ShapingSettings,
+    sysid_method: str = "nls",
+    dt_s: float = 1e-3,
+    duration_s: float = 2.0,
+    window_s: float = WINDOW_S,
+    sysid_rate_hz: float | None = None,
+    x0_source: str = "fit",
+    fit_start: str = "rsp",
+    fit_window_s: float | None = None,
+    nominal: IterationRecord | None = None,
+    on_failure: Literal["raise", "stop"] = "raise",
+) -> IterativeResult:
+    """Shape a cast n_max times on the simulator (section 4.6).
+
+    Iteration 0 simulates ``cast``; for n = 1 ... n_max the previous
+    iteration's RSP and identified model give the correction (:func:`shape_step`),
+    and the new trajectory (sampled every ``settings.grid_dt_s``) is simulated
+    and measured again.
+
+    Parameters
+    ----------
+    rod, arm : RodParams, ArmParams
+    cast : JointTrajectory
+        Nominal trajectory (a Gaussian cast or a sampled table).
+    n_max : int
+        Number of shapings, >= 0.
+    settings : ShapingSettings
+    sysid_method : {"nls", "pencil", "paper"}
+    dt_s, duration_s : float
+        Simulator step and record length [s].
+    window_s : float
+        Peak-to-peak window from the arm stop [s].
+    sysid_rate_hz : float, optional
+        Identification sample rate [Hz] (:func:`measure_sim`); None = the simulator's.
+    x0_source : {"fit", "measured"}
+        Model state at the RSP: the fit's (delta0, delta_dot0), or read off
+        the simulated record (:attr:`SimMeasurement.x0_measured`).
+    fit_start : {"rsp", "arm_stop"}
+        Start of the identified record (:func:`measure_sim`).
+    fit_window_s : float, optional
+        Length of the identified record [s] (:func:`measure_sim`).
+    nominal : IterationRecord, optional
+        A precomputed iteration 0 of this cast (the sweep shares it).
+    on_failure : {"raise", "stop"}
+        When an iteration cannot be identified or shaped: raise, or return the
+        iterations so far with ``stopped`` saying why.
+
+    Returns
+    -------
+    IterativeResult
+
+    Raises
+    ------
+    ShapingError, IdentificationError, EventNotFound, SimulationError
+        With ``on_failure="raise"``; the message names the iteration.
+    """
+    if isinstance(n_max, bool) or int(n_max) != n_max or n_max < 0:
+        raise ConfigError(f"n_max must be an integer >= 0, got {n_max!r}")
+    if x0_source not in ("fit", "measured"):
+        raise ConfigError(f"x0_source must be 'fit' or 'measured', got {x0_source!r}")
+    if on_failure not in ("raise", "stop"):
+        raise ConfigError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
+
+    def measure(traj: JointTrajectory, n: int) -> IterationRecord:
+        return measure_trajectory(
+            rod,
+            arm,
+            traj,
+            n,
+            sysid_method=sysid_method,
+            dt_s=dt_s,
+            duration_s=duration_s,
+            window_s=window_s,
+            sysid_rate_hz=sysid_rate_hz,
+            fit_start=fit_start,
+            fit_window_s=fit_window_s,
+        )
+
+    rec = nominal or measure(cast, 0)
+    records: list[IterationRecord] = []
+    stopped: str | None = None
+    for n in range(1, int(n_max) + 1):
+        try:
+            fit = rec.measurement.fit
+            if fit is None:
+                raise IdentificationError(str(rec.measurement.fit_error))
+            d0, dd0 = rec.measurement.x0(x0_source)
+            step = shape_step(
+                rec.trajectory,
+                t_s=rec.measurement.rsp.t_s,
+                omega_n_rad_s=fit.omega_n_rad_s,
+                zeta=fit.zeta,
+                delta0=d0,
+                delta_dot0=dd0,
+                settings=settings,
+                name=f"{getattr(cast, 'name', 'cast')}_iter{n}",
+            )
+            records.append(IterationRecord(rec.n, rec.trajectory, rec.sim, rec.measurement, step))
+            rec = measure(step.trajectory, n)
+        except (
+            ShapingError,
+            IdentificationError,
+            EventNotFound,
+            SimulationError,
+            TrackError,
+        ) as exc:
+            # TrackError: e.g. the shaped arm never stops inside the record, so the
+            # peak-to-peak window lies beyond it
+            msg = f"iteration {n}: {exc}"
+            if on_failure == "raise":
+                raise type(exc)(msg) from None
+            stopped = msg
+            break
+    records.append(rec)
+    return IterativeResult(tuple(records), settings, sysid_method, stopped, x0_source, fit_start)

@@ -1,0 +1,214 @@
+"""The gamma_in x beta sweep of the paper's Fig. 8 (section 5.3.1), on worker processes.
+
+Every case shapes the same nominal cast n_max times with one (gamma_in, beta)
+pair and reports the peak-to-peak after the last shaping. The nominal
+simulation (iteration 0) does not depend on gamma_in or beta, so it is run
+once in the parent and handed to the workers.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import sys
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from ._iteration import IterationRecord, measure_trajectory
+from ._studies import StudySettings
+
+#: A progress callback: (cases done, cases in all).
+Progress = Callable[[int, int], None]
+
+_WORKER: dict[str, Any] = {}
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Peak-to-peak over the gamma_in x beta grid (Fig. 8).
+
+    Attributes
+    ----------
+    gamma_in, beta : list of float
+        Grid axes [1].
+    peak_to_peak_m : list of list of float or None
+        [i][j] for gamma_in[i], beta[j], after n_max shapings, in the
+        configured reading [m]; None where the iteration failed.
+    peak_to_peak_other_m : list of list of float or None
+        The same in the other reading [m].
+    failures : list of list of str or None
+        Why a case failed.
+    nominal_m : float
+        Peak-to-peak of the unshaped cast [m].
+    n_max : int
+    settings : StudySettings
+    """
+
+    gamma_in: list[float]
+    beta: list[float]
+    peak_to_peak_m: list[list[float | None]]
+    peak_to_peak_other_m: list[list[float | None]]
+    failures: list[list[str | None]]
+    nominal_m: float
+    n_max: int
+    settings: StudySettings
+
+    def best(self) -> dict[str, Any]:
+        """The grid point with the least peak-to-peak (None values skipped)."""
+        arr = np.array([[np.nan if v is None else v for v in row] for row in self.peak_to_peak_m])
+        if not np.isfinite(arr).any():
+            return {"gamma_in": None, "beta": None, "peak_to_peak_m": None}
+        i, j = np.unravel_index(int(np.nanargmin(arr)), arr.shape)
+        return {
+            "gamma_in": self.gamma_in[i],
+            "beta": self.beta[j],
+            "peak_to_peak_m": float(arr[i, j]),
+            "reduction": 1.0 - float(arr[i, j]) / self.nominal_m if self.nominal_m > 0 else None,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``flycast study sweep`` (rows: gamma_in, columns: beta)."""
+        n_fail = sum(f is not None for row in self.failures for f in row)
+        return {
+            "best": self.best(),
+            "gamma_in": self.gamma_in,
+            "beta": self.beta,
+            "peak_to_peak_m": self.peak_to_peak_m,
+            "peak_to_peak_other_m": self.peak_to_peak_other_m,
+            "layout": "peak_to_peak_m[i][j] is gamma_in[i], beta[j]",
+            "nominal_peak_to_peak_m": self.nominal_m,
+            "n_max": self.n_max,
+            "cases": len(self.gamma_in) * len(self.beta),
+            "failed_cases": n_fail,
+            "failures": self.failures,
+            "settings": self.settings.to_dict(),
+        }
+
+
+def grid_axis(lo: float, hi: float, n: int, key: str) -> list[float]:
+    """``n`` evenly spaced values from ``lo`` to ``hi`` (validated, naming ``key``)."""
+    if isinstance(n, bool) or int(n) != n or n < 1:
+        raise ConfigError(f"{key}: the number of grid values must be an integer >= 1, got {n!r}")
+    if not (math.isfinite(lo) and math.isfinite(hi) and hi >= lo):
+        raise ConfigError(f"{key}: range must be finite with lo <= hi, got [{lo!r}, {hi!r}]")
+    return [float(v) for v in np.linspace(lo, hi, int(n))]
+
+
+def _other(reading: str) -> str:
+    return "rsp" if reading == "arm_stop" else "arm_stop"
+
+
+def _init_worker(settings: StudySettings, nominal: IterationRecord, n_max: int) -> None:
+    _WORKER.update(settings=settings, nominal=nominal, n_max=n_max)
+
+
+def _case(
+    task: tuple[int, int, float, float],
+) -> tuple[int, int, float | None, float | None, str | None]:
+    i, j, gamma, beta = task
+    st: StudySettings = _WORKER["settings"]
+    shp = replace(st.shaping, gamma_in=gamma, design=replace(st.shaping.design, beta=beta))
+    res = st.run(_WORKER["n_max"], shaping=shp, nominal=_WORKER["nominal"], on_failure="stop")
+    if res.stopped is not None:
+        return i, j, None, None, res.stopped
+    m = res.records[-1].measurement
+    return i, j, m.peak_to_peak_m(st.reading), m.peak_to_peak_m(_other(st.reading)), None
+
+
+def sweep_study(
+    settings: StudySettings,
+    gammas: Sequence[float],
+    betas: Sequence[float],
+    *,
+    n_max: int = 3,
+    workers: int = 2,
+    progress: Progress | None = None,
+) -> SweepResult:
+    """Shape the cast n_max times for every (gamma_in, beta) of the grid.
+
+    Parameters
+    ----------
+    settings : StudySettings
+    gammas, betas : sequence of float
+        Grid axes [1] (gamma_in non-zero).
+    n_max : int
+        Shapings per case (the paper: 3).
+    workers : int
+        Worker processes (1: in this process).
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each case.
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ConfigError
+        An empty axis, gamma_in = 0, or workers < 1.
+    """
+    if not gammas or not betas:
+        raise ConfigError("sweep: the gamma_in and beta axes must not be empty")
+    if any(g == 0 or not math.isfinite(g) for g in gammas):
+        raise ConfigError(
+            f"sweep: gamma_in values must be finite and non-zero, got {list(gammas)!r}"
+        )
+    if any(not math.isfinite(b) for b in betas):
+        raise ConfigError(f"sweep: beta values must be finite, got {list(betas)!r}")
+    if isinstance(workers, bool) or int(workers) != workers or workers < 1:
+        raise ConfigError(f"sweep: workers must be an integer >= 1, got {workers!r}")
+    nominal = measure_trajectory(
+        settings.rod,
+        settings.arm,
+        settings.cast,
+        0,
+        sysid_method=settings.sysid_method,
+        dt_s=settings.dt_s,
+        duration_s=settings.duration_s,
+        window_s=settings.window_s,
+        sysid_rate_hz=settings.sysid_rate_hz,
+        fit_start=settings.fit_start,
+        fit_window_s=settings.fit_window_s,
+    )
+    tasks = [(i, j, float(g), float(b)) for i, g in enumerate(gammas) for j, b in enumerate(betas)]
+    ng, nb = len(gammas), len(betas)
+    p2p: list[list[float | None]] = [[None] * nb for _ in range(ng)]
+    other: list[list[float | None]] = [[None] * nb for _ in range(ng)]
+    fails: list[list[str | None]] = [[None] * nb for _ in range(ng)]
+    total = len(tasks)
+    results: Iterable[tuple[int, int, float | None, float | None, str | None]]
+    if workers == 1:
+        _init_worker(settings, nominal, n_max)
+        results = map(_case, tasks)
+        pool = None
+    else:
+        # fork where available: the workers inherit the compiled simulator kernels
+        ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        pool = ctx.Pool(int(workers), initializer=_init_worker, initargs=(settings, nominal, n_max))
+        results = pool.imap_unordered(_case, tasks, chunksize=1)
+    try:
+        for done, (i, j, v, o, f) in enumerate(results, start=1):
+            p2p[i][j], other[i][j], fails[i][j] = v, o, f
+            if progress is not None:
+                progress(done, total)
+    finally:
+        if pool is not None:
+            if sys.exc_info()[0] is not None:
+                pool.terminate()
+            else:
+                pool.close()
+            pool.join()
+    return SweepResult(
+        [float(g) for g in gammas],
+        [float(b) for b in betas],
+        p2p,
+        other,
+        fails,
+        nominal.measurement.peak_to_peak_m(settings.reading),
+        int(n_max),
+        settings,
+    )
