@@ -25,7 +25,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from conftest_sim_dynamics import cast_base  # noqa: E402
+from closed_form_cast import cast_base  # noqa: E402
 
 from flycast_analysis.config import load_config  # noqa: E402
 from flycast_analysis.sim import (  # noqa: E402

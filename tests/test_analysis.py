@@ -8,7 +8,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest_analysis import FS, cast_signals, make_rod, make_take
+from synthetic_takes import FS, cast_signals, make_rod, make_take
 
 from flycast_analysis.analysis import analysis_kwargs_from_config, analyze_take, point_set_diameter
 from flycast_analysis.config import load_config

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest_analysis import make_rod
+from synthetic_takes import make_rod
 
 from flycast_analysis.analysis import read_track_parquet
 from flycast_analysis.cli import main

@@ -2,16 +2,10 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from closed_form_cast import cast_base, cast_base_fn
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from conftest_sim_dynamics import cast_base, cast_base_fn
-
-from flycast_analysis.config import load_config
 from flycast_analysis.errors import SimulationError
 from flycast_analysis.sim import (
     BaseMotion,
@@ -26,21 +20,6 @@ from flycast_analysis.sim import (
     simulate_rod_reference,
     static_equilibrium,
 )
-
-
-@pytest.fixture(scope="module")
-def rod() -> RodParams:
-    return RodParams.from_config(load_config()["rod"])
-
-
-@pytest.fixture(scope="module")
-def cast(rod):
-    """The 2 s test cast at 1 ms, starting from rest at the static equilibrium."""
-    base = cast_base(2.0, 1e-3)
-    th0 = static_equilibrium(rod, 0.0)
-    om0 = np.zeros(rod.n_links)
-    om0[0] = base.omega[0]
-    return base, th0, om0
 
 
 def _bent(rod):

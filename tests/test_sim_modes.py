@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from flycast_analysis.config import load_config
 from flycast_analysis.errors import SimulationError
 from flycast_analysis.sim import (
     BaseMotion,
@@ -19,11 +18,6 @@ from flycast_analysis.sim import (
     simulate_rod,
     static_equilibrium,
 )
-
-
-@pytest.fixture(scope="module")
-def rod() -> RodParams:
-    return RodParams.from_config(load_config()["rod"])
 
 
 def _two_link(k=2.0, c=0.01):

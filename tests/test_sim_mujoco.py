@@ -7,7 +7,6 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from conftest_sim_dynamics import cast_base  # noqa: E402
 from mujoco_chain import (  # noqa: E402
     NATIVE_BASE_ARMATURE,
     chain_mjcf,
@@ -16,29 +15,19 @@ from mujoco_chain import (  # noqa: E402
     tip_positions_mujoco,
 )
 
-from flycast_analysis.config import load_config  # noqa: E402
 from flycast_analysis.errors import SimulationError  # noqa: E402
 from flycast_analysis.sim import (  # noqa: E402
-    RodParams,
     full_system,
     simulate_rod,
-    static_equilibrium,
 )
 
 pytestmark = pytest.mark.mujoco
 
 
 @pytest.fixture(scope="module")
-def rod() -> RodParams:
-    return RodParams.from_config(load_config()["rod"])
-
-
-@pytest.fixture(scope="module")
-def cast(rod):
-    base = cast_base(2.0, 1e-3)
-    th0 = static_equilibrium(rod, 0.0)
-    om0 = np.zeros(rod.n_links)
-    om0[0] = base.omega[0]
+def cast_run(rod, cast):
+    """The shared cast and our integrator's run of it."""
+    base, th0, om0 = cast
     return base, th0, om0, simulate_rod(rod, base, th0, om0)
 
 
@@ -77,7 +66,7 @@ class TestChainMjcf:
 
 
 class TestSimulateRodMujoco:
-    def test_dynamics_same_integrator(self, rod, cast):
+    def test_dynamics_same_integrator(self, rod, cast_run):
         """MuJoCo's dynamics, our RK4 on the same samples: tip within 1 µm over the 2 s cast.
 
         Same integrator and step, so only the model (and rounding) can differ;
@@ -86,12 +75,12 @@ class TestSimulateRodMujoco:
         model mistake (a wrong sign or a missing term moves the tip by
         centimetres) and far above rounding.
         """
-        base, th0, om0, ours = cast
+        base, th0, om0, ours = cast_run
         mj = simulate_rod_mujoco(rod, base, th0, om0, method="dynamics")
         tip_mj = tip_positions_mujoco(rod, mj, base)  # MuJoCo's own kinematics
         assert np.max(np.linalg.norm(tip_mj - _tip(rod, ours, base), axis=1)) < 1e-6
 
-    def test_native_stepping(self, rod, cast):
+    def test_native_stepping(self, rod, cast_run):
         """MuJoCo's own RK4 (mj_step via rollout), base driven by armature motors: within 0.1 mm.
 
         MuJoCo holds ctrl over a step, so the prescribed base acceleration is
@@ -100,7 +89,7 @@ class TestSimulateRodMujoco:
         be < 10 µm here; the tip difference measured 30 µm). 0.1 mm is the
         issue's accuracy target for a cast.
         """
-        base, th0, om0, ours = cast
+        base, th0, om0, ours = cast_run
         model = mujoco.MjModel.from_xml_string(chain_mjcf(rod, base.dt_s, NATIVE_BASE_ARMATURE))
         data = mujoco.MjData(model)
         q0 = np.concatenate([[base.x[0], base.y[0], th0[0]], np.diff(th0)])
@@ -112,8 +101,8 @@ class TestSimulateRodMujoco:
         mj = simulate_rod_mujoco(rod, base, th0, om0, method="native")
         assert np.max(np.linalg.norm(_tip(rod, mj, base) - _tip(rod, ours, base), axis=1)) < 1e-4
 
-    def test_exceptions(self, rod, cast):
-        base, th0, om0, _ = cast
+    def test_exceptions(self, rod, cast_run):
+        base, th0, om0, _ = cast_run
         with pytest.raises(SimulationError, match="method must be 'dynamics' or 'native'"):
             simulate_rod_mujoco(rod, base, th0, om0, method="euler")  # type: ignore[arg-type]
         with pytest.raises(SimulationError, match=r"theta0 must have shape \(5,\)"):

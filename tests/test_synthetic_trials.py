@@ -10,13 +10,7 @@ import pytest
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError
-from flycast_analysis.sim import RodParams
 from flycast_analysis.studies import make_trial, perturb_rod, trial_seed
-
-
-@pytest.fixture
-def rod():
-    return RodParams.from_config(load_config()["rod"])
 
 
 class TestTrialSeed:

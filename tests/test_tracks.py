@@ -8,7 +8,7 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
-from conftest_analysis import FS, cast_signals, make_rod, make_take
+from synthetic_takes import FS, cast_signals, make_rod, make_take
 
 from flycast_analysis.analysis import (
     extract_track,
@@ -21,19 +21,20 @@ from flycast_analysis.errors import DataQualityWarning, TrackError
 
 
 @pytest.fixture(scope="module")
-def cast():
+def signals():
+    """(t [s], handle angle [rad], bend [rad]) of the synthetic 2 s cast."""
     return cast_signals(2.0)
 
 
-def truth(cast):
-    t, theta, bend = cast
+def truth(signals):
+    t, theta, bend = signals
     return t, make_rod(t, theta, bend)
 
 
 class TestExtractTrack:
     @pytest.mark.parametrize("yaw", [-170.0, -30.0, 0.0, 30.0, 95.0])
-    def test_plane_and_coordinates(self, cast, yaw):
-        t, pos = truth(cast)
+    def test_plane_and_coordinates(self, signals, yaw):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos, yaw_deg=yaw, origin=(0.0, 0.0, 0.0))
         track, info = extract_track(data, meta)
         assert abs((info.yaw_deg - yaw + 180) % 360 - 180) < 0.5
@@ -42,14 +43,14 @@ class TestExtractTrack:
         assert n[1] == pytest.approx(0.0, abs=1e-12)  # vertical plane
         np.testing.assert_allclose(track["tip_x"], pos["Rod:Tip"][:, 0], atol=1e-3)
         np.testing.assert_allclose(track["tip_y"], pos["Rod:Tip"][:, 1], atol=1e-3)
-        np.testing.assert_allclose(track["handle_angle"], cast[1], atol=2e-3)
+        np.testing.assert_allclose(track["handle_angle"], signals[1], atol=2e-3)
         assert info.rms_out_of_plane_m < 3e-4
         assert info.tip_marker == "Rod:Tip"
         assert info.handle_markers == ("Rod:J0", "Rod:J1")
 
-    def test_z_up(self, cast):
+    def test_z_up(self, signals):
         # the same take turned to a Z-up world: (X, Y, Z) -> (X, -Z, Y)
-        t, pos = truth(cast)
+        t, pos = truth(signals)
         data, meta = make_take(t, pos, yaw_deg=30.0)
         z = data.copy()
         for name in {c[1] for c in data.columns}:
@@ -58,12 +59,12 @@ class TestExtractTrack:
         track, info = extract_track(z, meta, up_axis="Z")
         assert info.yaw_deg == pytest.approx(30.0, abs=0.5)
         np.testing.assert_allclose(track["tip_y"], pos["Rod:Tip"][:, 1], atol=1e-3)
-        np.testing.assert_allclose(track["handle_angle"], cast[1], atol=2e-3)
+        np.testing.assert_allclose(track["handle_angle"], signals[1], atol=2e-3)
 
-    def test_angles_and_deflection(self, cast):
-        t, pos = truth(cast)
+    def test_angles_and_deflection(self, signals):
+        t, pos = truth(signals)
         track, _ = extract_track(*make_take(t, pos, noise_m=0.0))
-        bend = cast[2]
+        bend = signals[2]
         chord = track["chord_angle"] - track["handle_angle"]
         np.testing.assert_allclose(track["bend_angle"], chord, atol=1e-12)
         # positive bend = tip counter-clockwise of the handle = positive deflection
@@ -76,8 +77,8 @@ class TestExtractTrack:
         for c in ("m_rod_j1_x", "m_rod_j2_y", "m_arm_shoulder_x"):
             assert (c in track) == c.startswith("m_rod")
 
-    def test_gaps_short_filled_long_flagged(self, cast):
-        t, pos = truth(cast)
+    def test_gaps_short_filled_long_flagged(self, signals):
+        t, pos = truth(signals)
         gaps = {"Rod:Tip": [(50, 54), (100, 130)]}  # 4 frames (33 ms) and 30 frames (0.25 s)
         data, meta = make_take(t, pos, gaps=gaps)
         with pytest.warns(DataQualityWarning, match="longer than 0.05 s"):
@@ -88,15 +89,15 @@ class TestExtractTrack:
         assert not track["tip_gap"][:100].any()
         assert info.n_filled == 4 and info.n_long_gaps == 1
 
-    def test_max_gap_zero_fills_nothing(self, cast):
-        t, pos = truth(cast)
+    def test_max_gap_zero_fills_nothing(self, signals):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos, gaps={"Rod:Tip": [(50, 52)]})
         with pytest.warns(DataQualityWarning):
             track, info = extract_track(data, meta, max_gap_s=0.0)
         assert info.n_filled == 0 and track["tip_gap"][50:52].all()
 
-    def test_given_markers(self, cast):
-        t, pos = truth(cast)
+    def test_given_markers(self, signals):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos)
         track, info = extract_track(
             data, meta, tip_marker="Rod:J2", handle_markers=("Rod:J0", "Rod:J1")
@@ -105,8 +106,8 @@ class TestExtractTrack:
         assert "(given)" in info.choices
         np.testing.assert_allclose(track["tip_x"], pos["Rod:J2"][:, 0], atol=1e-3)
 
-    def test_heuristic_choice(self, cast):
-        t, theta, bend = cast
+    def test_heuristic_choice(self, signals):
+        t, theta, bend = signals
         names = ("Rod:A", "Rod:B", "Rod:C", "Rod:D")
         pos = make_rod(t, theta, bend, names=names)
         track, info = extract_track(*make_take(t, pos, shoulder=None))
@@ -116,16 +117,16 @@ class TestExtractTrack:
         # no shoulder: +x chosen so the handle turns counter-clockwise (it does here)
         np.testing.assert_allclose(track["handle_angle"], theta, atol=2e-3)
 
-    def test_rigid_body_handle(self, cast):
-        t, pos = truth(cast)
-        data, meta = make_take(t, pos, rigid_body_theta=cast[1])
+    def test_rigid_body_handle(self, signals):
+        t, pos = truth(signals)
+        data, meta = make_take(t, pos, rigid_body_theta=signals[1])
         track, info = extract_track(data, meta)
         assert info.handle_source == "rigid body" and info.handle == "rigid body Handle"
-        np.testing.assert_allclose(track["handle_angle"], cast[1], atol=1e-9)
+        np.testing.assert_allclose(track["handle_angle"], signals[1], atol=1e-9)
         np.testing.assert_allclose(track["handle_x"], pos["Rod:J0"][:, 0], atol=1e-9)
 
-    def test_lowpass(self, cast):
-        t, pos = truth(cast)
+    def test_lowpass(self, signals):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos, noise_m=1e-3)
         raw, _ = extract_track(data, meta)
         filt, info = extract_track(data, meta, lowpass_hz=10.0)
@@ -141,8 +142,8 @@ class TestExtractTrack:
         with pytest.raises(TrackError, match="no markers in take"):
             extract_track(data, None)
 
-    def test_exceptions(self, cast):
-        t, pos = truth(cast)
+    def test_exceptions(self, signals):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos)
         with pytest.raises(TrackError, match=r"'Nope' not in the take.*'Rod:Tip'"):
             extract_track(data, meta, tip_marker="Nope")
@@ -155,8 +156,8 @@ class TestExtractTrack:
         with pytest.raises(TrackError, match=r"synthetic\.csv"):
             extract_track(data, meta, tip_marker="Nope")
 
-    def test_warnings(self, cast):
-        t, pos = truth(cast)
+    def test_warnings(self, signals):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos, gaps={"Rod:J0": [(0, 40)]})
         with pytest.warns(DataQualityWarning, match="gap"):
             track, _ = extract_track(data, meta)
@@ -165,45 +166,45 @@ class TestExtractTrack:
     # Regressions found by tests/test_fuzz_analyze.py (issue 6): each used to
     # raise a non-project exception (or overflow downstream).
     @pytest.mark.parametrize("value", [1e305, -1e5, math.inf])
-    def test_implausible_coordinate_refused(self, cast, value):
-        t, pos = truth(cast)
+    def test_implausible_coordinate_refused(self, signals, value):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos)
         data.loc[data.index[7], ("Marker", "Rod:Tip", "Position", "Y")] = value
         with pytest.raises(TrackError, match=r"synthetic\.csv: marker 'Rod:Tip'.*implausible"):
             extract_track(data, meta)
 
-    def test_implausible_value_in_other_marker_ignored(self, cast):
-        t, pos = truth(cast)
+    def test_implausible_value_in_other_marker_ignored(self, signals):
+        t, pos = truth(signals)
         pos["Body:Knee"] = np.full((t.size, 2), 1e300)  # not a rod marker: not used
         track, _ = extract_track(*make_take(t, pos, noise_m=0.0))
         assert np.isfinite(track["tip_x"]).all()
 
-    def test_implausible_rigid_body_rotation_refused(self, cast):
-        t, pos = truth(cast)
-        data, meta = make_take(t, pos, rigid_body_theta=cast[1])
+    def test_implausible_rigid_body_rotation_refused(self, signals):
+        t, pos = truth(signals)
+        data, meta = make_take(t, pos, rigid_body_theta=signals[1])
         data.loc[data.index[3], ("Rigid Body", "Handle", "Rotation", "W")] = 1e308
         with pytest.raises(TrackError, match="rigid body 'Handle' rotation"):
             extract_track(data, meta)
 
     @pytest.mark.parametrize("rate", [1e-300, 1e308])
-    def test_implausible_rate_refused(self, cast, rate):
-        t, pos = truth(cast)
+    def test_implausible_rate_refused(self, signals, rate):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos)
         meta.export_rate_hz = rate
         with pytest.raises(TrackError, match="sample rate"):
             extract_track(data, meta)
 
-    def test_non_finite_time_refused(self, cast):
-        t, pos = truth(cast)
+    def test_non_finite_time_refused(self, signals):
+        t, pos = truth(signals)
         data, meta = make_take(t, pos)
         data.index = pd.Index(np.where(np.arange(t.size) == 5, np.nan, t), name="t")
         with pytest.raises(TrackError, match="finite, increasing time"):
             extract_track(data, meta)
 
-    def test_heuristic_handle_without_common_samples(self, cast):
+    def test_heuristic_handle_without_common_samples(self, signals):
         # no J0/J1 names, and the two candidate handle markers are never tracked
         # together: used to raise "ValueError: min() arg is an empty sequence"
-        t, theta, bend = cast
+        t, theta, bend = signals
         pos = make_rod(t, theta, bend, names=("Rod:A", "Rod:B", "Rod:C", "Rod:Tip"))
         half = t.size // 2
         data, meta = make_take(
@@ -213,19 +214,19 @@ class TestExtractTrack:
         with pytest.raises(TrackError, match="cannot find the handle axis automatically"):
             extract_track(data, meta)
 
-    def test_shoulder_never_tracked(self, cast):
+    def test_shoulder_never_tracked(self, signals):
         # regression (fuzz): nanmean of an all-NaN shoulder ("Mean of empty slice");
         # the counter-clockwise heuristic decides instead
-        t, pos = truth(cast)
+        t, pos = truth(signals)
         data, meta = make_take(t, pos, gaps={"Arm:Shoulder": [(0, t.size)]})
         with warnings.catch_warnings():
             warnings.simplefilter("error", RuntimeWarning)
             track, info = extract_track(data, meta)
         assert "Arm:Shoulder never tracked" in info.choices
-        np.testing.assert_allclose(track["handle_angle"], cast[1], atol=2e-3)
+        np.testing.assert_allclose(track["handle_angle"], signals[1], atol=2e-3)
 
-    def test_heuristic_tip_without_common_samples(self, cast):
-        t, theta, bend = cast
+    def test_heuristic_tip_without_common_samples(self, signals):
+        t, theta, bend = signals
         pos = make_rod(t, theta, bend, names=("Rod:A", "Rod:B", "Rod:C", "Rod:D"))
         gaps = {n: [(0, t.size)] for n in ("Rod:A", "Rod:B", "Rod:C")}
         data, meta = make_take(t, pos, shoulder=None, gaps=gaps)
@@ -264,8 +265,8 @@ class TestFillShortGaps:
 
 
 class TestWriteTrackParquet:
-    def test_round_trip(self, cast, tmp_path):
-        t, pos = truth(cast)
+    def test_round_trip(self, signals, tmp_path):
+        t, pos = truth(signals)
         track, info = extract_track(*make_take(t, pos))
         out = tmp_path / "sub" / "tr.parquet"
         write_track_parquet(track, info, out)

@@ -1,6 +1,6 @@
 """Synthetic Motive takes for the analysis-core tests (tracks, analysis, CLI).
 
-Import explicitly: ``from conftest_analysis import make_rod, make_take``.
+A plain helper module (not a conftest): ``from synthetic_takes import make_rod, make_take``.
 """
 
 from __future__ import annotations

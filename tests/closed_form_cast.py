@@ -1,6 +1,7 @@
 """Shared test helpers of the rod-dynamics tests: a smooth closed-form cast (no sim.arm dependency).
 
-Import explicitly: ``from conftest_sim_dynamics import cast_fn, cast_base``.
+A plain helper module (not a conftest): ``from closed_form_cast import cast_fn, cast_base``;
+the shared fixture ``cast`` (tests/conftest.py) is this cast sampled at 1 ms.
 """
 
 from __future__ import annotations

@@ -1,0 +1,36 @@
+"""Fixtures shared by the test modules.
+
+Helpers that tests call directly are plain modules beside this file (pytest puts
+``tests/`` on ``sys.path``): ``synthetic_takes`` (synthetic Motive takes of a
+3-link rod), ``closed_form_cast`` (a smooth closed-form handle motion),
+``mujoco_chain`` (the MuJoCo oracle of the rod dynamics) and ``fuzz_inputs``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from closed_form_cast import cast_base
+
+from flycast_analysis.config import load_config
+from flycast_analysis.sim import BaseMotion, RodParams, static_equilibrium
+
+
+@pytest.fixture(scope="session")
+def rod() -> RodParams:
+    """The Table 1 rod of the package defaults (five links)."""
+    return RodParams.from_config(load_config()["rod"])
+
+
+@pytest.fixture(scope="session")
+def cast(rod: RodParams) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
+    """The closed-form 2 s cast at 1 ms, from rest at the static equilibrium.
+
+    Returns (base motion, theta0 [rad], omega0 [rad/s]); omega0 is zero except
+    the handle, which moves with the base.
+    """
+    base = cast_base(2.0, 1e-3)
+    th0 = static_equilibrium(rod, 0.0)
+    om0 = np.zeros(rod.n_links)
+    om0[0] = base.omega[0]
+    return base, th0, om0
