@@ -40,7 +40,7 @@ REPEATS = 51
 _FRESH = """
 import time, numpy as np
 t0 = time.perf_counter()
-from flycast_analysis.sim import dynamics
+from flycast_analysis.sim import _dynamics as dynamics  # the numba kernel, for its cache stats
 from flycast_analysis.sim import BaseMotion, simulate_rod
 from flycast_analysis.config import load_config
 from flycast_analysis.sim import RodParams
