@@ -13,11 +13,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from typing import Any
 
-from ..config import load_config, require_choice
-from ..errors import ConfigError
+from ..config import load_config
 
 
 def register(sub: Any) -> None:
@@ -57,70 +55,13 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run_export_motive)
 
 
-def export_kwargs(section: dict[str, Any], args: argparse.Namespace | None = None) -> dict:
-    """Keyword arguments of ``export_motive_csv`` from the config section and CLI flags.
-
-    Raises
-    ------
-    ConfigError
-        A value is out of range or a gap/station list does not parse; the
-        message names the ``export.*`` key (or flag) and the bad text.
-    """
-    from ..io import parse_gaps, parse_stations
-
-    def pick(flag: str, key: str) -> Any:
-        value = getattr(args, flag, None) if args is not None else None
-        return section[key] if value is None else value
-
-    version = str(pick("format_version", "format_version"))
-    kw: dict[str, Any] = {
-        "format_version": require_choice(version, "export.format_version", ("1.23", "1.25")),
-        "units": require_choice(pick("units", "units"), "export.units", ("m", "mm")),
-        "rate_hz": float(pick("rate_hz", "rate_hz")),
-        "noise_mm": float(pick("noise_mm", "noise_mm")),
-        "seed": pick("seed", "seed"),
-        "yaw_deg": float(pick("yaw_deg", "yaw_deg")),
-        "interpolation": require_choice(
-            pick("interpolation", "interpolation"), "export.interpolation", ("cubic", "linear")
-        ),
-        "arm_markers": bool(pick("arm_markers", "arm_markers")),
-        "rigid_body_handle": bool(pick("rigid_body_handle", "rigid_body_handle")),
-    }
-    if not isinstance(kw["seed"], int) or isinstance(kw["seed"], bool) or kw["seed"] < 0:
-        raise ConfigError(f"export.seed must be an integer >= 0, got {kw['seed']!r}")
-    for key in ("rate_hz", "yaw_deg"):
-        if not math.isfinite(kw[key]):
-            raise ConfigError(f"export.{key} must be finite, got {kw[key]!r}")
-    if not kw["rate_hz"] > 0:
-        raise ConfigError(f"export.rate_hz must be > 0, got {kw['rate_hz']!r}")
-    if not (math.isfinite(kw["noise_mm"]) and kw["noise_mm"] >= 0):
-        raise ConfigError(f"export.noise_mm must be a finite number >= 0, got {kw['noise_mm']!r}")
-    origin = section.get("origin_m")
-    if origin is not None:
-        if not (isinstance(origin, list) and len(origin) == 3):
-            raise ConfigError(f"export.origin_m must be [x, y, z] [m] or null, got {origin!r}")
-        kw["origin_m"] = origin
-    for key, flag, parse in (
-        ("stations", "--stations", parse_stations),
-        ("gaps", "--gaps", parse_gaps),
-    ):
-        given = getattr(args, key, None) if args is not None else None
-        try:
-            kw[key] = parse(section[key] if given is None else given)
-        except ConfigError as exc:
-            raise ConfigError(f"{flag if given is not None else 'export.' + key}: {exc}") from None
-    if args is not None and getattr(args, "take_name", None):
-        kw["take_name"] = args.take_name
-    return kw
-
-
 def run_export_motive(args: argparse.Namespace) -> int:
     """Run ``flycast export-motive``; returns the exit code."""
-    from ..io import export_motive_csv
+    from ..io import export_kwargs, export_motive_csv
     from ..sim import read_sim_parquet
 
     cfg = load_config(args.config)
-    kw = export_kwargs(cfg["export"], args)
+    kw = export_kwargs(cfg["export"], vars(args))
     sim, meta = read_sim_parquet(args.sim)
     info = export_motive_csv(sim, args.out, meta=meta, **kw)
     if args.json:

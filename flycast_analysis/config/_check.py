@@ -16,7 +16,7 @@ The consumers checked:
 * ``casts.*``: :func:`flycast_analysis.sim.cast_from_config`, every entry;
 * ``simulation``: :meth:`flycast_analysis.sim.SimulationSettings.from_config`
   (and its ``cast`` must be a known cast);
-* ``export``: :func:`flycast_analysis.commands.export.export_kwargs`;
+* ``export``: :func:`flycast_analysis.io.export_kwargs`;
 * ``tracks``, ``analysis``: :func:`flycast_analysis.analysis.analysis_kwargs_from_config`;
 * ``shaping``: :meth:`flycast_analysis.shaping.ShapingSettings.from_config`
   with both terminal keys (``terminal`` and ``robot_terminal``);
@@ -107,7 +107,7 @@ def _check_simulation(cfg: Config) -> None:
 
 
 def _check_export(cfg: Config) -> None:
-    from ..commands.export import export_kwargs
+    from ..io import export_kwargs
 
     export_kwargs(dict(_section(cfg, "export")))
 

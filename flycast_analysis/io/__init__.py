@@ -22,7 +22,7 @@ from ._motive import (
     read_motive_csv,
 )
 from ._motive_header import parse_header
-from ._synthetic import ExportInfo, export_motive_csv, parse_gaps
+from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
 from ._synthetic_markers import parse_stations
 from ._trajectory import (
     COLUMNS,
@@ -40,6 +40,7 @@ __all__ = [
     "atomic_open",
     "atomic_path",
     "check_trajectory",
+    "export_kwargs",
     "export_motive_csv",
     "list_markers",
     "marker_positions",

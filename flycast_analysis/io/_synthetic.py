@@ -57,6 +57,7 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
+from ..config import require_choice
 from ..errors import ConfigError, SimulationError
 from ._atomic import atomic_open
 from ._synthetic_markers import (
@@ -72,6 +73,7 @@ from ._synthetic_markers import (
 
 __all__ = [
     "ExportInfo",
+    "export_kwargs",
     "export_motive_csv",
     "parse_gaps",
 ]
@@ -503,3 +505,64 @@ def _header_lines(
     lines.append(row("", "", [c for b in blocks for c in b[2]]))
     lines.append(row("Frame", "Time (Seconds)", [c for b in blocks for c in b[3]]))
     return lines
+
+
+def export_kwargs(
+    section: Mapping[str, Any], overrides: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Keyword arguments of :func:`export_motive_csv` from the ``export`` config section.
+
+    ``overrides`` (the ``flycast export-motive`` flags, by option name) win over
+    the section where they are not None.
+
+    Raises
+    ------
+    ConfigError
+        A value is out of range or a gap/station list does not parse; the
+        message names the ``export.*`` key (or flag) and the bad text.
+    """
+
+    def pick(flag: str, key: str) -> Any:
+        value = overrides.get(flag) if overrides is not None else None
+        return section[key] if value is None else value
+
+    version = str(pick("format_version", "format_version"))
+    kw: dict[str, Any] = {
+        "format_version": require_choice(version, "export.format_version", ("1.23", "1.25")),
+        "units": require_choice(pick("units", "units"), "export.units", ("m", "mm")),
+        "rate_hz": float(pick("rate_hz", "rate_hz")),
+        "noise_mm": float(pick("noise_mm", "noise_mm")),
+        "seed": pick("seed", "seed"),
+        "yaw_deg": float(pick("yaw_deg", "yaw_deg")),
+        "interpolation": require_choice(
+            pick("interpolation", "interpolation"), "export.interpolation", ("cubic", "linear")
+        ),
+        "arm_markers": bool(pick("arm_markers", "arm_markers")),
+        "rigid_body_handle": bool(pick("rigid_body_handle", "rigid_body_handle")),
+    }
+    if not isinstance(kw["seed"], int) or isinstance(kw["seed"], bool) or kw["seed"] < 0:
+        raise ConfigError(f"export.seed must be an integer >= 0, got {kw['seed']!r}")
+    for key in ("rate_hz", "yaw_deg"):
+        if not math.isfinite(kw[key]):
+            raise ConfigError(f"export.{key} must be finite, got {kw[key]!r}")
+    if not kw["rate_hz"] > 0:
+        raise ConfigError(f"export.rate_hz must be > 0, got {kw['rate_hz']!r}")
+    if not (math.isfinite(kw["noise_mm"]) and kw["noise_mm"] >= 0):
+        raise ConfigError(f"export.noise_mm must be a finite number >= 0, got {kw['noise_mm']!r}")
+    origin = section.get("origin_m")
+    if origin is not None:
+        if not (isinstance(origin, list) and len(origin) == 3):
+            raise ConfigError(f"export.origin_m must be [x, y, z] [m] or null, got {origin!r}")
+        kw["origin_m"] = origin
+    for key, flag, parse in (
+        ("stations", "--stations", parse_stations),
+        ("gaps", "--gaps", parse_gaps),
+    ):
+        given = overrides.get(key) if overrides is not None else None
+        try:
+            kw[key] = parse(section[key] if given is None else given)
+        except ConfigError as exc:
+            raise ConfigError(f"{flag if given is not None else 'export.' + key}: {exc}") from None
+    if overrides is not None and overrides.get("take_name"):
+        kw["take_name"] = overrides["take_name"]
+    return kw

@@ -1,0 +1,113 @@
+"""The package's shape: subpackages over private modules, imports that follow the flow.
+
+Read from the source with :mod:`ast` (every ``import`` and ``from ... import``,
+at module level or inside a function), so a lazy import counts like any other.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "flycast_analysis"
+#: The stages a stage may not import (later ones in the flow, and the CLI).
+FORBIDDEN = {
+    "sim": ("analysis", "shaping", "studies", "report", "commands"),
+    "io": ("analysis", "shaping", "studies", "report", "commands"),
+    "analysis": ("shaping", "studies", "report", "commands"),
+    "shaping": ("studies", "report", "commands"),
+    "studies": ("report", "commands"),
+    "report": ("commands",),
+}
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(path: Path) -> list[tuple[int, str, str]]:
+    """(line, imported module, imported name or "") of every package-internal import."""
+    here = _module_name(path).split(".")
+    if path.name != "__init__.py":
+        here = here[:-1]
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = here[: len(here) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+            else:
+                module = node.module or ""
+            if module.split(".")[0] == "flycast_analysis":
+                out += [(node.lineno, module, a.name) for a in node.names]
+        elif isinstance(node, ast.Import):
+            out += [
+                (node.lineno, a.name, "") for a in node.names if a.name.startswith(PACKAGE.name)
+            ]
+    return out
+
+
+MODULES = sorted(PACKAGE.rglob("*.py"))
+
+
+def _private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__")
+
+
+class TestLayout:
+    def test_few_modules_at_the_top(self):
+        flat = [p.name for p in PACKAGE.glob("*.py")]
+        assert len(flat) <= 8, flat
+
+    def test_every_stage_is_a_package(self):
+        for stage in (
+            "config",
+            "io",
+            "sim",
+            "analysis",
+            "shaping",
+            "studies",
+            "report",
+            "commands",
+        ):
+            assert (PACKAGE / stage / "__init__.py").is_file(), stage
+
+    @pytest.mark.parametrize("path", MODULES, ids=[_module_name(p) for p in MODULES])
+    def test_no_private_name_crosses_a_module(self, path):
+        """A ``_name`` is imported only as a sibling private module (``from . import _x``)."""
+        own_package = (
+            _module_name(path)
+            if path.name == "__init__.py"
+            else _module_name(path).rsplit(".", 1)[0]
+        )
+        bad = []
+        for line, module, name in _imports(path):
+            if (
+                name
+                and _private(name)
+                and not (module == own_package and (path.parent / f"{name}.py").is_file())
+            ):
+                bad.append(f"line {line}: {module}.{name}")
+            parts = module.split(".")
+            for i, part in enumerate(parts):
+                # a private module is reached only from inside the package that holds it
+                if _private(part) and not own_package.startswith(".".join(parts[:i])):
+                    bad.append(f"line {line}: private module {module}")
+        assert not bad, bad
+
+    @pytest.mark.parametrize("path", MODULES, ids=[_module_name(p) for p in MODULES])
+    def test_imports_follow_the_flow(self, path):
+        name = _module_name(path)
+        parts = name.split(".")
+        stage = parts[1] if len(parts) > 1 else ""
+        bad = []
+        for line, module, _ in _imports(path):
+            target = module.split(".")[1] if "." in module else ""
+            if target in FORBIDDEN.get(stage, ()):
+                bad.append(f"line {line}: {module}")
+            if target == "commands" and stage != "commands" and name != "flycast_analysis.cli":
+                bad.append(f"line {line}: {module} (only the CLI imports commands)")
+        assert not bad, bad
