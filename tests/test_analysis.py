@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from synthetic_takes import FS, cast_signals, make_rod, make_take
 
-from flycast_analysis.analysis import analysis_kwargs_from_config, analyze_take, point_set_diameter
+from flycast_analysis.analysis import AnalysisSettings, analyze_take, point_set_diameter
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import (
     ConfigError,
@@ -83,14 +83,14 @@ class TestAnalyzeTake:
         data, meta, _ = take
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DataQualityWarning)
-            r = analyze_take(data, meta, trial="T1", method=method)
+            r = analyze_take(data, meta, trial="T1", settings=AnalysisSettings(method=method))
         assert r.fit.method == method
         assert r.fit.f_d_hz == pytest.approx(F_D, rel=0.03)
 
     def test_warnings_collected(self, take):
         data, meta, _ = take
         with pytest.warns(DataQualityWarning, match="clipped"):
-            r = analyze_take(data, meta, trial="T1", window_s=5.0)
+            r = analyze_take(data, meta, trial="T1", settings=AnalysisSettings(window_s=5.0))
         assert any("clipped" in w for w in r.warnings)
         assert r.peak_to_peak.clipped
 
@@ -110,23 +110,23 @@ class TestAnalyzeTake:
     def test_missing_tip_marker(self, take):
         data, meta, _ = take
         with pytest.raises(TrackError, match="available markers: 'Rod:J0'"):
-            analyze_take(data, meta, trial="x", tip_marker="Rod:Tipp")
+            analyze_take(data, meta, trial="x", settings=AnalysisSettings(tip_marker="Rod:Tipp"))
 
     def test_exceptions(self, take):
         data, meta, _ = take
         with pytest.raises(IdentificationError, match="method"):
-            analyze_take(data, meta, trial="x", method="fft")  # type: ignore[arg-type]
+            analyze_take(data, meta, trial="x", settings=AnalysisSettings(method="fft"))  # type: ignore[arg-type]
         with pytest.raises(IdentificationError, match="window_s"):
-            analyze_take(data, meta, trial="x", window_s=0.0)
+            analyze_take(data, meta, trial="x", settings=AnalysisSettings(window_s=0.0))
 
 
-class TestAnalysisKwargsFromConfig:
+class TestAnalysisSettingsFromConfig:
     def test_defaults(self):
-        kw = analysis_kwargs_from_config(load_config())
-        assert kw["window_s"] == 1.2 and kw["fit_window_s"] == 1.0 and kw["method"] == "nls"
-        assert kw["max_gap_s"] == 0.05 and kw["lowpass_hz"] is None
-        assert kw["arm_stop_threshold_rad_s"] == 0.05
-        assert math.isclose(kw["min_bend_deg"], 3.0)
+        s = AnalysisSettings.from_config(load_config())
+        assert s.window_s == 1.2 and s.fit_window_s == 1.0 and s.method == "nls"
+        assert s.max_gap_s == 0.05 and s.lowpass_hz is None
+        assert s.arm_stop_threshold_rad_s == 0.05
+        assert math.isclose(s.min_bend_deg, 3.0)
 
     @pytest.mark.parametrize(
         ("section", "key", "value", "match"),
@@ -142,11 +142,11 @@ class TestAnalysisKwargsFromConfig:
         cfg = load_config()
         cfg[section][key] = value
         with pytest.raises(ConfigError, match=match):
-            analysis_kwargs_from_config(cfg)
+            AnalysisSettings.from_config(cfg)
 
     def test_exclusive_handle(self):
         cfg = load_config()
         cfg["tracks"]["handle_markers"] = "A,B"
         cfg["tracks"]["handle_rigid_body"] = "H"
         with pytest.raises(ConfigError, match="exclusive"):
-            analysis_kwargs_from_config(cfg)
+            AnalysisSettings.from_config(cfg)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from flycast_analysis.analysis import (
-    analysis_kwargs_from_config,
+    AnalysisSettings,
     analyze_file,
     detect_arm_stop,
     detect_rod_straight,
@@ -48,7 +48,7 @@ def sim(cfg):
 @pytest.fixture(scope="module")
 def reference(sim, cfg):
     """The same measures on the simulation's own 1 kHz, noise-free rod."""
-    kw = analysis_kwargs_from_config(cfg)
+    kw = AnalysisSettings.from_config(cfg)
     n = max(int(c[3:]) for c in sim.columns if c.startswith("x_J"))
     t = sim["t"].to_numpy()
     th = sim["theta_1"].to_numpy()
@@ -56,15 +56,13 @@ def reference(sim, cfg):
     dy = sim[f"y_J{n}"].to_numpy() - sim["y_J0"].to_numpy()
     rsp = detect_rod_straight(t, th, np.arctan2(dy, dx))
     lag = -(np.cos(th) * dy - np.sin(th) * dx)  # lag convention, as tracks.py
-    sel = (t >= rsp.t_s) & (t <= rsp.t_s + kw["fit_window_s"])
+    sel = (t >= rsp.t_s) & (t <= rsp.t_s + kw.fit_window_s)
     fit = fit_second_order(t[sel] - rsp.t_s, lag[sel], np.hypot(dx, dy)[sel])
-    stop = detect_arm_stop(
-        t, th, after_t_s=rsp.t_s, fallback_t_s=rsp.t_s + kw["shaping_interval_s"]
-    )
+    stop = detect_arm_stop(t, th, after_t_s=rsp.t_s, fallback_t_s=rsp.t_s + kw.shaping_interval_s)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DataQualityWarning)  # the 2 s record clips W
         ptp = residual_peak_to_peak(
-            sim[f"x_J{n}"].to_numpy(), sim[f"y_J{n}"].to_numpy(), t, stop.t_s, kw["window_s"]
+            sim[f"x_J{n}"].to_numpy(), sim[f"y_J{n}"].to_numpy(), t, stop.t_s, kw.window_s
         )
     return {"rsp": rsp, "fit": fit, "stop": stop, "ptp": ptp}
 

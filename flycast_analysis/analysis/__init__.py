@@ -12,7 +12,7 @@ The stages, in the order a take goes through them:
 * ``_metrics`` (:func:`residual_peak_to_peak`, :func:`deflection_stats`): the
   residual vibration;
 * ``_pipeline`` (:func:`analyze_take`, :func:`analyze_file`): all of the above on
-  one Motive take -> :class:`TrialAnalysis`;
+  one Motive take, with one :class:`AnalysisSettings` -> :class:`TrialAnalysis`;
 * ``_sim_measure`` (:func:`measure_sim`): the same measurements on a simulated cast.
 """
 
@@ -41,8 +41,8 @@ from ._metrics import (
 from ._pipeline import (
     FIT_WINDOW_S,
     SHAPING_INTERVAL_S,
+    AnalysisSettings,
     TrialAnalysis,
-    analysis_kwargs_from_config,
     analyze_file,
     analyze_take,
 )
@@ -69,6 +69,7 @@ __all__ = [
     "SHAPING_INTERVAL_S",
     "STDERR_NAMES",
     "WINDOW_S",
+    "AnalysisSettings",
     "ArmStopEvent",
     "DeflectionStats",
     "Method",
@@ -80,7 +81,6 @@ __all__ = [
     "TrackInfo",
     "TrialAnalysis",
     "alternating_extrema",
-    "analysis_kwargs_from_config",
     "analyze_file",
     "analyze_take",
     "angular_speed",

@@ -2,9 +2,10 @@
 
 :func:`analyze_take` runs :mod:`._tracks`, :mod:`._events`, :mod:`._sysid` and
 :mod:`._metrics` on one Motive take and returns a :class:`TrialAnalysis`;
-:func:`analyze_file` reads the CSV first. :func:`analysis_kwargs_from_config`
-maps the ``tracks`` and ``analysis`` config sections to their keyword
-arguments (the CLI and the workflow use it).
+:func:`analyze_file` reads the CSV first. Every setting of the pipeline is one
+frozen :class:`AnalysisSettings`, built once from the ``tracks`` and
+``analysis`` config sections (:meth:`AnalysisSettings.from_config`, used by the
+CLI and the config check).
 
 Windows (t in the take's time [s]):
 
@@ -20,7 +21,7 @@ import json
 import math
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +55,63 @@ FIT_WINDOW_S = 1.0
 SHAPING_INTERVAL_S = 0.5
 #: Default least maximum bend of a cast [deg].
 MIN_BEND_DEG = 3.0
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """Every setting of the per-trial pipeline (config sections ``tracks`` and ``analysis``).
+
+    Attributes
+    ----------
+    tip_marker, handle_markers, handle_rigid_body : str, sequence of 2 str, str or None
+        Marker choice of :func:`flycast_analysis.analysis.extract_track` (None: its
+        heuristics); ``handle_markers`` and ``handle_rigid_body`` are exclusive.
+    max_gap_s : float
+        Longest occlusion filled by a spline [s].
+    lowpass_hz : float or None
+        Zero-phase low-pass of the marker paths [Hz]; None = off.
+    up_axis : {"Y", "Z"}
+        The capture volume's up axis.
+    method : {"nls", "pencil", "paper"}
+        Identification method (:func:`flycast_analysis.analysis.fit_second_order`).
+    fit_window_s : float
+        Identification record length after the RSP [s] (clipped to the record).
+    window_s : float
+        Residual-vibration window W [s].
+    shaping_interval_s : float
+        T of the arm-stop fallback t_RSP + T [s].
+    min_bend_deg : float
+        Least maximum bend of a cast [deg].
+    arm_stop_threshold_rad_s, arm_stop_smooth_s, arm_stop_hold_s : float
+        Passed to :func:`flycast_analysis.analysis.detect_arm_stop` [rad/s], [s],
+        [s] (hold None: its default).
+    """
+
+    tip_marker: str | None = None
+    handle_markers: Sequence[str] | None = None
+    handle_rigid_body: str | None = None
+    max_gap_s: float = MAX_GAP_S
+    lowpass_hz: float | None = None
+    up_axis: str = "Y"
+    method: Method = "nls"
+    fit_window_s: float = FIT_WINDOW_S
+    window_s: float = WINDOW_S
+    shaping_interval_s: float = SHAPING_INTERVAL_S
+    min_bend_deg: float = MIN_BEND_DEG
+    arm_stop_threshold_rad_s: float = ARM_STOP_THRESHOLD_RAD_S
+    arm_stop_smooth_s: float = ARM_STOP_SMOOTH_S
+    arm_stop_hold_s: float | None = None
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any]) -> AnalysisSettings:
+        """The settings from the ``tracks`` and ``analysis`` sections of a merged config.
+
+        Raises
+        ------
+        ConfigError
+            A value of the wrong type or out of range (names the dotted key).
+        """
+        return cls(**_settings_from_config(cfg))
 
 
 @dataclass(frozen=True)
@@ -169,20 +227,7 @@ def analyze_take(
     meta: Any = None,
     *,
     trial: str,
-    tip_marker: str | None = None,
-    handle_markers: Sequence[str] | None = None,
-    handle_rigid_body: str | None = None,
-    max_gap_s: float = MAX_GAP_S,
-    lowpass_hz: float | None = None,
-    up_axis: str = "Y",
-    min_bend_deg: float = MIN_BEND_DEG,
-    fit_window_s: float = FIT_WINDOW_S,
-    method: Method = "nls",
-    window_s: float = WINDOW_S,
-    shaping_interval_s: float = SHAPING_INTERVAL_S,
-    arm_stop_threshold_rad_s: float = ARM_STOP_THRESHOLD_RAD_S,
-    arm_stop_smooth_s: float = ARM_STOP_SMOOTH_S,
-    arm_stop_hold_s: float | None = None,
+    settings: AnalysisSettings | None = None,
 ) -> TrialAnalysis:
     """Analyse one take: RSP, second-order model, residual-vibration metrics.
 
@@ -192,20 +237,8 @@ def analyze_take(
         As returned by :func:`flycast_analysis.io.read_motive_csv`.
     trial : str
         Trial name (recorded in the result).
-    tip_marker, handle_markers, handle_rigid_body, max_gap_s, lowpass_hz, up_axis
-        Passed to :func:`flycast_analysis.analysis.extract_track`.
-    min_bend_deg : float
-        Least maximum bend of a cast [deg].
-    fit_window_s : float
-        Identification record length after the RSP [s] (clipped to the record).
-    method : {"nls", "pencil", "paper"}
-        Identification method (:func:`flycast_analysis.analysis.fit_second_order`).
-    window_s : float
-        Residual-vibration window W [s].
-    shaping_interval_s : float
-        T of the arm-stop fallback t_RSP + T [s].
-    arm_stop_threshold_rad_s, arm_stop_smooth_s, arm_stop_hold_s
-        Passed to :func:`flycast_analysis.analysis.detect_arm_stop` [rad/s], [s], [s].
+    settings : AnalysisSettings, optional
+        Every setting of the pipeline; default ``AnalysisSettings()``.
 
     Returns
     -------
@@ -222,23 +255,19 @@ def analyze_take(
         Every data-quality note (also in ``TrialAnalysis.warnings``).
     """
     src = str(getattr(meta, "path", "") or "<data>")
-    if method not in METHODS:
+    s = settings if settings is not None else AnalysisSettings()
+    if s.method not in METHODS:
         raise IdentificationError(
-            f"{src}: method must be one of {', '.join(METHODS)}, got {method!r}"
+            f"{src}: method must be one of {', '.join(METHODS)}, got {s.method!r}"
         )
-    for name, val in (("fit_window_s", fit_window_s), ("window_s", window_s)):
+    for name, val in (("fit_window_s", s.fit_window_s), ("window_s", s.window_s)):
         if not (isinstance(val, int | float) and val > 0):
             raise IdentificationError(f"{src}: {name} must be > 0, got {val!r}")
     notes: list[str] = [f"reader: {w}" for w in getattr(meta, "warnings", ()) or ()]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataQualityWarning)
         try:
-            res = _run(
-                data, meta, src, trial, tip_marker, handle_markers, handle_rigid_body,
-                max_gap_s, lowpass_hz, up_axis, min_bend_deg, fit_window_s, method,
-                window_s, shaping_interval_s, arm_stop_threshold_rad_s, arm_stop_smooth_s,
-                arm_stop_hold_s,
-            )  # fmt: skip
+            res = _run(data, meta, src, trial, s)
         except FlycastError as exc:
             # name the file in every message (sysid/events work on arrays)
             if exc.args and not str(exc.args[0]).startswith(src):
@@ -250,51 +279,28 @@ def analyze_take(
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     for n in notes:
         warnings.warn(n, DataQualityWarning, stacklevel=2)
-    return _replace_warnings(res, tuple(notes))
+    return replace(res, warnings=tuple(notes))
 
 
-def _replace_warnings(res: TrialAnalysis, notes: tuple[str, ...]) -> TrialAnalysis:
-    from dataclasses import replace
-
-    return replace(res, warnings=notes)
-
-
-def _run(
-    data: pd.DataFrame,
-    meta: Any,
-    src: str,
-    trial: str,
-    tip_marker: str | None,
-    handle_markers: Sequence[str] | None,
-    handle_rigid_body: str | None,
-    max_gap_s: float,
-    lowpass_hz: float | None,
-    up_axis: str,
-    min_bend_deg: float,
-    fit_window_s: float,
-    method: Method,
-    window_s: float,
-    shaping_interval_s: float,
-    thr: float,
-    smooth_s: float,
-    hold_s: float | None,
-) -> TrialAnalysis:
+def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSettings) -> TrialAnalysis:
     track, info = extract_track(
         data,
         meta,
-        tip_marker=tip_marker,
-        handle_markers=handle_markers,
-        handle_rigid_body=handle_rigid_body,
-        max_gap_s=max_gap_s,
-        lowpass_hz=lowpass_hz,
-        up_axis=up_axis,
+        tip_marker=s.tip_marker,
+        handle_markers=s.handle_markers,
+        handle_rigid_body=s.handle_rigid_body,
+        max_gap_s=s.max_gap_s,
+        lowpass_hz=s.lowpass_hz,
+        up_axis=s.up_axis,
     )
+    fit_window_s, window_s = s.fit_window_s, s.window_s
+    thr = s.arm_stop_threshold_rad_s
     t = track["t"].to_numpy()
     rsp = detect_rod_straight(
         t,
         track["handle_angle"].to_numpy(),
         track["chord_angle"].to_numpy(),
-        min_bend_rad=math.radians(min_bend_deg),
+        min_bend_rad=math.radians(s.min_bend_deg),
     )
     t_fit_end = min(rsp.t_s + fit_window_s, float(t[-1]))
     sel = (t >= rsp.t_s) & (t <= t_fit_end + 1e-9)
@@ -309,16 +315,16 @@ def _run(
         t[sel] - rsp.t_s,
         track["lag_deflection_m"].to_numpy()[sel],
         track["chord_length_m"].to_numpy()[sel],
-        method=method,
+        method=s.method,
     )
     stop = detect_arm_stop(
         t,
         track["handle_angle"].to_numpy(),
         after_t_s=rsp.t_s,
         threshold_rad_s=thr,
-        smooth_s=smooth_s,
-        hold_s=hold_s,
-        fallback_t_s=rsp.t_s + shaping_interval_s,
+        smooth_s=s.arm_stop_smooth_s,
+        hold_s=s.arm_stop_hold_s,
+        fallback_t_s=rsp.t_s + s.shaping_interval_s,
     )
     if stop.method == "fallback":
         warnings.warn(
@@ -354,12 +360,14 @@ def _run(
     )
 
 
-def analyze_file(path: str | Path, *, trial: str | None = None, **kwargs: Any) -> TrialAnalysis:
+def analyze_file(
+    path: str | Path, *, trial: str | None = None, settings: AnalysisSettings | None = None
+) -> TrialAnalysis:
     """Read a Motive CSV and analyse it (:func:`analyze_take`); trial defaults to the file stem."""
     from ..io import read_motive_csv
 
     data, meta = read_motive_csv(path)
-    return analyze_take(data, meta, trial=trial or Path(path).stem, **kwargs)
+    return analyze_take(data, meta, trial=trial or Path(path).stem, settings=settings)
 
 
 _TRACK_KEYS = (
@@ -382,14 +390,8 @@ _ANALYSIS_KEYS = (
 )
 
 
-def analysis_kwargs_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
-    """Keyword arguments of :func:`analyze_take` from the ``tracks`` and ``analysis`` sections.
-
-    Raises
-    ------
-    ConfigError
-        A value of the wrong type or out of range (names the dotted key).
-    """
+def _settings_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
+    """The fields of :class:`AnalysisSettings` from the ``tracks`` and ``analysis`` sections."""
     tr = dict(cfg.get("tracks") or {})
     an = dict(cfg.get("analysis") or {})
     out: dict[str, Any] = {}
@@ -436,8 +438,8 @@ def analysis_kwargs_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
 __all__ = [
     "FIT_WINDOW_S",
     "SHAPING_INTERVAL_S",
+    "AnalysisSettings",
     "TrialAnalysis",
-    "analysis_kwargs_from_config",
     "analyze_file",
     "analyze_take",
 ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from dataclasses import replace
 from typing import Any
 
 from ..config import load_config
@@ -37,10 +38,11 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``flycast analyze``; returns the exit code."""
-    from ..analysis import analysis_kwargs_from_config, analyze_file, write_track_parquet
+    from ..analysis import AnalysisSettings, analyze_file, write_track_parquet
     from ..io import write_text_atomic
 
-    kwargs = analysis_kwargs_from_config(load_config(args.config))
+    settings = AnalysisSettings.from_config(load_config(args.config))
+    kwargs: dict[str, Any] = {}
     if args.tip_marker:
         kwargs["tip_marker"] = args.tip_marker
     if args.handle_markers:
@@ -55,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     with warnings.catch_warnings():
         # the notes are in the JSON; print each once as a line, not a Python warning
         warnings.simplefilter("ignore", DataQualityWarning)
-        res = analyze_file(args.trial_csv, trial=args.trial, **kwargs)
+        res = analyze_file(args.trial_csv, trial=args.trial, settings=replace(settings, **kwargs))
     for note in res.warnings:
         print(f"flycast analyze: warning: {args.trial_csv}: {note}", file=sys.stderr)
     text = res.to_json()

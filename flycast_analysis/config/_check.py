@@ -17,7 +17,7 @@ The consumers checked:
 * ``simulation``: :meth:`flycast_analysis.sim.SimulationSettings.from_config`
   (and its ``cast`` must be a known cast);
 * ``export``: :func:`flycast_analysis.io.export_kwargs`;
-* ``tracks``, ``analysis``: :func:`flycast_analysis.analysis.analysis_kwargs_from_config`;
+* ``tracks``, ``analysis``: :meth:`flycast_analysis.analysis.AnalysisSettings.from_config`;
 * ``shaping``: :meth:`flycast_analysis.shaping.ShapingSettings.from_config`
   with both terminal keys (``terminal`` and ``robot_terminal``);
 * ``limits``: :meth:`flycast_analysis.io.JointLimits.from_config`;
@@ -113,9 +113,9 @@ def _check_export(cfg: Config) -> None:
 
 
 def _check_analysis(cfg: Config) -> None:
-    from ..analysis import analysis_kwargs_from_config
+    from ..analysis import AnalysisSettings
 
-    analysis_kwargs_from_config(cfg)
+    AnalysisSettings.from_config(cfg)
 
 
 def _check_shaping(cfg: Config) -> None:
