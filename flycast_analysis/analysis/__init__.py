@@ -11,9 +11,13 @@ The stages, in the order a take goes through them:
   the first mode's omega_n [rad/s] and zeta after the RSP;
 * ``_metrics`` (:func:`residual_peak_to_peak`, :func:`deflection_stats`): the
   residual vibration;
+* ``_signals`` (:class:`RodSignals`, :func:`detect_rsp`, :func:`identify_after`):
+  the signals every measurement reads and the steps a take and a simulated cast
+  share;
 * ``_pipeline`` (:func:`analyze_take`, :func:`analyze_file`): all of the above on
   one Motive take, with one :class:`AnalysisSettings` -> :class:`TrialAnalysis`;
-* ``_sim_measure`` (:func:`measure_sim`): the same measurements on a simulated cast.
+* ``_sim_measure`` (:func:`sim_signals`, :func:`measure_sim`): the same steps on a
+  simulated cast.
 """
 
 from __future__ import annotations
@@ -46,12 +50,13 @@ from ._pipeline import (
     analyze_file,
     analyze_take,
 )
+from ._signals import RodSignals, detect_rsp, identify_after
 from ._sim_measure import (
     PEAK_TO_PEAK_READINGS,
     PeakToPeakReading,
     SimMeasurement,
-    detect_rsp_sim,
     measure_sim,
+    sim_signals,
     tip_lag,
 )
 from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
@@ -75,6 +80,7 @@ __all__ = [
     "Method",
     "PeakToPeak",
     "PeakToPeakReading",
+    "RodSignals",
     "RodStraightEvent",
     "SecondOrderFit",
     "SimMeasurement",
@@ -88,16 +94,18 @@ __all__ = [
     "deflection_stats",
     "detect_arm_stop",
     "detect_rod_straight",
-    "detect_rsp_sim",
+    "detect_rsp",
     "extract_track",
     "fill_short_gaps",
     "fit_second_order",
+    "identify_after",
     "matrix_pencil",
     "measure_sim",
     "point_set_diameter",
     "read_track_parquet",
     "residual_peak_to_peak",
     "sanitize_name",
+    "sim_signals",
     "tip_lag",
     "wrap_angle",
     "write_track_parquet",

@@ -35,7 +35,6 @@ from ._events import (
     ArmStopEvent,
     RodStraightEvent,
     detect_arm_stop,
-    detect_rod_straight,
 )
 from ._metrics import (
     WINDOW_S,
@@ -44,7 +43,8 @@ from ._metrics import (
     deflection_stats,
     residual_peak_to_peak,
 )
-from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order, nan_to_none
+from ._signals import RodSignals, detect_rsp, identify_after
+from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, nan_to_none
 from ._tracks import MAX_GAP_S, TrackInfo, extract_track
 
 #: Default identification record after the RSP [s]: ~1.8 cycles of the
@@ -295,15 +295,10 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
     )
     fit_window_s, window_s = s.fit_window_s, s.window_s
     thr = s.arm_stop_threshold_rad_s
-    t = track["t"].to_numpy()
-    rsp = detect_rod_straight(
-        t,
-        track["handle_angle"].to_numpy(),
-        track["chord_angle"].to_numpy(),
-        min_bend_rad=math.radians(s.min_bend_deg),
-    )
+    sig = RodSignals.from_track(track)
+    t = sig.t
+    rsp = detect_rsp(sig, math.radians(s.min_bend_deg))
     t_fit_end = min(rsp.t_s + fit_window_s, float(t[-1]))
-    sel = (t >= rsp.t_s) & (t <= t_fit_end + 1e-9)
     if t_fit_end < rsp.t_s + fit_window_s - 0.5 / info.rate_hz:
         warnings.warn(
             f"identification record clipped to {t_fit_end - rsp.t_s:.3f} s by the record end "
@@ -311,15 +306,10 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
             DataQualityWarning,
             stacklevel=2,
         )
-    fit = fit_second_order(
-        t[sel] - rsp.t_s,
-        track["lag_deflection_m"].to_numpy()[sel],
-        track["chord_length_m"].to_numpy()[sel],
-        method=s.method,
-    )
+    fit = identify_after(sig, rsp.t_s, t_fit_end, s.method)
     stop = detect_arm_stop(
         t,
-        track["handle_angle"].to_numpy(),
+        sig.handle_angle,
         after_t_s=rsp.t_s,
         threshold_rad_s=thr,
         smooth_s=s.arm_stop_smooth_s,
@@ -333,10 +323,9 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
             DataQualityWarning,
             stacklevel=2,
         )
-    tx, ty = track["tip_x"].to_numpy(), track["tip_y"].to_numpy()
-    ptp = residual_peak_to_peak(tx, ty, t, stop.t_s, window_s)
-    ptp_rsp = residual_peak_to_peak(tx, ty, t, rsp.t_s, window_s)
-    defl = deflection_stats(track["lag_deflection_m"].to_numpy(), t, stop.t_s, window_s)
+    ptp = residual_peak_to_peak(sig.tip_x, sig.tip_y, t, stop.t_s, window_s)
+    ptp_rsp = residual_peak_to_peak(sig.tip_x, sig.tip_y, t, rsp.t_s, window_s)
+    defl = deflection_stats(sig.lag_deflection_m, t, stop.t_s, window_s)
     frames = getattr(meta, "frames", None)
     rsp_frame = (
         int(frames[rsp.index]) if frames is not None and len(frames) == t.size else rsp.index

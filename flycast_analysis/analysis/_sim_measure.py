@@ -1,10 +1,11 @@
-"""What the analysis pipeline measures on a simulated cast (for the iterative studies).
+"""The measurement of a simulated cast (for the iterative studies), by the take's steps.
 
-The RSP from the handle angle and the J0 -> Jn chord angle
-(:func:`detect_rsp_sim`), the second-order model fitted to the tip's lag
-deflection in the handle frame (subsampled to the camera rate by default),
-the arm stop, and the residual peak-to-peak of the tip path in two readings
-(:data:`PEAK_TO_PEAK_READINGS`).
+:func:`sim_signals` reads the :class:`RodSignals` of a simulation exactly
+(the handle angle theta_1, the J0 -> Jn chord, the tip's lag deflection in the
+handle frame); :func:`measure_sim` then takes the same steps as a Motive take
+(:mod:`._signals`): the RSP, the second-order model on a record after it
+(subsampled to the camera rate by default), the arm stop, and the residual
+peak-to-peak of the tip path in two readings (:data:`PEAK_TO_PEAK_READINGS`).
 """
 
 from __future__ import annotations
@@ -19,9 +20,10 @@ from numpy.typing import NDArray
 
 from ..errors import ConfigError, DataQualityWarning, IdentificationError
 from ..sim import SimResult
-from ._events import RodStraightEvent, detect_arm_stop, detect_rod_straight
+from ._events import RodStraightEvent, detect_arm_stop
 from ._metrics import WINDOW_S, PeakToPeak, residual_peak_to_peak
-from ._sysid import SecondOrderFit, fit_second_order
+from ._signals import RodSignals, detect_rsp, identify_after
+from ._sysid import SecondOrderFit
 
 _F64 = NDArray[np.float64]
 PeakToPeakReading = Literal["rsp", "arm_stop"]
@@ -54,21 +56,14 @@ def tip_lag(sim: SimResult) -> tuple[_F64, _F64, _F64]:
     return -perp, np.arctan2(dy, dx), np.hypot(dx, dy)
 
 
-def detect_rsp_sim(sim: SimResult, chord_angle: _F64 | None = None) -> RodStraightEvent:
-    """The RSP of a simulated cast: :func:`detect_rod_straight` on the sim's own angles.
+def sim_signals(sim: SimResult) -> RodSignals:
+    """The :class:`RodSignals` of a simulated cast, at the integration step.
 
-    The handle angle is theta_1 and the chord the J0 -> Jn direction, at the
-    integration step; the detector anchors the loading bend at the handle's
-    peak speed, so the larger ringing after a hard stop is not taken for it.
-
-    Raises
-    ------
-    EventNotFound
-        The rod never straightens after its loading bend.
+    The handle angle is theta_1, the chord J0 -> Jn and the lag deflection that
+    of :func:`tip_lag`; the tip is Jn.
     """
-    if chord_angle is None:
-        chord_angle = tip_lag(sim)[1]
-    return detect_rod_straight(sim.t, sim.theta[:, 0], chord_angle)
+    lag, chord, chord_len = tip_lag(sim)
+    return RodSignals(sim.t, sim.theta[:, 0], chord, lag, chord_len, sim.tip_x, sim.tip_y)
 
 
 @dataclass(frozen=True)
@@ -187,14 +182,14 @@ def measure_sim(
     says why (a shaped cast may leave too little vibration to identify).
     DataQualityWarnings from sysid and metrics are caught and listed.
     """
-    lag, chord, chord_len = tip_lag(sim)
-    t = sim.t
-    rsp = detect_rsp_sim(sim, chord)
+    sig = sim_signals(sim)
+    t = sig.t
+    rsp = detect_rsp(sig)
     msgs: list[str] = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DataQualityWarning)
         stop = detect_arm_stop(
-            t, sim.theta[:, 0], after_t_s=rsp.t_s, fallback_t_s=float(traj_end_s)
+            t, sig.handle_angle, after_t_s=rsp.t_s, fallback_t_s=float(traj_end_s)
         )
         if fit_start not in ("rsp", "arm_stop"):
             raise ConfigError(f"fit_start must be 'rsp' or 'arm_stop', got {fit_start!r}")
@@ -206,23 +201,21 @@ def measure_sim(
             step = max(1, round(1.0 / (float(t[1] - t[0]) * sysid_rate_hz)))
         fit: SecondOrderFit | None = None
         err: str | None = None
+        # the record is samples k ... k_end - 1 (its last time, or empty)
+        t_last = float(t[k_end - 1]) if k_end > k else t0 - 1.0
         try:
-            fit = fit_second_order(
-                t[k:k_end:step] - t0,
-                lag[k:k_end:step],
-                chord_len[k:k_end:step],
-                method=sysid_method,  # type: ignore[arg-type]
-            )
+            fit = identify_after(sig, t0, t_last, sysid_method, step)  # type: ignore[arg-type]
         except IdentificationError as exc:
             err = str(exc)
-        p_rsp = residual_peak_to_peak(sim.tip_x, sim.tip_y, t, rsp.t_s, float(t[-1] - rsp.t_s))
-        p_stop = residual_peak_to_peak(sim.tip_x, sim.tip_y, t, stop.t_s, window_s)
+        p_rsp = residual_peak_to_peak(sig.tip_x, sig.tip_y, t, rsp.t_s, float(t[-1] - rsp.t_s))
+        p_stop = residual_peak_to_peak(sig.tip_x, sig.tip_y, t, stop.t_s, window_s)
     for w in caught:
         if issubclass(w.category, DataQualityWarning):
             msgs.append(str(w.message))
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
-    L2 = float(np.mean(chord_len[int(np.searchsorted(t, rsp.t_s)) :]))
+    lag = sig.lag_deflection_m
+    L2 = float(np.mean(sig.chord_length_m[int(np.searchsorted(t, rsp.t_s)) :]))
     rate = np.gradient(lag, t)
     x0m = (float(np.interp(rsp.t_s, t, lag)) / L2, float(np.interp(rsp.t_s, t, rate)) / L2)
     return SimMeasurement(rsp, fit, err, float(stop.t_s), p_rsp, p_stop, x0m, tuple(msgs))

@@ -6,11 +6,6 @@ correction (:func:`flycast_analysis.shaping.shape_step`), and the new
 trajectory is simulated and measured again
 (:func:`flycast_analysis.analysis.measure_sim`); every iteration's
 trajectory, simulation, RSP, fit, correction and peak-to-peak is kept.
-
-This module also re-exports the step and measurement API, so
-``flycast_analysis.studies`` is the one import for shaping work:
-:class:`ShapingSettings`, :func:`shape_step`, :func:`shape_from_trial`,
-:func:`measure_sim`, :func:`tip_lag`, :func:`detect_rsp_sim`, ...
 """
 
 from __future__ import annotations
