@@ -15,17 +15,18 @@ import warnings
 import numpy as np
 import pytest
 
-from flycast_analysis.analysis import analysis_kwargs_from_config, analyze_file
+from flycast_analysis.analysis import (
+    AnalysisSettings,
+    analyze_file,
+    detect_arm_stop,
+    detect_rod_straight,
+    fit_second_order,
+    residual_peak_to_peak,
+)
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import DataQualityWarning
-from flycast_analysis.events import detect_arm_stop, detect_rod_straight
-from flycast_analysis.io.synthetic import export_motive_csv
-from flycast_analysis.metrics import residual_peak_to_peak
-from flycast_analysis.sim.arm import ArmParams
-from flycast_analysis.sim.casts import cast_from_config
-from flycast_analysis.sim.params import RodParams
-from flycast_analysis.sim.simulate import simulate_cast
-from flycast_analysis.sysid import fit_second_order
+from flycast_analysis.io import export_motive_csv
+from flycast_analysis.sim import ArmParams, RodParams, cast_from_config, simulate_cast
 
 VARIANTS = [("1.23", "m"), ("1.23", "mm"), ("1.25", "m"), ("1.25", "mm")]
 RATE_HZ = 120.0
@@ -47,7 +48,7 @@ def sim(cfg):
 @pytest.fixture(scope="module")
 def reference(sim, cfg):
     """The same measures on the simulation's own 1 kHz, noise-free rod."""
-    kw = analysis_kwargs_from_config(cfg)
+    kw = AnalysisSettings.from_config(cfg)
     n = max(int(c[3:]) for c in sim.columns if c.startswith("x_J"))
     t = sim["t"].to_numpy()
     th = sim["theta_1"].to_numpy()
@@ -55,15 +56,13 @@ def reference(sim, cfg):
     dy = sim[f"y_J{n}"].to_numpy() - sim["y_J0"].to_numpy()
     rsp = detect_rod_straight(t, th, np.arctan2(dy, dx))
     lag = -(np.cos(th) * dy - np.sin(th) * dx)  # lag convention, as tracks.py
-    sel = (t >= rsp.t_s) & (t <= rsp.t_s + kw["fit_window_s"])
+    sel = (t >= rsp.t_s) & (t <= rsp.t_s + kw.fit_window_s)
     fit = fit_second_order(t[sel] - rsp.t_s, lag[sel], np.hypot(dx, dy)[sel])
-    stop = detect_arm_stop(
-        t, th, after_t_s=rsp.t_s, fallback_t_s=rsp.t_s + kw["shaping_interval_s"]
-    )
+    stop = detect_arm_stop(t, th, after_t_s=rsp.t_s, fallback_t_s=rsp.t_s + kw.shaping_interval_s)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DataQualityWarning)  # the 2 s record clips W
         ptp = residual_peak_to_peak(
-            sim[f"x_J{n}"].to_numpy(), sim[f"y_J{n}"].to_numpy(), t, stop.t_s, kw["window_s"]
+            sim[f"x_J{n}"].to_numpy(), sim[f"y_J{n}"].to_numpy(), t, stop.t_s, kw.window_s
         )
     return {"rsp": rsp, "fit": fit, "stop": stop, "ptp": ptp}
 

@@ -14,15 +14,15 @@ import numpy as np
 import pytest
 
 from flycast_analysis.config import load_config
-from flycast_analysis.io.trajectory import (
+from flycast_analysis.io import (
     REST_ACCELERATION_DEG_S2,
     REST_VELOCITY_DEG_S,
     JointLimits,
     check_trajectory,
     round_as_written,
 )
-from flycast_analysis.iterative import ShapingSettings, shape_step
-from flycast_analysis.sim.casts import cast_from_config
+from flycast_analysis.shaping import ShapingSettings, shape_step
+from flycast_analysis.sim import cast_from_config
 
 T_S = 0.5893780542  # RSP [s]
 MODEL_1 = dict(omega_n_rad_s=11.13985, zeta=0.14787, delta0=-0.0858, delta_dot0=-10.45)

@@ -13,7 +13,7 @@ written is also played back on the configured rod and the sidecar's
 studies measure, beside the study reading's (``shaping.terminal``).
 
 ``flycast check-trajectory TRAJ.csv [--start-like BASE.csv]`` re-reads a
-trajectory and checks it (:func:`flycast_analysis.io.trajectory.check_trajectory`):
+trajectory and checks it (:func:`flycast_analysis.io.check_trajectory`):
 time at the stated rate, the joint limits including jerk, first and last rows
 at rest (or the first equal to BASE's first row), continuity, and the angle,
 velocity and acceleration columns consistent.
@@ -30,10 +30,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .. import __version__, iterative
+from .. import __version__
 from ..config import config_hash, load_config
 from ..errors import ConfigError, IdentificationError, TrajectoryError
-from ..io.trajectory import (
+from ..io import (
     REST_ACCELERATION_DEG_S2,
     REST_VELOCITY_DEG_S,
     JointLimits,
@@ -42,10 +42,11 @@ from ..io.trajectory import (
     round_as_written,
     write_trajectory_csv,
 )
-from ..sim.casts import JointTrajectory, SampledTrajectory, cast_from_config
+from ..shaping import ShapingSettings, sample_trajectory, shape_from_trial, trajectory_to_dict
+from ..sim import JointTrajectory, SampledTrajectory, cast_from_config
 
 if TYPE_CHECKING:  # studies is imported when --simulate needs it (it pulls in the simulator)
-    from ..studies import StudySettings
+    from ..studies import IterativeResult, StudySettings
 
 
 def register(sub: Any) -> None:
@@ -155,7 +156,7 @@ def _num(v: float) -> float | None:
 def _simulated(
     cfg: dict[str, Any],
     st: StudySettings,
-    res: iterative.IterativeResult,
+    res: IterativeResult,
     traj: SampledTrajectory,
     k: int,
 ) -> dict[str, Any]:
@@ -167,9 +168,11 @@ def _simulated(
     arm stop); the study reading (``shaping.terminal``) is re-run from the
     same nominal for comparison.
     """
+    from ..studies import measure_trajectory
+
     r = round_as_written
     written = SampledTrajectory(r(traj.t), r(traj.q), r(traj.qd), r(traj.qdd), name="written")
-    rec = iterative.measure_trajectory(
+    rec = measure_trajectory(
         st.rod,
         st.arm,
         written,
@@ -228,7 +231,7 @@ def run_shape(args: argparse.Namespace) -> int:
     cfg = load_config(args.config)
     limits = JointLimits.from_config(cfg["limits"])
     dt = 1.0 / limits.controller_rate_hz
-    settings = iterative.ShapingSettings.from_config(
+    settings = ShapingSettings.from_config(
         cfg["shaping"], terminal_key="robot_terminal", grid_dt_s=dt
     )
     if settings.design.terminal == "paper":
@@ -255,11 +258,11 @@ def run_shape(args: argparse.Namespace) -> int:
         rec = res.records[-1]
         traj = rec.trajectory
         if not isinstance(traj, SampledTrajectory):  # k = 0: sample the nominal cast
-            traj = iterative.sample_trajectory(traj, dt)
+            traj = sample_trajectory(traj, dt)
         side: dict[str, Any] = {
             "source": {
                 "kind": "simulation",
-                "cast": iterative.trajectory_to_dict(st.cast),
+                "cast": trajectory_to_dict(st.cast),
                 "sysid_method": st.sysid_method,
                 "x0_source": st.x0_source,
                 "fit_start": st.fit_start,
@@ -289,7 +292,7 @@ def run_shape(args: argparse.Namespace) -> int:
         if isinstance(commanded, SampledTrajectory):  # the robot starts where its base did
             start = (commanded.q[0], commanded.qd[0], commanded.qdd[0])
         k = it0 + 1 if args.iteration is None else int(args.iteration)
-        traj, side = iterative.shape_from_trial(
+        traj, side = shape_from_trial(
             analyses,
             commanded,
             settings=settings,
