@@ -5,8 +5,9 @@
   (``_motive_header``, ``_motive_layout`` and ``_motive_block`` parse its parts).
 * :func:`export_motive_csv` writes a simulated cast as a Motive export
   (``_synthetic_markers`` places the markers).
-* :func:`read_trajectory_csv`, :func:`write_trajectory_csv` and
-  :func:`check_trajectory`: the robot's joint trajectory CSV and its JSON sidecar.
+* :func:`read_trajectory_csv`, :func:`write_trajectory_csv`: the robot's joint
+  trajectory CSV and its JSON sidecar; :func:`check_trajectory`
+  (``_trajectory_checks``): what a trajectory must pass before it is written.
 * :func:`atomic_path`, :func:`atomic_open`, :func:`write_text_atomic`: every
   output is written to a temporary file, then renamed.
 """
@@ -24,16 +25,14 @@ from ._motive import (
 from ._motive_header import parse_header
 from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
 from ._synthetic_markers import parse_stations
-from ._trajectory import (
-    COLUMNS,
+from ._trajectory import COLUMNS, read_trajectory_csv, write_trajectory_csv
+from ._trajectory_checks import (
     REST_ACCELERATION_DEG_S2,
     REST_VELOCITY_DEG_S,
     JointLimits,
     check_trajectory,
     consistency_tolerances,
-    read_trajectory_csv,
     round_as_written,
-    write_trajectory_csv,
 )
 
 __all__ = [
