@@ -13,11 +13,11 @@ import pytest
 import yaml
 from test_workflow import ENV, REPO, SNAKEMAKE, _copy_repo
 
+from flycast_analysis.analysis import SecondOrderModel
 from flycast_analysis.cli import main
 from flycast_analysis.config import check_config, default_config, load_config, merge_config
 from flycast_analysis.errors import ConfigError
 from flycast_analysis.shaping import (
-    SecondOrderModel,
     ShapingDesign,
     design_correction,
     design_grid,

@@ -12,11 +12,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad, solve_ivp
 
+from flycast_analysis.analysis import SecondOrderModel
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, ShapingError
 from flycast_analysis.shaping import (
     Correction,
-    SecondOrderModel,
     ShapingDesign,
     apply_correction,
     basis_integrals,

@@ -9,8 +9,13 @@ import warnings
 import numpy as np
 import pytest
 
-from flycast_analysis.analysis import STDERR_NAMES, fit_second_order, matrix_pencil
-from flycast_analysis.errors import DataQualityWarning, IdentificationError
+from flycast_analysis.analysis import (
+    STDERR_NAMES,
+    SecondOrderModel,
+    fit_second_order,
+    matrix_pencil,
+)
+from flycast_analysis.errors import DataQualityWarning, IdentificationError, ShapingError
 
 FS = 120.0
 NOISE_M = 1e-4  # 0.1 mm, the paper's motion-capture accuracy
@@ -226,3 +231,24 @@ class TestFitSecondOrder:
         t, y = damped(1.8, 0.05, 0.3)
         with pytest.raises(IdentificationError, match=r"record too short|trend"):
             quiet_fit(t, y, 2.5)
+
+
+class TestFitModel:
+    """The fit hands the shaping its one model type (eq. 10 with the designer's gamma_in)."""
+
+    def test_known_answer(self):
+        t, y = damped(1.8, 0.05, 2.0)
+        fit = quiet_fit(t, y, 2.5)
+        m = fit.model(0.7)
+        assert isinstance(m, SecondOrderModel)
+        assert (m.omega_n_rad_s, m.zeta, m.gamma_in) == (fit.omega_n_rad_s, fit.zeta, 0.7)
+        # omega_d = omega_n sqrt(1 - zeta^2) of the 1.8 Hz mode
+        assert m.omega_d_rad_s == pytest.approx(2 * math.pi * 1.8, rel=0.01)
+        assert m.alpha_1_s == pytest.approx(fit.alpha_1_s, rel=1e-12)
+        assert fit.state0 == (fit.delta0, fit.delta_dot0)
+
+    def test_exceptions(self):
+        t, y = damped(1.8, 0.05, 2.0)
+        fit = quiet_fit(t, y, 2.5)
+        with pytest.raises(ShapingError, match="gamma_in"):
+            fit.model(0.0)

@@ -8,7 +8,9 @@ The stages, in the order a take goes through them:
 * ``_events`` (:func:`detect_rod_straight`, :func:`detect_arm_stop`): the RSP
   and the arm stop;
 * ``_sysid`` (:func:`fit_second_order`; the estimators in ``_sysid_methods``):
-  the first mode's omega_n [rad/s] and zeta after the RSP;
+  the first mode's omega_n [rad/s] and zeta after the RSP, a :class:`SecondOrderFit`
+  whose :meth:`~SecondOrderFit.model` is the one model type the shaping consumes
+  (:class:`SecondOrderModel`, ``_model``);
 * ``_metrics`` (:func:`residual_peak_to_peak`, :func:`deflection_stats`): the
   residual vibration;
 * ``_signals`` (:class:`RodSignals`, :func:`detect_rsp`, :func:`identify_after`):
@@ -42,6 +44,7 @@ from ._metrics import (
     point_set_diameter,
     residual_peak_to_peak,
 )
+from ._model import SecondOrderModel
 from ._pipeline import (
     FIT_WINDOW_S,
     SHAPING_INTERVAL_S,
@@ -83,6 +86,7 @@ __all__ = [
     "RodSignals",
     "RodStraightEvent",
     "SecondOrderFit",
+    "SecondOrderModel",
     "SimMeasurement",
     "TrackInfo",
     "TrialAnalysis",

@@ -61,6 +61,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import DataQualityWarning, IdentificationError
+from ._model import SecondOrderModel
 from ._sysid_methods import (
     linear_amplitudes,
     modes_jacobian,
@@ -180,6 +181,22 @@ class SecondOrderFit:
     def alpha_1_s(self) -> float:
         """Decay rate alpha = zeta omega_n [1/s]."""
         return self.zeta * self.omega_n_rad_s
+
+    def model(self, gamma_in: float) -> SecondOrderModel:
+        """The identified model (omega_n, zeta) with the input gain ``gamma_in`` [1].
+
+        Raises
+        ------
+        ShapingError
+            zeta outside [0, 1) (an overdamped fit has no damped kernels) or
+            gamma_in zero or not finite.
+        """
+        return SecondOrderModel(self.omega_n_rad_s, self.zeta, gamma_in)
+
+    @property
+    def state0(self) -> tuple[float, float]:
+        """The model state (delta0 [rad], delta_dot0 [rad/s]) at t = 0 (the RSP)."""
+        return (self.delta0, self.delta_dot0)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able plain types (NaN becomes None)."""

@@ -1,9 +1,12 @@
 """Trajectory shaping (paper section 4): a correction of the wrist acceleration that
 zeroes the identified model's terminal state, and its application to a trajectory.
 
-* ``_kkt``: the second-order model (:class:`SecondOrderModel`), its state
-  matrices and kernels, the Bernstein basis, the difference penalties and the
-  KKT solve; :class:`ShapingDesign` holds the design parameters.
+The model shaped against is the identification's own
+:class:`flycast_analysis.analysis.SecondOrderModel` (eq. 10).
+
+* ``_kkt``: the model's state matrices and kernels, the Bernstein basis, the
+  difference penalties and the KKT solve; :class:`ShapingDesign` holds the
+  design parameters.
 * ``_design``: :func:`design_correction` (one correction on a grid),
   :func:`apply_correction`, :func:`interval_T`, :func:`residual_state`.
 * ``_step``: :class:`ShapingSettings` from the config, :func:`shape_step` (one
@@ -16,7 +19,6 @@ from __future__ import annotations
 from ._design import apply_correction, design_correction, design_grid, interval_T, residual_state
 from ._kkt import (
     Correction,
-    SecondOrderModel,
     ShapingDesign,
     basis_integrals,
     bernstein_basis,
@@ -42,7 +44,6 @@ from ._step import (
 __all__ = [
     "TRIAL_FIELDS",
     "Correction",
-    "SecondOrderModel",
     "ShapeStep",
     "ShapingDesign",
     "ShapingSettings",

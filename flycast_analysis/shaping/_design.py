@@ -45,12 +45,12 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
+from ..analysis import SecondOrderModel
 from ..errors import ShapingError
 from ._kkt import (
     QUADRATURES,
     Correction,
     Quadrature,
-    SecondOrderModel,
     ShapingDesign,
     basis_integrals,
     bernstein_basis,

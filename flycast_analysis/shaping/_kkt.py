@@ -1,10 +1,11 @@
 """Building blocks of the trajectory shaping (paper sections 4.2-4.5).
 
-The lower layer of :mod:`flycast_analysis.shaping`, which re-exports the
-public names (import them from there); split off only to keep each file
-short. No simulation, no file I/O.
+The model's state-space form, the Bernstein basis and the KKT solve, under
+:mod:`flycast_analysis.shaping` (import the public names from there). No
+simulation, no file I/O.
 
-* :class:`SecondOrderModel`, :func:`state_matrices`, :func:`kernels`: eqs. 10-17.
+* :func:`state_matrices`, :func:`kernels`: eqs. 12-17 for the identified
+  :class:`flycast_analysis.analysis.SecondOrderModel` (eq. 10).
 * :class:`ShapingDesign` (designer parameters) and :class:`Correction` (result).
 * :func:`bernstein_basis`, :func:`basis_integrals`, :func:`correction_polynomial`:
   the basis phi_i(s) = s (1 - s) B_i^m(s) of eq. 18, its integrals, and a
@@ -33,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BPoly
 from scipy.special import comb
 
+from ..analysis import SecondOrderModel
 from ..errors import ConfigError, ShapingError
 
 #: Largest accepted 2-norm condition number of the *equilibrated* KKT matrix.
@@ -45,47 +47,6 @@ Terminal = Literal["paper", "velocity", "velocity+acceleration"]
 Quadrature = Literal["trapezoid", "exact"]
 TERMINALS: tuple[str, ...] = ("paper", "velocity", "velocity+acceleration")
 QUADRATURES: tuple[str, ...] = ("trapezoid", "exact")
-
-
-@dataclass(frozen=True)
-class SecondOrderModel:
-    """The identified rod-tip model of eq. 10.
-
-    Attributes
-    ----------
-    omega_n_rad_s : float
-        Natural frequency omega_n [rad/s], > 0.
-    zeta : float
-        Damping ratio [1], 0 <= zeta < 1 (the paper's range; the kernels of
-        eqs. 16-17 need an underdamped model).
-    gamma_in : float
-        Input gain [1]: delta'' [rad/s^2] per wrist acceleration u [rad/s^2].
-    """
-
-    omega_n_rad_s: float
-    zeta: float
-    gamma_in: float
-
-    def __post_init__(self) -> None:
-        if not (math.isfinite(self.omega_n_rad_s) and self.omega_n_rad_s > 0):
-            raise ShapingError(f"omega_n_rad_s must be finite and > 0, got {self.omega_n_rad_s!r}")
-        if not (math.isfinite(self.zeta) and 0.0 <= self.zeta < 1.0):
-            raise ShapingError(f"zeta must be in [0, 1), got {self.zeta!r}")
-        if not (math.isfinite(self.gamma_in) and self.gamma_in != 0.0):
-            raise ShapingError(f"gamma_in must be finite and non-zero, got {self.gamma_in!r}")
-
-    @property
-    def alpha_1_s(self) -> float:
-        """Decay rate alpha = zeta omega_n [1/s]."""
-        return self.zeta * self.omega_n_rad_s
-
-    @property
-    def omega_d_rad_s(self) -> float:
-        """Damped natural frequency omega_d = omega_n sqrt(1 - zeta^2) [rad/s]."""
-        return self.omega_n_rad_s * math.sqrt(1.0 - self.zeta**2)
-
-    def to_dict(self) -> dict[str, float]:
-        return {"omega_n_rad_s": self.omega_n_rad_s, "zeta": self.zeta, "gamma_in": self.gamma_in}
 
 
 def _is_number(v: Any) -> bool:

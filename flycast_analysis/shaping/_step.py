@@ -20,10 +20,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..analysis import SecondOrderModel
 from ..errors import ConfigError, EventNotFound, IdentificationError, ShapingError
 from ..sim import JointTrajectory, SampledTrajectory
 from ._design import apply_correction, design_correction, design_grid, interval_T
-from ._kkt import Correction, SecondOrderModel, ShapingDesign
+from ._kkt import Correction, ShapingDesign
 
 _F64 = NDArray[np.float64]
 
