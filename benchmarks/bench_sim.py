@@ -4,7 +4,7 @@ Prints ONE JSON object. ``ms_per_cast``: median wall time of one 2 s cast at
 1 ms (2000 RK4 steps, the Table 1 rod, n = 5) through ``simulate_rod``, after
 warm-up (compile excluded). ``mujoco_ms_per_cast``: the same cast stepped by
 MuJoCo itself (integrator RK4, ``mujoco.rollout`` in C, base driven by armature
-motors; see ``sim/mujoco_chain.py``). ``batch_ms_per_cast``: ``simulate_rod_batch``
+motors; see ``tests/mujoco_chain.py``). ``batch_ms_per_cast``: ``simulate_rod_batch``
 on 64 casts, per cast. ``fresh_process_*``: a new Python process's first call,
 showing the numba cache is hit (no recompile).
 

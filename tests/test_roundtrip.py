@@ -55,7 +55,7 @@ def reference(sim, cfg):
     dx = sim[f"x_J{n}"].to_numpy() - sim["x_J0"].to_numpy()
     dy = sim[f"y_J{n}"].to_numpy() - sim["y_J0"].to_numpy()
     rsp = detect_rod_straight(t, th, np.arctan2(dy, dx))
-    lag = -(np.cos(th) * dy - np.sin(th) * dx)  # lag convention, as tracks.py
+    lag = -(np.cos(th) * dy - np.sin(th) * dx)  # lag convention, as analysis._tracks
     sel = (t >= rsp.t_s) & (t <= rsp.t_s + kw.fit_window_s)
     fit = fit_second_order(t[sel] - rsp.t_s, lag[sel], np.hypot(dx, dy)[sel])
     stop = detect_arm_stop(t, th, after_t_s=rsp.t_s, fallback_t_s=rsp.t_s + kw.shaping_interval_s)

@@ -64,7 +64,7 @@ export:
   yaw_deg: 30.0            # casting plane yaw about world +Y [deg] (+ turns cast +x toward -Z);
                            #   our choice: off-axis, so readers must fit the plane, not assume it
   interpolation: cubic     # resampling of the 1 ms steps: cubic (spline) or linear; linear errs
-                           #   ~0.5 mm at the tip of the table1 cast (io/synthetic.py docstring)
+                           #   ~0.5 mm at the tip of the table1 cast (io/_synthetic.py docstring)
   origin_m: null           # shoulder in the world [m], [x, y, z]; null: [0, arm.shoulder_height_m, 0]
   stations: null           # rod markers: Jk, tip, or fractions of the rod length (0.5 -> Rod:S050);
                            #   null: J0 ... J(n-1) and the tip (Rod:J0 ... Rod:J4, Rod:Tip)
@@ -73,7 +73,7 @@ export:
   gaps: []                 # occlusions, "NAME@T_START-T_END" [s], e.g. "Rod:Tip@0.9-0.95"
 
 tracks:
-  # flycast analyze: from a take to the 2-D rod track (flycast_analysis/tracks.py).
+  # flycast analyze: from a take to the 2-D rod track (flycast_analysis/analysis/_tracks.py).
   tip_marker: null         # tip marker name; null: the marker named *tip*, else the one farthest
                            #   from the others (heuristic; the track JSON says what was chosen)
   handle_markers: null     # [butt, far end] of the rigid handle link (J0, J1); null: automatic
@@ -84,7 +84,7 @@ tracks:
   up_axis: "Y"             # world up axis of the take (Motive default Y; "Z" for Z-up exports)
 
 analysis:
-  # flycast analyze: RSP, second-order model, residual-vibration metrics (analysis.py).
+  # flycast analyze: RSP, second-order model, residual-vibration metrics (analysis/_pipeline.py).
   method: nls              # identification: nls (default), pencil, or paper (section 4.2 reading)
   fit_window_s: 1.0        # identification record after the RSP [s]: ~1.8 cycles of the 1.8 Hz
                            #   first mode of the Table 1 rod (our choice)
@@ -92,7 +92,7 @@ analysis:
   shaping_interval_s: 0.5  # T of the arm-stop fallback t_RSP + T [s]: ~1 damped period (our choice)
   min_bend_deg: 3.0        # a cast must bend the rod at least this much [deg] (our choice)
   arm_stop_threshold_rad_s: 0.05  # handle angular speed below which the arm has stopped [rad/s]:
-                           #   13x the 3.8e-3 rad/s noise sd of 0.1 mm marker noise (events.py)
+                           #   13x the 3.8e-3 rad/s noise sd of 0.1 mm marker noise (analysis/_events.py)
   arm_stop_smooth_s: 0.1   # Savitzky-Golay derivative span of that speed [s] (our choice)
   arm_stop_hold_s: null    # the speed must stay low this long [s]; null: until the record end
 
