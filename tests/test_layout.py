@@ -7,6 +7,9 @@ at module level or inside a function), so a lazy import counts like any other.
 from __future__ import annotations
 
 import ast
+import importlib
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -51,6 +54,7 @@ def _imports(path: Path) -> list[tuple[int, str, str]]:
 
 
 MODULES = sorted(PACKAGE.rglob("*.py"))
+STAGES = ("config", "io", "sim", "analysis", "shaping", "studies", "report", "commands")
 
 
 def _private(name: str) -> bool:
@@ -111,3 +115,36 @@ class TestLayout:
             if target == "commands" and stage != "commands" and name != "flycast_analysis.cli":
                 bad.append(f"line {line}: {module} (only the CLI imports commands)")
         assert not bad, bad
+
+
+class TestPublicApi:
+    @pytest.mark.parametrize("stage", STAGES[:-1])
+    def test_every_public_name_resolves(self, stage):
+        """Each name of a stage's ``__all__`` loads (the lazy ``__getattr__`` finds its module)."""
+        module = importlib.import_module(f"flycast_analysis.{stage}")
+        missing = [n for n in module.__all__ if getattr(module, n, None) is None]
+        assert not missing, missing
+        assert sorted(dir(module)) == sorted(set(dir(module)))
+
+    def test_unknown_name(self):
+        import flycast_analysis.sim as sim
+
+        with pytest.raises(AttributeError, match="has no attribute 'nope'"):
+            sim.nope  # noqa: B018
+
+    @pytest.mark.parametrize(
+        ("statement", "heavy"),
+        [
+            ("from flycast_analysis.report import read_trials_sheet", "matplotlib"),
+            ("from flycast_analysis.sim import ArmParams, cast_from_config", "numba"),
+            ("from flycast_analysis.analysis import analyze_file", "numba"),
+        ],
+        ids=["trial-sheet-without-matplotlib", "casts-without-numba", "analysis-without-sim"],
+    )
+    def test_lazy_imports(self, statement, heavy):
+        """A name loads its own module only, not the rest of its stage's heavy dependencies."""
+        code = f"import sys; {statement}; print({heavy!r} in sys.modules)"
+        out = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        )
+        assert out.stdout.strip() == "False"

@@ -24,48 +24,54 @@ The stages, in the order a take goes through them:
 
 from __future__ import annotations
 
-from ._events import (
-    ARM_STOP_SMOOTH_S,
-    ARM_STOP_THRESHOLD_RAD_S,
-    ArmStopEvent,
-    RodStraightEvent,
-    angular_speed,
-    detect_arm_stop,
-    detect_rod_straight,
-    wrap_angle,
-)
-from ._metrics import (
-    WINDOW_S,
-    DeflectionStats,
-    PeakToPeak,
-    alternating_extrema,
-    decay_rate,
-    deflection_stats,
-    point_set_diameter,
-    residual_peak_to_peak,
-)
-from ._model import SecondOrderModel
-from ._pipeline import (
-    FIT_WINDOW_S,
-    SHAPING_INTERVAL_S,
-    AnalysisSettings,
-    TrialAnalysis,
-    analyze_file,
-    analyze_take,
-)
-from ._signals import RodSignals, detect_rsp, identify_after
-from ._sim_measure import (
-    PEAK_TO_PEAK_READINGS,
-    PeakToPeakReading,
-    SimMeasurement,
-    measure_sim,
-    sim_signals,
-    tip_lag,
-)
-from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
-from ._sysid_methods import matrix_pencil
-from ._tracks import MAX_GAP_S, TrackInfo, extract_track, fill_short_gaps, sanitize_name
-from ._tracks_io import read_track_parquet, write_track_parquet
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:
+    from ._events import (
+        ARM_STOP_SMOOTH_S,
+        ARM_STOP_THRESHOLD_RAD_S,
+        ArmStopEvent,
+        RodStraightEvent,
+        angular_speed,
+        detect_arm_stop,
+        detect_rod_straight,
+        wrap_angle,
+    )
+    from ._metrics import (
+        WINDOW_S,
+        DeflectionStats,
+        PeakToPeak,
+        alternating_extrema,
+        decay_rate,
+        deflection_stats,
+        point_set_diameter,
+        residual_peak_to_peak,
+    )
+    from ._model import SecondOrderModel
+    from ._pipeline import (
+        FIT_WINDOW_S,
+        SHAPING_INTERVAL_S,
+        AnalysisSettings,
+        TrialAnalysis,
+        analyze_file,
+        analyze_take,
+    )
+    from ._signals import RodSignals, detect_rsp, identify_after
+    from ._sim_measure import (
+        PEAK_TO_PEAK_READINGS,
+        PeakToPeakReading,
+        SimMeasurement,
+        measure_sim,
+        sim_signals,
+        tip_lag,
+    )
+    from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
+    from ._sysid_methods import matrix_pencil
+    from ._tracks import MAX_GAP_S, TrackInfo, extract_track, fill_short_gaps, sanitize_name
+    from ._tracks_io import read_track_parquet, write_track_parquet
+
 
 __all__ = [
     "ARM_STOP_SMOOTH_S",
@@ -114,3 +120,5 @@ __all__ = [
     "wrap_angle",
     "write_track_parquet",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

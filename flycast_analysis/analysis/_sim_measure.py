@@ -13,17 +13,19 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ConfigError, DataQualityWarning, IdentificationError
-from ..sim import SimResult
 from ._events import RodStraightEvent, detect_arm_stop
 from ._metrics import WINDOW_S, PeakToPeak, residual_peak_to_peak
 from ._signals import RodSignals, detect_rsp, identify_after
 from ._sysid import SecondOrderFit
+
+if TYPE_CHECKING:  # a type only: measuring a simulation needs no simulator
+    from ..sim import SimResult
 
 _F64 = NDArray[np.float64]
 PeakToPeakReading = Literal["rsp", "arm_stop"]

@@ -13,24 +13,30 @@
 
 from __future__ import annotations
 
-from ._atomic import atomic_open, atomic_path, write_text_atomic
-from ._motive import (
-    MotiveMeta,
-    list_markers,
-    marker_positions,
-    parse_capture_start,
-    read_motive_csv,
-)
-from ._motive_header import parse_header
-from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
-from ._synthetic_markers import parse_stations
-from ._trajectory import (
-    COLUMNS,
-    JointLimits,
-    check_trajectory,
-    read_trajectory_csv,
-    write_trajectory_csv,
-)
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:
+    from ._atomic import atomic_open, atomic_path, write_text_atomic
+    from ._motive import (
+        MotiveMeta,
+        list_markers,
+        marker_positions,
+        parse_capture_start,
+        read_motive_csv,
+    )
+    from ._motive_header import parse_header
+    from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
+    from ._synthetic_markers import parse_stations
+    from ._trajectory import (
+        COLUMNS,
+        JointLimits,
+        check_trajectory,
+        read_trajectory_csv,
+        write_trajectory_csv,
+    )
+
 
 __all__ = [
     "COLUMNS",
@@ -53,3 +59,5 @@ __all__ = [
     "write_text_atomic",
     "write_trajectory_csv",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

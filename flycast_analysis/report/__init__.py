@@ -9,28 +9,31 @@ so both say the same. ``_study_figures`` draws the simulation studies' figures.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ._content import FigureItem, ReportContent, Table, Text, build_content, table3
-from ._figures import modal_values, track_view
-from ._html import render_html, write_html
-from ._pdf import write_pdf
-from ._study_figures import (
-    fig6_model_comparison,
-    fig7_tip_paths,
-    fig8_sweep,
-    fig9_terminal_angle,
-    fig10_rebound,
-    save_figure,
-)
-from ._tables import (
-    build_tables,
-    format_value,
-    parse_trial_name,
-    read_trials_sheet,
-    trial_metadata,
-    write_tables,
-)
+from .._lazy import attach
+
+if TYPE_CHECKING:
+    from ._content import FigureItem, ReportContent, Table, Text, build_content, table3
+    from ._figures import modal_values, track_view
+    from ._html import render_html
+    from ._study_figures import (
+        fig6_model_comparison,
+        fig7_tip_paths,
+        fig8_sweep,
+        fig9_terminal_angle,
+        fig10_rebound,
+        save_figure,
+    )
+    from ._tables import (
+        build_tables,
+        format_value,
+        parse_trial_name,
+        read_trials_sheet,
+        trial_metadata,
+        write_tables,
+    )
+
 
 __all__ = [
     "FigureItem",
@@ -57,9 +60,15 @@ __all__ = [
     "write_tables",
 ]
 
+__getattr__, __dir__ = attach(__name__, __file__)
+
 
 def write_report(*, html: str | Path, pdf: str | Path, **kwargs: Any) -> ReportContent:
     """Build the content (keyword arguments of :func:`build_content`); write HTML and PDF."""
+    from ._content import build_content
+    from ._html import write_html
+    from ._pdf import write_pdf
+
     content = build_content(**kwargs)
     # The HTML first: writing the PDF pages adds captions to the figures.
     write_html(content, html)

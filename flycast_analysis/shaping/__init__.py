@@ -16,30 +16,42 @@ The model shaped against is the identification's own
 
 from __future__ import annotations
 
-from ._design import apply_correction, design_correction, design_grid, interval_T, residual_state
-from ._kkt import (
-    Correction,
-    ShapingDesign,
-    basis_integrals,
-    bernstein_basis,
-    difference_matrix,
-    kernels,
-    propagate_piecewise_linear,
-    solve_kkt,
-    state_matrices,
-    trapezoid_weights,
-)
-from ._step import (
-    TRIAL_FIELDS,
-    ShapeStep,
-    ShapingSettings,
-    interval_length,
-    sample_on_grid,
-    sample_trajectory,
-    shape_from_trial,
-    shape_step,
-    trajectory_to_dict,
-)
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:
+    from ._design import (
+        apply_correction,
+        design_correction,
+        design_grid,
+        interval_T,
+        residual_state,
+    )
+    from ._kkt import (
+        Correction,
+        ShapingDesign,
+        basis_integrals,
+        bernstein_basis,
+        difference_matrix,
+        kernels,
+        propagate_piecewise_linear,
+        solve_kkt,
+        state_matrices,
+        trapezoid_weights,
+    )
+    from ._step import (
+        TRIAL_FIELDS,
+        ShapeStep,
+        ShapingSettings,
+        interval_length,
+        sample_on_grid,
+        sample_trajectory,
+        shape_from_trial,
+        shape_step,
+        trajectory_to_dict,
+    )
+
 
 __all__ = [
     "TRIAL_FIELDS",
@@ -67,3 +79,5 @@ __all__ = [
     "trajectory_to_dict",
     "trapezoid_weights",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

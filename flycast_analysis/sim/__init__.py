@@ -26,40 +26,46 @@ parameters, arm parameters, cast name/trajectory, dt and package version.
 
 from __future__ import annotations
 
-from ._arm import ArmParams, from_link_angles, hand_kinematics, to_link_angles
-from ._casts import (
-    TRAJECTORY_CSV_COLUMNS,
-    GaussianCast,
-    JointTrajectory,
-    SampledTrajectory,
-    cast_from_config,
-    list_casts,
-)
-from ._dynamics import (
-    chain_coefficients,
-    free_accelerations,
-    free_accelerations_kernel,
-    full_system,
-)
-from ._integrate import (
-    BaseMotion,
-    RodTrajectory,
-    check_initial,
-    mechanical_energy,
-    simulate_rod,
-    simulate_rod_batch,
-    simulate_rod_reference,
-)
-from ._modes import Mode, linear_modes, modal_system, static_equilibrium
-from ._params import RodParams
-from ._simulate import (
-    SimResult,
-    SimulationSettings,
-    base_motion_from_trajectory,
-    read_sim_parquet,
-    simulate_cast,
-    simulate_casts,
-)
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:
+    from ._arm import ArmParams, from_link_angles, hand_kinematics, to_link_angles
+    from ._casts import (
+        TRAJECTORY_CSV_COLUMNS,
+        GaussianCast,
+        JointTrajectory,
+        SampledTrajectory,
+        cast_from_config,
+        list_casts,
+    )
+    from ._dynamics import (
+        chain_coefficients,
+        free_accelerations,
+        free_accelerations_kernel,
+        full_system,
+    )
+    from ._integrate import (
+        BaseMotion,
+        RodTrajectory,
+        check_initial,
+        mechanical_energy,
+        simulate_rod,
+        simulate_rod_batch,
+        simulate_rod_reference,
+    )
+    from ._modes import Mode, linear_modes, modal_system, static_equilibrium
+    from ._params import RodParams
+    from ._simulate import (
+        SimResult,
+        SimulationSettings,
+        base_motion_from_trajectory,
+        read_sim_parquet,
+        simulate_cast,
+        simulate_casts,
+    )
+
 
 __all__ = [
     "TRAJECTORY_CSV_COLUMNS",
@@ -95,3 +101,5 @@ __all__ = [
     "static_equilibrium",
     "to_link_angles",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

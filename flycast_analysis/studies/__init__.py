@@ -10,22 +10,28 @@
 
 from __future__ import annotations
 
-from ._iteration import IterationRecord, IterativeResult, measure_trajectory, shape_iteratively
-from ._studies import (
-    IterationsStudy,
-    ModelComparison,
-    ReboundStudy,
-    StudySettings,
-    TerminalAngleStudy,
-    detect_rebound,
-    iterations_study,
-    model_comparison,
-    rebound_study,
-    study_settings,
-    terminal_angle_study,
-)
-from ._sweep import SweepResult, grid_axis, sweep_study
-from ._synthetic_trials import make_trial, perturb_rod, trial_seed
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:
+    from ._iteration import IterationRecord, IterativeResult, measure_trajectory, shape_iteratively
+    from ._studies import (
+        IterationsStudy,
+        ModelComparison,
+        ReboundStudy,
+        StudySettings,
+        TerminalAngleStudy,
+        detect_rebound,
+        iterations_study,
+        model_comparison,
+        rebound_study,
+        study_settings,
+        terminal_angle_study,
+    )
+    from ._sweep import SweepResult, grid_axis, sweep_study
+    from ._synthetic_trials import make_trial, perturb_rod, trial_seed
+
 
 __all__ = [
     "IterationRecord",
@@ -50,3 +56,5 @@ __all__ = [
     "terminal_angle_study",
     "trial_seed",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)
