@@ -276,93 +276,19 @@ def extract_track(
         raise TrackError(f"up_axis must be 'Y' or 'Z', got {up_axis!r}")
     if not max_gap_s >= 0:
         raise TrackError(f"max_gap_s must be >= 0, got {max_gap_s!r}")
-    t = np.asarray(data.index, dtype=float)
-    if t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-        raise TrackError(
-            f"{src}: the take needs >= 2 frames with finite, increasing time, got {t.size}"
-        )
-    rate = float(getattr(meta, "export_rate_hz", 0.0) or 1.0 / np.median(np.diff(t)))
-    rate_t = 1.0 / float(np.median(np.diff(t)))
-    for r in (rate, rate_t):
-        if not RATE_RANGE_HZ[0] <= r <= RATE_RANGE_HZ[1]:
-            raise TrackError(
-                f"{src}: sample rate {r!r} Hz is outside the plausible range "
-                f"{RATE_RANGE_HZ[0]:g} to {RATE_RANGE_HZ[1]:g} Hz"
-            )
+    t, rate = _sample_times(data, meta, src)
     tip, rod, hm, rb, notes = choose_markers(
         data, src, tip_marker, handle_markers, handle_rigid_body
     )
     up = UP_AXES[up_axis]
-    horiz = [i for i in range(3) if i != up]
-
-    raw = {n: marker_positions(data, n) for n in rod}
-    for n, p in raw.items():
-        check_values(p, t, f"marker {n!r} position [m]", MAX_COORD_M, src)
-    filled_mask: dict[str, NDArray[np.bool_]] = {}
-    n_long: dict[str, int] = {}
-    pos: dict[str, NDArray[np.float64]] = {}
-    for n, p in raw.items():
-        pos[n], filled_mask[n], n_long[n] = fill_short_gaps(t, p, max_gap_s)
-    if rb:
-        rb_pos, rb_ax = rigid_body_axis(
-            data, rb, str(getattr(meta, "rotation_type", "Quaternion")), t, src
-        )
-        both = np.column_stack([rb_pos, rb_ax])
-        both, filled_mask["__rb"], n_long["__rb"] = fill_short_gaps(t, both, max_gap_s)
-        rb_pos, rb_ax = both[:, :3], both[:, 3:]
-    if lowpass_hz is not None:
-        for n in pos:
-            pos[n] = _lowpass(t, pos[n], float(lowpass_hz))
-        if rb:
-            rb_pos = _lowpass(t, rb_pos, float(lowpass_hz))
-            rb_ax = _lowpass(t, rb_ax, float(lowpass_hz))
-
-    # Casting plane: vertical, through the horizontal principal axis of the rod.
-    allp = np.concatenate([pos[n] for n in rod], axis=0)
-    allp = allp[np.all(np.isfinite(allp), axis=1)]
-    if allp.shape[0] < 3:
-        raise TrackError(
-            f"{src}: too few tracked rod-marker samples ({allp.shape[0]}) to fit a plane"
-        )
-    hxy = allp[:, horiz]
-    c = hxy - hxy.mean(axis=0)
-    _, _, vt = np.linalg.svd(c, full_matrices=False)
-    e_x = np.zeros(3)
-    e_x[horiz] = vt[0]
+    paths = _marker_paths(data, meta, t, rod, rb, max_gap_s, lowpass_hz, src)
+    pos = paths.pos
+    e_x, allp = _casting_plane(pos, rod, up, src)
+    butt3 = paths.rb_pos if rb and paths.rb_pos is not None else pos[hm[0]]
+    e_x, note = _orient_cast_direction(data, t, e_x, up, butt3, rb, paths.rb_ax, pos, hm, src)
+    notes.append(note)
     e_up = np.zeros(3)
     e_up[up] = 1.0
-
-    def to2d(p: NDArray) -> tuple[NDArray, NDArray]:
-        return p @ e_x, p[:, up]
-
-    butt3 = rb_pos if rb else pos[hm[0]]
-    # sign of e_x (module doc)
-    shoulder = [n for n in labeled_markers(data) if "shoulder" in short_name(n)]
-    proj = np.empty(0)
-    if shoulder:
-        sh = marker_positions(data, shoulder[0])
-        check_values(sh, t, f"marker {shoulder[0]!r} position [m]", MAX_COORD_M, src)
-        proj = (butt3 - sh) @ e_x
-        proj = proj[np.isfinite(proj)]  # a shoulder never seen with the butt cannot tell
-    if proj.size:
-        if proj.mean() < 0:
-            e_x = -e_x
-        notes.append(f"+x = from {shoulder[0]} toward the handle butt")
-    else:
-        ang = handle_angles(to2d, rb, rb_ax if rb else None, pos, hm)
-        fin = np.nonzero(np.isfinite(ang))[0]
-        if fin.size:
-            rel = ang[fin] - ang[fin[0]]
-            if rel[int(np.argmax(np.abs(rel)))] < 0:
-                e_x = -e_x
-        notes.append(
-            "+x = the side that makes the handle turn counter-clockwise "
-            + (
-                f"(heuristic: {shoulder[0]} never tracked with the handle butt)"
-                if shoulder
-                else "(heuristic: no shoulder marker)"
-            )
-        )
     normal = np.cross(e_x, e_up)
     if up_axis == "Y":
         yaw = math.degrees(math.atan2(-e_x[2], e_x[0]))
@@ -371,48 +297,21 @@ def extract_track(
     d0 = float(np.mean(allp @ normal))
     rms_oop = float(np.sqrt(np.mean((allp @ normal - d0) ** 2)))
 
-    tip_x, tip_y = to2d(pos[tip])
-    bx, by = to2d(butt3)
-    h_ang = handle_angles(to2d, rb, rb_ax if rb else None, pos, hm)
-    handle_angle = _unwrap(h_ang)
-    dx, dy = tip_x - bx, tip_y - by
-    chord = _unwrap(np.arctan2(dy, dx))
-    # put the chord on the handle's branch, so chord - handle is the bend
-    k = np.nanmedian(np.round((chord - handle_angle) / (2 * math.pi)))
-    if np.isfinite(k):
-        chord = chord - 2 * math.pi * k
-    bend = wrap_angle(chord - handle_angle)
-    ux, uy = np.cos(handle_angle), np.sin(handle_angle)
-    deflection = ux * dy - uy * dx
-    tip_gap = ~(np.isfinite(tip_x) & np.isfinite(tip_y))
-    handle_gap = ~np.isfinite(handle_angle) | ~np.isfinite(bx)
-    cols: dict[str, Any] = {
-        "t": t,
-        "tip_x": tip_x,
-        "tip_y": tip_y,
-        "handle_x": bx,
-        "handle_y": by,
-        "handle_angle": handle_angle,
-        "chord_angle": chord,
-        "bend_angle": bend,
-        "chord_length_m": np.hypot(dx, dy),
-        "deflection_m": deflection,
-        "lag_deflection_m": -deflection,
-        "tip_out_of_plane_m": pos[tip] @ normal - d0,
-        "tip_filled": filled_mask[tip].copy(),
-        "tip_gap": tip_gap,
-        "handle_gap": handle_gap,
-    }
-    for n in rod:
-        if n == tip:
-            continue
-        mx, my = to2d(pos[n])
-        base = f"m_{sanitize_name(n)}"
-        cols[f"{base}_x"], cols[f"{base}_y"] = mx, my
-    track = pd.DataFrame(cols)
+    def to2d(p: NDArray) -> tuple[NDArray, NDArray]:
+        return p @ e_x, p[:, up]
+
+    cols = _plane_columns(t, to2d, pos, tip, rod, butt3, rb, paths.rb_ax, hm)
+    cols["tip_out_of_plane_m"] = pos[tip] @ normal - d0
+    cols["tip_filled"] = paths.filled_mask[tip].copy()
+    # the column order of the track file
+    order = ["t", "tip_x", "tip_y", "handle_x", "handle_y", "handle_angle", "chord_angle",
+             "bend_angle", "chord_length_m", "deflection_m", "lag_deflection_m",
+             "tip_out_of_plane_m", "tip_filled", "tip_gap", "handle_gap"]  # fmt: skip
+    track = pd.DataFrame({k: cols[k] for k in order + [k for k in cols if k not in order]})
+    tip_gap, handle_gap = cols["tip_gap"], cols["handle_gap"]
     used = [tip, *hm] + (["__rb"] if rb else [])
-    n_filled = int(sum(int(filled_mask[n].sum()) for n in used))
-    n_long_gaps = int(sum(n_long[n] for n in used))
+    n_filled = int(sum(int(paths.filled_mask[n].sum()) for n in used))
+    n_long_gaps = int(sum(paths.n_long[n] for n in used))
     if tip_gap.all():
         raise TrackError(f"{src}: the tip marker {tip!r} is never tracked")
     if n_long_gaps:
@@ -443,3 +342,181 @@ def extract_track(
         choices="; ".join(notes),
     )
     return track, info
+
+
+# ------------------------------------------------- the steps of extract_track
+def _sample_times(data: pd.DataFrame, meta: Any, src: str) -> tuple[NDArray[np.float64], float]:
+    """The take's times t [s] (checked) and its frame rate [Hz] (the export's, else 1/median dt)."""
+    t = np.asarray(data.index, dtype=float)
+    if t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise TrackError(
+            f"{src}: the take needs >= 2 frames with finite, increasing time, got {t.size}"
+        )
+    rate = float(getattr(meta, "export_rate_hz", 0.0) or 1.0 / np.median(np.diff(t)))
+    rate_t = 1.0 / float(np.median(np.diff(t)))
+    for r in (rate, rate_t):
+        if not RATE_RANGE_HZ[0] <= r <= RATE_RANGE_HZ[1]:
+            raise TrackError(
+                f"{src}: sample rate {r!r} Hz is outside the plausible range "
+                f"{RATE_RANGE_HZ[0]:g} to {RATE_RANGE_HZ[1]:g} Hz"
+            )
+    return t, rate
+
+
+@dataclass
+class _Paths:
+    """Marker paths after gap filling and the optional low-pass (world frame [m])."""
+
+    pos: dict[str, NDArray[np.float64]]
+    filled_mask: dict[str, NDArray[np.bool_]]
+    n_long: dict[str, int]
+    rb_pos: NDArray[np.float64] | None = None
+    rb_ax: NDArray[np.float64] | None = None
+
+
+def _marker_paths(
+    data: pd.DataFrame,
+    meta: Any,
+    t: NDArray[np.float64],
+    rod: Sequence[str],
+    rb: str,
+    max_gap_s: float,
+    lowpass_hz: float | None,
+    src: str,
+) -> _Paths:
+    """Every rod marker's path (and the rigid body's butt and axis), short gaps filled."""
+    raw = {n: marker_positions(data, n) for n in rod}
+    for n, p in raw.items():
+        check_values(p, t, f"marker {n!r} position [m]", MAX_COORD_M, src)
+    paths = _Paths({}, {}, {})
+    for n, p in raw.items():
+        paths.pos[n], paths.filled_mask[n], paths.n_long[n] = fill_short_gaps(t, p, max_gap_s)
+    if lowpass_hz is not None:
+        for n in paths.pos:
+            paths.pos[n] = _lowpass(t, paths.pos[n], float(lowpass_hz))
+    if rb:
+        rb_pos, rb_ax = rigid_body_axis(
+            data, rb, str(getattr(meta, "rotation_type", "Quaternion")), t, src
+        )
+        both = np.column_stack([rb_pos, rb_ax])
+        both, paths.filled_mask["__rb"], paths.n_long["__rb"] = fill_short_gaps(t, both, max_gap_s)
+        rb_pos, rb_ax = both[:, :3], both[:, 3:]
+        if lowpass_hz is not None:
+            rb_pos = _lowpass(t, rb_pos, float(lowpass_hz))
+            rb_ax = _lowpass(t, rb_ax, float(lowpass_hz))
+        paths.rb_pos, paths.rb_ax = rb_pos, rb_ax
+    return paths
+
+
+def _casting_plane(
+    pos: dict[str, NDArray[np.float64]], rod: Sequence[str], up: int, src: str
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The in-plane horizontal axis e_x (sign not yet chosen) and the finite rod samples [m].
+
+    The casting plane is vertical, through the horizontal principal axis of
+    the rod markers' positions.
+    """
+    horiz = [i for i in range(3) if i != up]
+    allp = np.concatenate([pos[n] for n in rod], axis=0)
+    allp = allp[np.all(np.isfinite(allp), axis=1)]
+    if allp.shape[0] < 3:
+        raise TrackError(
+            f"{src}: too few tracked rod-marker samples ({allp.shape[0]}) to fit a plane"
+        )
+    hxy = allp[:, horiz]
+    c = hxy - hxy.mean(axis=0)
+    _, _, vt = np.linalg.svd(c, full_matrices=False)
+    e_x = np.zeros(3)
+    e_x[horiz] = vt[0]
+    return e_x, allp
+
+
+def _orient_cast_direction(
+    data: pd.DataFrame,
+    t: NDArray[np.float64],
+    e_x: NDArray[np.float64],
+    up: int,
+    butt3: NDArray[np.float64],
+    rb: str,
+    rb_ax: NDArray[np.float64] | None,
+    pos: dict[str, NDArray[np.float64]],
+    hm: tuple[str, ...],
+    src: str,
+) -> tuple[NDArray[np.float64], str]:
+    """The sign of e_x (module doc) and the note saying how it was chosen."""
+
+    def to2d(p: NDArray) -> tuple[NDArray, NDArray]:
+        return p @ e_x, p[:, up]
+
+    shoulder = [n for n in labeled_markers(data) if "shoulder" in short_name(n)]
+    proj = np.empty(0)
+    if shoulder:
+        sh = marker_positions(data, shoulder[0])
+        check_values(sh, t, f"marker {shoulder[0]!r} position [m]", MAX_COORD_M, src)
+        proj = (butt3 - sh) @ e_x
+        proj = proj[np.isfinite(proj)]  # a shoulder never seen with the butt cannot tell
+    if proj.size:
+        return (-e_x if proj.mean() < 0 else e_x), f"+x = from {shoulder[0]} toward the handle butt"
+    ang = handle_angles(to2d, rb, rb_ax if rb else None, pos, hm)
+    fin = np.nonzero(np.isfinite(ang))[0]
+    if fin.size:
+        rel = ang[fin] - ang[fin[0]]
+        if rel[int(np.argmax(np.abs(rel)))] < 0:
+            e_x = -e_x
+    return e_x, (
+        "+x = the side that makes the handle turn counter-clockwise "
+        + (
+            f"(heuristic: {shoulder[0]} never tracked with the handle butt)"
+            if shoulder
+            else "(heuristic: no shoulder marker)"
+        )
+    )
+
+
+def _plane_columns(
+    t: NDArray[np.float64],
+    to2d: Any,
+    pos: dict[str, NDArray[np.float64]],
+    tip: str,
+    rod: Sequence[str],
+    butt3: NDArray[np.float64],
+    rb: str,
+    rb_ax: NDArray[np.float64] | None,
+    hm: tuple[str, ...],
+) -> dict[str, Any]:
+    """The 2-D track columns: tip, butt, handle and chord angles, bend, deflection, gaps."""
+    tip_x, tip_y = to2d(pos[tip])
+    bx, by = to2d(butt3)
+    h_ang = handle_angles(to2d, rb, rb_ax if rb else None, pos, hm)
+    handle_angle = _unwrap(h_ang)
+    dx, dy = tip_x - bx, tip_y - by
+    chord = _unwrap(np.arctan2(dy, dx))
+    # put the chord on the handle's branch, so chord - handle is the bend
+    k = np.nanmedian(np.round((chord - handle_angle) / (2 * math.pi)))
+    if np.isfinite(k):
+        chord = chord - 2 * math.pi * k
+    bend = wrap_angle(chord - handle_angle)
+    ux, uy = np.cos(handle_angle), np.sin(handle_angle)
+    deflection = ux * dy - uy * dx
+    cols: dict[str, Any] = {
+        "t": t,
+        "tip_x": tip_x,
+        "tip_y": tip_y,
+        "handle_x": bx,
+        "handle_y": by,
+        "handle_angle": handle_angle,
+        "chord_angle": chord,
+        "bend_angle": bend,
+        "chord_length_m": np.hypot(dx, dy),
+        "deflection_m": deflection,
+        "lag_deflection_m": -deflection,
+        "tip_gap": ~(np.isfinite(tip_x) & np.isfinite(tip_y)),
+        "handle_gap": ~np.isfinite(handle_angle) | ~np.isfinite(bx),
+    }
+    for n in rod:
+        if n == tip:
+            continue
+        mx, my = to2d(pos[n])
+        base = f"m_{sanitize_name(n)}"
+        cols[f"{base}_x"], cols[f"{base}_y"] = mx, my
+    return cols
