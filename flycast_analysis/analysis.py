@@ -292,19 +292,13 @@ def _run(
     )
     t_fit_end = min(rsp.t_s + fit_window_s, float(t[-1]))
     sel = (t >= rsp.t_s) & (t <= t_fit_end + 1e-9)
-    if t_fit_end < rsp.t_s + fit_window_s - 0.5 / info.rate_hz:
+    if method != "free" and t_fit_end < rsp.t_s + fit_window_s - 0.5 / info.rate_hz:
         warnings.warn(
             f"identification record clipped to {t_fit_end - rsp.t_s:.3f} s by the record end "
             f"(fit_window_s = {fit_window_s} s)",
             DataQualityWarning,
             stacklevel=2,
         )
-    fit = fit_second_order(
-        t[sel] - rsp.t_s,
-        track["lag_deflection_m"].to_numpy()[sel],
-        track["chord_length_m"].to_numpy()[sel],
-        method=method,
-    )
     stop = detect_arm_stop(
         t,
         track["handle_angle"].to_numpy(),
@@ -314,6 +308,19 @@ def _run(
         hold_s=hold_s,
         fallback_t_s=rsp.t_s + shaping_interval_s,
     )
+    if method == "free":
+        # the free decay from the arm stop to the record end; fit_window_s is that length
+        from .sysid_free import fit_free_from_track
+
+        fit = fit_free_from_track(track, rsp.t_s, stop.t_s, stop.method)
+        t_fit_end = rsp.t_s + (float(t[-1]) - stop.t_s)
+    else:
+        fit = fit_second_order(
+            t[sel] - rsp.t_s,
+            track["lag_deflection_m"].to_numpy()[sel],
+            track["chord_length_m"].to_numpy()[sel],
+            method=method,
+        )
     if stop.method == "fallback":
         warnings.warn(
             f"the arm never stops by the speed test ({thr} rad/s); window starts at "

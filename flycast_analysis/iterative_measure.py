@@ -199,6 +199,9 @@ def measure_sim(
         t0 = rsp.t_s if fit_start == "rsp" else stop.t_s
         k = int(np.searchsorted(t, t0))
         k_end = t.size if fit_window_s is None else int(np.searchsorted(t, t0 + fit_window_s))
+        if sysid_method == "free":
+            # the free decay: arm stop to record end (sysid_free); x0 at the RSP below
+            t0, k, k_end = stop.t_s, int(np.searchsorted(t, stop.t_s)), t.size
         step = 1
         if sysid_rate_hz is not None:
             step = max(1, round(1.0 / (float(t[1] - t[0]) * sysid_rate_hz)))
@@ -225,4 +228,8 @@ def measure_sim(
     L2 = float(np.mean(chord_len[int(np.searchsorted(t, rsp.t_s)) :]))
     rate = np.gradient(lag, t)
     x0m = (float(np.interp(rsp.t_s, t, lag)) / L2, float(np.interp(rsp.t_s, t, rate)) / L2)
+    if fit is not None and sysid_method == "free":
+        from dataclasses import replace
+
+        fit = replace(fit, delta0=x0m[0], delta_dot0=x0m[1])
     return SimMeasurement(rsp, fit, err, float(stop.t_s), p_rsp, p_stop, x0m, tuple(msgs))

@@ -152,7 +152,7 @@ def study_settings(
     shaping_over = {k: v for k, v in overrides.items() if k not in study_keys and v is not None}
     shp = ShapingSettings.from_config(cfg.get("shaping", {}), **shaping_over)
     method = overrides.get("sysid_method") or st.get("sysid_method", "nls")
-    require_choice(method, "studies.sysid_method", ("nls", "pencil", "paper"))
+    require_choice(method, "studies.sysid_method", ("nls", "pencil", "paper", "free"))
     x0s = overrides.get("x0_source") or st.get("x0_source", "fit")
     require_choice(x0s, "studies.x0_source", ("fit", "measured"))
     fstart = overrides.get("fit_start") or st.get("fit_start", "rsp")

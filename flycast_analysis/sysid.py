@@ -88,8 +88,11 @@ __all__ = [
     "matrix_pencil",
 ]
 
-Method = Literal["nls", "pencil", "paper"]
-METHODS: tuple[str, ...] = ("nls", "pencil", "paper")
+Method = Literal["nls", "pencil", "paper", "free"]
+#: "free" (:mod:`flycast_analysis.sysid_free`) reads the record as a free decay
+#: (no drift, lowest mode reported, window-sensitivity errors): give it the
+#: record from the arm stop.
+METHODS: tuple[str, ...] = ("nls", "pencil", "paper", "free")
 
 #: Names that carry a standard error in :attr:`SecondOrderFit.stderr`.
 STDERR_NAMES: tuple[str, ...] = (
@@ -350,6 +353,10 @@ def _fit(
     t_rec = float(tt[-1] - tt[0]) + dt
     flags: list[str] = []
 
+    if method == "free":
+        from .sysid_free import fit_free_decay
+
+        return SecondOrderFit(**fit_free_decay(tt, yy, chord[ok], n_min_samples=n_min_samples))
     if method == "paper":
         p, n_modes, w_se, z_se = _paper_estimate(tt, yy)
         cov, rmse = _covariance(p, tt, yy, n_modes)

@@ -1,0 +1,359 @@
+"""Identification from the free decay after the arm stops (``method="free"``).
+
+Once the arm holds still the tip record is the free vibration of the rod, so
+a sum of damped sinusoids about a constant static deflection,
+
+    y(t) = c0 + sum_k exp(-alpha_k t) (a_k cos(omega_k t) + b_k sin(omega_k t)),
+
+describes it without the drift term and without the forced response that
+biases the paper's window from the RSP (there the decelerating arm is read as
+damping). Differences from :mod:`flycast_analysis.sysid`'s ``"nls"``:
+
+* no drift c1 t (the arm is at rest, the static deflection is constant; a
+  drift term trades off against the decay over 2 cycles);
+* the reported mode is the *lowest-frequency* pair with an RMS amplitude of at
+  least ``min_rel_amplitude`` of the largest, not the largest one: after a good
+  shaping the second mode (~6 Hz here) can be the larger, and the shaping
+  model is the first mode's;
+* the uncertainty covers the window choice: the fit is repeated on records
+  that start later (``start_shifts_s``) and end a quarter period earlier, and
+  half the spread of those estimates is added in quadrature to the Jacobian
+  standard error (:data:`WINDOW_VARIANTS`);
+* zeta is kept in [0, 1): an estimate below 0 by less than two standard
+  errors (an undamped-looking short record) is clipped to 0 and flagged, a
+  clearly negative one is refused.
+
+Measured limit (Table 1 rod, Table 1 cast, the simulator): the nominal cast
+rings at ±50 deg of chord angle after the arm stop, where the chain is not
+linear; over the 1.25 s left of a 2 s record its free decay corresponds to
+zeta = 0.02-0.03, while the same rod and cast scaled to 20 % amplitude gives
+0.0110-0.0115 (linear first mode 0.0109-0.0112). See the module's tests and
+the README.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+
+from .errors import DataQualityWarning, IdentificationError
+from .sysid_methods import _pencil_modes
+
+_F64 = NDArray[np.float64]
+
+#: Start delays of the window-sensitivity refits, as fractions of the
+#: identified damped period (heuristic: 0, 1/4 and 1/2 period), each also with
+#: the end a quarter period earlier: six records in all.
+WINDOW_VARIANTS: tuple[tuple[float, float], ...] = (
+    (0.0, 0.0),
+    (0.25, 0.0),
+    (0.5, 0.0),
+    (0.0, 0.25),
+    (0.25, 0.25),
+    (0.5, 0.25),
+)
+#: Least RMS amplitude of a mode, relative to the largest, for it to be the
+#: reported (lowest-frequency) one. Heuristic: 10 % keeps a first mode that
+#: shaping has cut below the second, but not pencil noise poles.
+MIN_REL_AMPLITUDE = 0.1
+#: Least relative frequency separation of two fitted modes (see _fit_once).
+SEPARATION = 0.3
+#: Fewest cycles of the reported mode a free-decay record must hold.
+MIN_CYCLES = 1.0
+
+
+def _model(p: _F64, t: _F64, n: int) -> _F64:
+    out = np.full_like(t, p[0])
+    for k in range(n):
+        a, b, al, w = p[1 + 4 * k : 5 + 4 * k]
+        out = out + np.exp(-al * t) * (a * np.cos(w * t) + b * np.sin(w * t))
+    return out
+
+
+def _jac(p: _F64, t: _F64, n: int) -> _F64:
+    J = np.empty((t.size, p.size))
+    J[:, 0] = 1.0
+    for k in range(n):
+        a, b, al, w = p[1 + 4 * k : 5 + 4 * k]
+        e, c, s = np.exp(-al * t), np.cos(w * t), np.sin(w * t)
+        J[:, 1 + 4 * k] = e * c
+        J[:, 2 + 4 * k] = e * s
+        J[:, 3 + 4 * k] = -t * e * (a * c + b * s)
+        J[:, 4 + 4 * k] = t * e * (-a * s + b * c)
+    return J
+
+
+def _rms_amp(block: _F64, t: _F64) -> float:
+    return math.hypot(block[0], block[1]) * math.sqrt(float(np.mean(np.exp(-2 * block[2] * t))))
+
+
+def _fit_once(
+    t: _F64, y: _F64, max_modes: int, pencil_order: int
+) -> tuple[_F64, int, int, _F64, float]:
+    """One NLS fit: (p, n_modes, index of the reported mode, its 4x4 covariance, rmse)."""
+    dt = float(t[1] - t[0])
+    modes = _pencil_modes(t, y, dt, pencil_order)
+    if not modes:
+        raise IdentificationError(
+            f"no oscillation in the free decay: the matrix pencil finds no complex pole pair "
+            f"({t.size} samples, {t[-1] - t[0]:.3f} s)"
+        )
+    # Heuristic: a pencil pole within 30 % of the frequency of a larger one is
+    # not another mode of this chain (its modes are >= 3x apart) but the
+    # amplitude-dependent (nonlinear) distortion of that mode; fitting it as a
+    # second sinusoid beats against the first and biases its decay.
+    poles: list[tuple[float, float]] = []
+    for al, w, _ in modes:
+        if all(abs(w - w2) > SEPARATION * w2 for _, w2 in poles):
+            poles.append((al, w))
+        if len(poles) == max_modes:
+            break
+    cols = [np.ones_like(t)]
+    for al, w in poles:
+        e = np.exp(-al * t)
+        cols += [e * np.cos(w * t), e * np.sin(w * t)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)
+    p0 = [coef[0]]
+    for k, (al, w) in enumerate(poles):
+        p0 += [coef[1 + 2 * k], coef[2 + 2 * k], al, w]
+    n = len(poles)
+    res = least_squares(
+        lambda p: _model(p, t, n) - y,
+        np.asarray(p0, dtype=float),
+        jac=lambda p: _jac(p, t, n),
+        method="lm",
+        xtol=1e-12,
+        ftol=1e-12,
+        max_nfev=2000,
+    )
+    p = np.asarray(res.x, dtype=float)
+    if not np.all(np.isfinite(p)):
+        raise IdentificationError("free-decay fit diverged (non-finite parameters)")
+    blocks = [p[1 + 4 * k : 5 + 4 * k] for k in range(n)]
+    amps = [_rms_amp(b, t) for b in blocks]
+    big = max(amps)
+    t_rec = float(t[-1] - t[0])
+    # the reported mode: the slowest oscillation that is large enough and has
+    # at least MIN_CYCLES in the record (a slower "mode" is drift)
+    cands = [
+        k
+        for k in range(n)
+        if amps[k] >= MIN_REL_AMPLITUDE * big and blocks[k][3] * t_rec >= 2 * math.pi * MIN_CYCLES
+    ]
+    if not cands:
+        raise IdentificationError(
+            f"free decay too short: no mode completes {MIN_CYCLES} cycle in {t_rec:.3f} s"
+        )
+    i = min(cands, key=lambda k: blocks[k][3])
+    r = _model(p, t, n) - y
+    dof = max(t.size - p.size, 1)
+    s2 = float(r @ r) / dof
+    J = _jac(p, t, n)
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        cov = np.full((p.size, p.size), np.nan)
+    sl = slice(1 + 4 * i, 5 + 4 * i)
+    return p, n, i, cov[sl, sl], math.sqrt(float(np.mean(r**2)))
+
+
+def fit_free_decay(
+    t: Any,
+    y: Any,
+    chord_length_m: Any,
+    *,
+    max_modes: int = 2,
+    pencil_order: int = 10,
+    n_min_samples: int = 20,
+) -> dict[str, Any]:
+    """Fit a free-decay record; the fields of a :class:`~flycast_analysis.sysid.SecondOrderFit`.
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Time from the record start (the arm stop) [s], uniform, strictly increasing.
+    y : array_like, shape (N,)
+        Tip lag deflection [m] (finite; NaNs must be dropped by the caller).
+    chord_length_m : float or array_like
+        Handle-to-tip chord [m]; L2 is its mean.
+    max_modes : int
+        Most damped sinusoids fitted (2: the first mode and the next one; a
+        third pencil pole on the nominal cast's large ringing is a nonlinear
+        distortion that swings zeta from -0.012 to +0.016, measured).
+    pencil_order : int
+        Matrix pencil model order of the seed.
+    n_min_samples : int
+        Fewest samples accepted.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of ``SecondOrderFit`` (method "free"); delta0 and
+        delta_dot0 refer to the record start (callers that know the RSP
+        replace them with the state at the RSP).
+
+    Raises
+    ------
+    IdentificationError
+        Too few samples, no oscillation, less than one cycle of the reported
+        mode, or a zeta clearly below 0 or >= 1.
+    """
+    tt = np.asarray(t, dtype=float).ravel()
+    yy = np.asarray(y, dtype=float).ravel()
+    if tt.size < n_min_samples:
+        raise IdentificationError(
+            f"free decay too short: {tt.size} samples, need >= {n_min_samples}"
+        )
+    if not (np.all(np.isfinite(tt)) and np.all(np.isfinite(yy))):
+        raise IdentificationError("free decay: t and y must be finite")
+    if np.any(np.diff(tt) <= 0):
+        raise IdentificationError("free decay: t must be strictly increasing")
+    tt = tt - tt[0]
+    L2 = float(np.nanmean(np.broadcast_to(np.asarray(chord_length_m, dtype=float), tt.shape)))
+    if not (L2 > 0):
+        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
+    p, n, i, cov4, rmse = _fit_once(tt, yy, max_modes, pencil_order)
+    a, b, al, w = (float(v) for v in p[1 + 4 * i : 5 + 4 * i])
+    wn = math.hypot(al, w)
+    zeta = al / wn
+    # window sensitivity: refit on shifted / shortened records
+    period = 2 * math.pi / w
+    zs, ws = [zeta], [w]
+    for s0, s1 in WINDOW_VARIANTS[1:]:
+        sel = (tt >= s0 * period) & (tt <= tt[-1] - s1 * period)
+        if sel.sum() < n_min_samples or (tt[sel][-1] - tt[sel][0]) * w < 2 * math.pi * MIN_CYCLES:
+            continue
+        try:
+            pv, nv, iv, _, _ = _fit_once(tt[sel] - tt[sel][0], yy[sel], max_modes, pencil_order)
+        except IdentificationError:
+            continue
+        alv, wv = float(pv[3 + 4 * iv]), float(pv[4 + 4 * iv])
+        if abs(wv - w) > 0.2 * w:  # heuristic: a variant that reports another mode
+            continue
+        zs.append(alv / math.hypot(alv, wv))
+        ws.append(wv)
+    # delta-method SEs of zeta and omega_d from the Jacobian covariance
+    gz = np.array([0, 0, w**2 / wn**3, -al * w / wn**3])
+    gn = np.array([0, 0, al / wn, w / wn])
+    se_z_cov = math.sqrt(max(float(gz @ cov4 @ gz), 0.0))
+    se_w_cov = math.sqrt(max(float(cov4[3, 3]), 0.0))
+    se_n_cov = math.sqrt(max(float(gn @ cov4 @ gn), 0.0))
+    spread_z = 0.5 * (max(zs) - min(zs))
+    spread_w = 0.5 * (max(ws) - min(ws))
+    se_z = math.hypot(se_z_cov, spread_z)
+    se_w = math.hypot(se_w_cov, spread_w)
+    se_n = math.hypot(se_n_cov, spread_w)
+    flags: list[str] = []
+    if zeta < 0:
+        if zeta > -2 * se_z:
+            flags.append(f"zeta {zeta:.3g} < 0 within 2 standard errors ({se_z:.2g}): set to 0")
+            zeta, al = 0.0, 0.0
+            wn = w
+        else:
+            raise IdentificationError(
+                f"free decay grows: zeta = {zeta:.4g} (standard error {se_z:.2g}); "
+                "is the arm really at rest?"
+            )
+    if not zeta < 1:
+        raise IdentificationError(f"damping ratio out of [0, 1): zeta = {zeta:.4g}")
+    cycles = (tt[-1] + (tt[1] - tt[0])) * w / (2 * math.pi)
+    if len(zs) < 3:
+        flags.append(f"only {len(zs)} of {len(WINDOW_VARIANTS)} window variants could be fitted")
+    amp = math.hypot(a, b)
+    if amp > 0 and rmse / amp > 0.1:
+        flags.append(f"poor fit: rmse {rmse:.3g} m is {rmse / amp:.0%} of the amplitude")
+    for msg in flags:
+        warnings.warn(f"sysid (free): {msg}", DataQualityWarning, stacklevel=3)
+    two_pi = 2 * math.pi
+    stderr = {
+        "omega_d_rad_s": se_w,
+        "f_d_hz": se_w / two_pi,
+        "zeta": se_z,
+        "omega_n_rad_s": se_n,
+        "f_n_hz": se_n / two_pi,
+        "L2_m": float(np.nanstd(np.asarray(chord_length_m, dtype=float))),
+        "delta0": math.nan,
+        "delta_dot0": math.nan,
+        "zeta_window_spread": spread_z,
+        "f_d_hz_window_spread": spread_w / two_pi,
+    }
+    return {
+        "omega_d_rad_s": w,
+        "f_d_hz": w / two_pi,
+        "zeta": zeta,
+        "omega_n_rad_s": wn,
+        "f_n_hz": wn / two_pi,
+        "L2_m": L2,
+        "delta0": a / L2,
+        "delta_dot0": (-al * a + w * b) / L2,
+        "offset_m": float(p[0]),
+        "drift_m_s": 0.0,
+        "amplitude_m": amp,
+        "phase_rad": math.atan2(-b, a),
+        "fit_rmse_m": rmse,
+        "n_samples": int(tt.size),
+        "cycles": cycles,
+        "method": "free",
+        "stderr": stderr,
+        "warnings": tuple(flags),
+        "n_modes": n,
+    }
+
+
+def state_at(
+    t: _F64, y: _F64, t0: float, L2: float, half_span_s: float = 0.025
+) -> tuple[float, float]:
+    """(delta [rad], delta' [rad/s]) at t0 [s]: a local quadratic fit over t0 ± half_span_s [s].
+
+    The model state at the RSP is read off the record instead of a fit's
+    extrapolation: delta(t_RSP) is ~0 by the RSP's definition (the chord is
+    along the handle), and the rate is the slope of the local fit (heuristic
+    span: 3 samples each side at 120 Hz, a fraction of the 0.55 s period).
+    """
+    sel = np.isfinite(y) & (np.abs(t - t0) <= half_span_s)
+    if sel.sum() < 3:
+        raise IdentificationError(f"fewer than 3 samples within {half_span_s} s of t = {t0:.4g} s")
+    c = np.polyfit(t[sel] - t0, y[sel], 2)
+    return float(c[2]) / L2, float(c[1]) / L2
+
+
+def fit_free_from_track(
+    track: Any, t_rsp_s: float, t_stop_s: float, stop_method: str = "speed"
+) -> Any:
+    """The "free" fit of a 2-D track (:mod:`flycast_analysis.tracks`): arm stop to record end.
+
+    Parameters
+    ----------
+    track : pandas.DataFrame
+        Columns ``t`` [s], ``lag_deflection_m`` [m], ``chord_length_m`` [m].
+    t_rsp_s, t_stop_s : float
+        RSP and arm stop [s].
+    stop_method : str
+        How the arm stop was found; "fallback" (the speed test failed) is refused.
+
+    Returns
+    -------
+    SecondOrderFit
+        Mode from the free decay; delta0, delta_dot0 are the state at the RSP
+        read off the record (:func:`state_at`), not extrapolated by the model.
+    """
+    from dataclasses import replace
+
+    from .sysid import fit_second_order
+
+    if stop_method == "fallback":
+        raise IdentificationError(
+            "method 'free' needs the arm to stop inside the record (the speed test never passed)"
+        )
+    t = track["t"].to_numpy(dtype=float)
+    y = track["lag_deflection_m"].to_numpy(dtype=float)
+    chord = track["chord_length_m"].to_numpy(dtype=float)
+    sel = t >= t_stop_s
+    fit = fit_second_order(t[sel] - t_stop_s, y[sel], chord[sel], method="free")
+    d0, dd0 = state_at(t, y, t_rsp_s, fit.L2_m)
+    return replace(fit, delta0=d0, delta_dot0=dd0)
