@@ -75,6 +75,11 @@ __all__ = [
 ]
 
 
+#: Relative growth of the measured peak-to-peak that stops a robust-design
+#: iteration (:func:`shape_iteratively`): the issue's 2 % "within the best so far".
+MONOTONE_TOL = 0.02
+
+
 # ---------------------------------------------------------- the iteration
 @dataclass(frozen=True)
 class IterationRecord:
@@ -312,8 +317,24 @@ def shape_iteratively(
                 settings=settings,
                 name=f"{getattr(cast, 'name', 'cast')}_iter{n}",
             )
+            new = measure(step.trajectory, n)
+            if settings.design.design == "robust":
+                # robust design: accept an iteration only if the *measured*
+                # peak-to-peak does not grow (tolerance MONOTONE_TOL); else keep
+                # the best trajectory and say why the iteration stopped
+                best = min(
+                    [r.measurement.p2p_stop.value_m for r in records]
+                    + [rec.measurement.p2p_stop.value_m]
+                )
+                got = new.measurement.p2p_stop.value_m
+                if not (got <= best * (1.0 + MONOTONE_TOL)):
+                    stopped = (
+                        f"iteration {n}: measured peak-to-peak {got:.4g} m is above the best so far "
+                        f"{best:.4g} m (+{MONOTONE_TOL:.0%}); kept iteration {rec.n}"
+                    )
+                    break
             records.append(IterationRecord(rec.n, rec.trajectory, rec.sim, rec.measurement, step))
-            rec = measure(step.trajectory, n)
+            rec = new
         except (
             ShapingError,
             IdentificationError,

@@ -69,6 +69,8 @@ class ShapingSettings:
     t_end_s: float = 0.8
     period_multiple: float = 1.0
     grid_dt_s: float = 1e-3
+    #: T in damped periods when design.design == "robust" (period_multiple reading)
+    robust_period_multiple: float = 2.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gamma_in) and self.gamma_in != 0):
@@ -98,7 +100,8 @@ class ShapingSettings:
         # gamma_in > 0: 0 leaves the model without input (no correction exists);
         # a negative gain would flip the correction's sign (the paper sweeps
         # positive gains only, Fig. 8). T > 0 whichever reading is used.
-        for key in ("gamma_in", "t_end_s", "period_multiple", "grid_dt_s"):
+        sec.setdefault("robust_period_multiple", 2.0)
+        for key in ("gamma_in", "t_end_s", "period_multiple", "grid_dt_s", "robust_period_multiple"):
             v = sec.get(key)
             if (
                 isinstance(v, bool)
@@ -114,6 +117,7 @@ class ShapingSettings:
                 t_end_s=float(sec["t_end_s"]),
                 period_multiple=float(sec["period_multiple"]),
                 grid_dt_s=float(sec["grid_dt_s"]),
+                robust_period_multiple=float(sec["robust_period_multiple"]),
             )
         except KeyError as exc:
             raise ConfigError(f"shaping.{exc.args[0]} is missing") from None
@@ -129,6 +133,7 @@ class ShapingSettings:
             "t_end_s": self.t_end_s,
             "period_multiple": self.period_multiple,
             "grid_dt_s": self.grid_dt_s,
+            "robust_period_multiple": self.robust_period_multiple,
         }
 
 
@@ -221,7 +226,9 @@ def interval_length(settings: ShapingSettings, t_s: float, omega_d_rad_s: float)
             t_s=t_s,
             t_end_s=settings.t_end_s,
             omega_d_rad_s=omega_d_rad_s,
-            multiple=settings.period_multiple,
+            multiple=settings.robust_period_multiple
+            if settings.design.design == "robust"
+            else settings.period_multiple,
         )
     )
 

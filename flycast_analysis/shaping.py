@@ -205,6 +205,7 @@ def design_correction(
     t, u = _grid(t_rel, u_nom)
     T, N, m = float(t[-1]), t.size, int(design.m)
     n_rows = {"paper": 2, "velocity": 3, "velocity+acceleration": 4}[design.terminal]
+    n_rows += 2 * design.robust_order if design.design == "robust" else 0
     if m + 1 < n_rows:
         raise ShapingError(
             f"m = {m} gives {m + 1} coefficients for {n_rows} constraints "
@@ -238,6 +239,7 @@ def design_correction(
         g, h = kernels(model, t, T)
         w = trapezoid_weights(t)
         Cx, Cv = (w * g) @ Phi, (w * h) @ Phi
+        tau_c, w_c, P_c = t, w, Phi
     else:
         # Heuristic node count: polynomial degree m + 2 times an entire function
         # of at most ~omega_d T / (2 pi) oscillations; 32 spare nodes put the
@@ -247,6 +249,7 @@ def design_correction(
         g, h = kernels(model, tau, T)
         P = bernstein_basis(tau / T, m)
         Cx, Cv = (wq * g) @ P, (wq * h) @ P
+        tau_c, w_c, P_c = tau, wq, P
     rows, rhs, names = [Cx, Cv], [-x_b[0], -x_b[1]], ["delta", "delta_rate"]
     if design.terminal != "paper":
         if wrist_rate_at_end is None or not math.isfinite(wrist_rate_at_end):
@@ -267,6 +270,13 @@ def design_correction(
         rows.append(slope)
         rhs.append(0.0)
         names.append("u_corr_slope_T")
+    if design.design == "robust":
+        from .shaping_robust import robust_rows
+
+        r_rows, r_rhs, r_names = robust_rows(
+            model, x0a, t, u, trapezoid_weights(t), tau_c, w_c, P_c, design.robust_order
+        )
+        rows, rhs, names = rows + r_rows, rhs + r_rhs, names + r_names
     C, d = np.vstack(rows), np.asarray(rhs, dtype=float)
     a, nu, cond = solve_kkt(Q, C, d)
     res = np.abs(C @ a - d)

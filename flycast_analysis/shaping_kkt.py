@@ -150,6 +150,10 @@ class ShapingDesign:
     beta: float = 1.0
     terminal: str = "paper"
     quadrature: str = "trapezoid"
+    #: "paper" or "robust" (also d^j x(T)/domega^j = 0, :mod:`.shaping_robust`)
+    design: str = "paper"
+    #: highest frequency derivative zeroed by the robust design (1 or 2)
+    robust_order: int = 1
 
     def __post_init__(self) -> None:
         if int(self.m) != self.m or self.m < 0:
@@ -164,6 +168,10 @@ class ShapingDesign:
             raise ShapingError(f"terminal must be one of {TERMINALS}, got {self.terminal!r}")
         if self.quadrature not in QUADRATURES:
             raise ShapingError(f"quadrature must be one of {QUADRATURES}, got {self.quadrature!r}")
+        if self.design not in ("paper", "robust"):
+            raise ShapingError(f"design must be 'paper' or 'robust', got {self.design!r}")
+        if self.robust_order not in (1, 2):
+            raise ShapingError(f"robust_order must be 1 or 2, got {self.robust_order!r}")
 
     @classmethod
     def from_config(
@@ -195,6 +203,16 @@ class ShapingDesign:
                 f"shaping.quadrature must be one of {', '.join(QUADRATURES)}, got {quadrature!r}"
             )
         n_rows = {"paper": 2, "velocity": 3, "velocity+acceleration": 4}[terminal]
+        # the robot's design key pairs with its terminal key (robot_terminal -> robot_design)
+        design_key = "robot_design" if terminal_key == "robot_terminal" else "design"
+        design = section.get(design_key, "paper")
+        if design not in ("paper", "robust"):
+            raise ConfigError(f"shaping.{design_key} must be paper or robust, got {design!r}")
+        robust_order = section.get("robust_order", 1)
+        if robust_order not in (1, 2) or isinstance(robust_order, bool):
+            raise ConfigError(f"shaping.robust_order must be 1 or 2, got {robust_order!r}")
+        if design == "robust":
+            n_rows += 2 * int(robust_order)
         if not _is_number(m) or int(m) != m or m < n_rows - 1:
             raise ConfigError(
                 f"shaping.m must be an integer >= {n_rows - 1} (shaping.{terminal_key} = "
@@ -220,6 +238,8 @@ class ShapingDesign:
                 beta=beta,
                 terminal=terminal,
                 quadrature=quadrature,
+                design=design,
+                robust_order=int(robust_order),
             )
         except ShapingError as exc:
             raise ConfigError(f"shaping: {exc}") from None
@@ -231,6 +251,8 @@ class ShapingDesign:
             "beta": self.beta,
             "terminal": self.terminal,
             "quadrature": self.quadrature,
+            "design": self.design,
+            "robust_order": int(self.robust_order),
         }
 
 

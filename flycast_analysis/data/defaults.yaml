@@ -122,6 +122,13 @@ shaping:
   quadrature: trapezoid # trapezoid (the paper's eq. 23 on the grid) or exact (piecewise-linear
                         # nominal, Gauss-Legendre for the polynomial correction)
   grid_dt_s: 0.001      # discretisation step h of section 4.5 [s]: the paper's 1 ms
+  design: paper         # correction rows for the studies: paper (x(T) = 0, eqs. 23-25) or robust
+                        # (also d x(T)/d omega_n = 0 and its velocity twin; shaping_robust.py,
+                        # issue 11). The Table 2 study keeps the paper's design
+  robot_design: robust  # the same for trajectories written for the robot (issue 11: robust default)
+  robust_order: 1       # highest frequency derivative zeroed by the robust design (1 or 2)
+  robust_period_multiple: 2.0   # T in damped periods for the robust design [1] (period_multiple
+                        # reading): SHAPING_NOTES, insensitivity is bought with interval length
 
 limits:
   # Joint limits a written robot trajectory must respect (flycast_analysis.io.trajectory).
