@@ -101,7 +101,13 @@ class ShapingSettings:
         # a negative gain would flip the correction's sign (the paper sweeps
         # positive gains only, Fig. 8). T > 0 whichever reading is used.
         sec.setdefault("robust_period_multiple", 2.0)
-        for key in ("gamma_in", "t_end_s", "period_multiple", "grid_dt_s", "robust_period_multiple"):
+        for key in (
+            "gamma_in",
+            "t_end_s",
+            "period_multiple",
+            "grid_dt_s",
+            "robust_period_multiple",
+        ):
             v = sec.get(key)
             if (
                 isinstance(v, bool)

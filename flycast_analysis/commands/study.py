@@ -82,6 +82,11 @@ def register(sub: Any) -> None:
     ta.add_argument("--n-max", type=int, help="shapings (default studies.terminal_angle_n_max)")
     ta.set_defaults(func=run_terminal_angle)
 
+    ro = ss.add_parser("robustness", help="issue 11: reduction vs model error, per method")
+    _common(ro)
+    ro.add_argument("--n", type=int, default=3, help="iterations of paper_n / robust_n (3)")
+    ro.set_defaults(func=run_robustness)
+
     rb = ss.add_parser("rebound", help="Fig. 10: link angular velocities and the rebound")
     _common(rb)
     rb.add_argument("--n-max", type=int, help="shapings (default studies.rebound_n_max)")
@@ -296,5 +301,33 @@ def run_rebound(args: argparse.Namespace) -> int:
     files = _figure(lambda: fig10_rebound(study), out_dir / f"{stem}_fig10")
     write_csv(out_dir / f"{stem}.csv", {k: v.tolist() for k, v in study.columns().items()})
     files.append(str(out_dir / f"{stem}.csv"))
+    write_json(out_json, study.to_dict())
+    return _done(out_json, files)
+
+
+def run_robustness(args: argparse.Namespace) -> int:
+    """``flycast study robustness``: the issue-11 table, JSON and a sensitivity figure."""
+    from dataclasses import replace
+
+    from ..studies import study_settings
+    from ..studies_robustness import robustness_figure, robustness_study
+
+    cfg, st, out_json, out_dir = _setup(args)
+    paper = replace(
+        st, shaping=replace(st.shaping, design=replace(st.shaping.design, design="paper"))
+    )
+    robust_sh = study_settings(
+        cfg, cast=args.cast, sysid_method="free", x0_source="measured"
+    ).shaping
+    robust_sh = replace(robust_sh, design=replace(robust_sh.design, design="robust"))
+    # the robust interval is ~2 periods: the record must hold it, the arm stop and W
+    robust = replace(
+        st, shaping=robust_sh, sysid_method="free", x0_source="measured",
+        duration_s=max(st.duration_s, 3.5),
+    )  # fmt: skip
+    study = robustness_study(paper, robust, n=int(args.n))
+    stem = out_json.stem
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = _figure(lambda: robustness_figure(study), out_dir / f"{stem}_sensitivity")
     write_json(out_json, study.to_dict())
     return _done(out_json, files)

@@ -1,0 +1,264 @@
+"""Robustness of the shaping methods to model error (issue 11, ``flycast study robustness``).
+
+Every method designs its trajectory on the nominal rod (the paper's
+iteration, the robust design's iteration, or a classic input shaper tuned to
+the mode identified from the nominal cast's free decay); the trajectory is
+then played *unchanged* on rods whose first mode is off by
+``omega_error_pct`` (every k_i scaled by one factor, found so that the
+linear first mode at the final handle angle moves by exactly that much) and
+on rods whose damping is scaled (every c_i times ``zeta_scales``). The
+reduction is 1 - p2p(method, rod) / p2p(nominal cast, rod): each rod against
+its own unshaped cast. p2p is the tip's peak-to-peak over W from the arm stop.
+
+A cell that cannot be computed (no RSP, the arm never stops in the record)
+is a null with its reason in ``notes``, never a crash.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from .errors import DataQualityWarning, FlycastError
+from .input_shapers import SHAPERS, shape_cast, shaper
+from .iterative import measure_sim
+from .sim.casts import JointTrajectory
+from .sim.modes import linear_modes
+from .sim.params import RodParams
+from .sim.simulate import simulate_cast
+
+#: First-mode errors of the issue [%].
+OMEGA_ERRORS_PCT: tuple[float, ...] = (-20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0)
+#: Damping scales of the issue [1].
+ZETA_SCALES: tuple[float, ...] = (0.5, 2.0)
+#: Methods in the JSON's order.
+METHODS: tuple[str, ...] = ("paper_1", "paper_n", "robust_1", "robust_n", "zv", "zvd", "ei")
+
+
+def stiffness_scale_for(rod: RodParams, error: float, handle_angle_rad: float) -> float:
+    """Factor on every k_i that moves the linear first mode by ``error`` (0.1 = +10 %) [1].
+
+    Without gravity it is (1 + error)^2 exactly; gravity adds a
+    stiffness-independent term, so a few secant steps on linear_modes refine it.
+    """
+    f0 = linear_modes(rod, handle_angle_rad)[0].f_n_hz
+    target = f0 * (1.0 + error)
+
+    def f(s: float) -> float:
+        r = replace(rod, stiffness=rod.stiffness * s)
+        return linear_modes(r, handle_angle_rad)[0].f_n_hz - target
+
+    s0, s1 = (1.0 + error) ** 2, (1.0 + error) ** 2 * 1.01
+    f0v, f1v = f(s0), f(s1)
+    for _ in range(20):
+        if abs(f1v) < 1e-9 * target or f1v == f0v:
+            break
+        s0, s1, f0v = s1, s1 - f1v * (s1 - s0) / (f1v - f0v), f1v
+        f1v = f(s1)
+    return float(s1)
+
+
+def tip_p2p(
+    rod: RodParams,
+    arm: Any,
+    traj: JointTrajectory,
+    *,
+    window_s: float,
+    dt_s: float = 1e-3,
+    extra_s: float = 0.5,
+) -> tuple[float, dict[str, float]]:
+    """Simulated tip p2p [m] over W from the arm stop, and the cast's cost numbers.
+
+    The record lasts t_end + W + ``extra_s`` [s], so the window always fits
+    once the arm stops at its trajectory end.
+    """
+    duration = float(traj.t_end_s) + window_s + extra_s
+    sim = simulate_cast(rod, arm, traj, dt_s=dt_s, duration_s=duration)
+    meas = measure_sim(
+        sim, traj.t_end_s, sysid_method="free", window_s=window_s, sysid_rate_hz=120.0
+    )
+    k = int(np.searchsorted(sim.t, meas.rsp.t_s))
+    vx = np.gradient(sim.tip_x, sim.t)
+    vy = np.gradient(sim.tip_y, sim.t)
+    cost = {
+        "tip_speed_at_rsp_m_s": float(math.hypot(vx[k], vy[k])),
+        "rsp_time_s": float(meas.rsp.t_s),
+        "peak_wrist_rate_rad_s": float(np.max(np.abs(sim.qd[:, 2]))),
+        "peak_wrist_acc_rad_s2": float(np.max(np.abs(sim.qdd[:, 2]))),
+        "trajectory_end_s": float(traj.t_end_s),
+        "arm_stop_s": float(meas.arm_stop_t_s),
+    }
+    if meas.fit is not None:
+        cost["f_n_hz"], cost["zeta"] = meas.fit.f_n_hz, meas.fit.zeta
+    return float(meas.p2p_stop.value_m), cost
+
+
+@dataclass(frozen=True)
+class RobustnessStudy:
+    """Reductions per method and rod; :meth:`to_dict` is the issue's JSON."""
+
+    omega_error_pct: tuple[float, ...]
+    zeta_scales: tuple[float, ...]
+    baseline_m: dict[str, list[float | None]]
+    methods: dict[str, dict[str, list[float | None]]]
+    cast_cost: dict[str, dict[str, float]]
+    identified: dict[str, float]
+    notes: list[str]
+    settings: dict[str, Any]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "omega_error_pct": list(self.omega_error_pct),
+            "zeta_scale": list(self.zeta_scales),
+            "methods": self.methods,
+            "cast_cost": self.cast_cost,
+            "nominal_cast_peak_to_peak_m": self.baseline_m,
+            "identified_mode": self.identified,
+            "notes": self.notes,
+            "settings": self.settings,
+        }
+
+
+def robustness_study(
+    st_paper: Any,
+    st_robust: Any,
+    *,
+    n: int = 3,
+    omega_errors_pct: Sequence[float] = OMEGA_ERRORS_PCT,
+    zeta_scales: Sequence[float] = ZETA_SCALES,
+    methods: Sequence[str] = METHODS,
+) -> RobustnessStudy:
+    """Run the study.
+
+    Parameters
+    ----------
+    st_paper, st_robust : StudySettings
+        Settings of the paper's iteration (``shaping.design: paper``) and of the
+        robust one (``design: robust``, free-decay identification).
+    n : int
+        Iterations of ``paper_n`` and ``robust_n``.
+    """
+    rod, arm, cast, W = st_paper.rod, st_paper.arm, st_paper.cast, st_paper.window_s
+    notes: list[str] = []
+    trajs: dict[str, JointTrajectory] = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataQualityWarning)
+        for tag, st in (("paper", st_paper), ("robust", st_robust)):
+            if not any(m.startswith(tag) for m in methods):
+                continue
+            res = st.run(n, on_failure="stop")
+            if res.stopped:
+                notes.append(f"{tag}: {res.stopped}")
+            recs = res.records
+            trajs[f"{tag}_1"] = recs[min(1, len(recs) - 1)].trajectory
+            trajs[f"{tag}_n"] = recs[min(n, len(recs) - 1)].trajectory
+            if len(recs) - 1 < n:
+                notes.append(f"{tag}_n: iteration {recs[-1].n} is the last accepted, used for n")
+        # the classic shapers: tuned to the nominal cast's free-decay mode
+        sim0 = simulate_cast(rod, arm, cast, dt_s=st_paper.dt_s, duration_s=cast.t_end_s + W + 0.5)
+        m0 = measure_sim(sim0, cast.t_end_s, sysid_method="free", window_s=W, sysid_rate_hz=120.0)
+        ident: dict[str, float] = {}
+        if m0.fit is None:
+            notes.append(
+                f"input shapers: the nominal cast's mode was not identified: {m0.fit_error}"
+            )
+        else:
+            ident = {"f_n_hz": m0.fit.f_n_hz, "zeta": m0.fit.zeta, "f_d_hz": m0.fit.f_d_hz}
+            for name in SHAPERS:
+                if name in methods:
+                    A, ti = shaper(name, m0.fit.f_n_hz, m0.fit.zeta)
+                    trajs[name] = shape_cast(cast, A, ti, st_paper.dt_s, name=f"{cast.name}_{name}")
+        final_handle = float(sim0.theta[-1, 0])
+        rods: list[tuple[str, RodParams]] = []
+        for e in omega_errors_pct:
+            s = stiffness_scale_for(rod, e / 100.0, final_handle) if e else 1.0
+            rods.append((f"omega{e:+g}", replace(rod, stiffness=rod.stiffness * s)))
+        for zs in zeta_scales:
+            rods.append((f"zeta_x{zs:g}", replace(rod, damping=rod.damping * zs)))
+        base: list[float | None] = []
+        for _, r in rods:
+            try:
+                base.append(tip_p2p(r, arm, cast, window_s=W)[0])
+            except FlycastError as exc:
+                base.append(None)
+                notes.append(f"nominal cast on rod {_}: {exc}")
+        out: dict[str, dict[str, list[float | None]]] = {}
+        cost: dict[str, dict[str, float]] = {}
+        _, c0 = tip_p2p(rod, arm, cast, window_s=W)
+        cost["nominal"] = {**c0, "added_duration_s": 0.0}
+        for name in methods:
+            p2ps: list[float | None] = []
+            red: list[float | None] = []
+            if name not in trajs:
+                out[name] = {"peak_to_peak_m": [None] * len(rods), "reduction": [None] * len(rods)}
+                notes.append(f"{name}: no trajectory (see the notes above)")
+                continue
+            tr = trajs[name]
+            for (label, r), b in zip(rods, base, strict=True):
+                try:
+                    p, c = tip_p2p(r, arm, tr, window_s=W)
+                except FlycastError as exc:
+                    notes.append(f"{name} on rod {label}: {exc}")
+                    p2ps.append(None)
+                    red.append(None)
+                    continue
+                p2ps.append(p)
+                red.append(None if b is None or b <= 0 else 1.0 - p / b)
+                if label == "omega+0":
+                    cost[name] = {
+                        **c,
+                        "added_duration_s": max(0.0, float(tr.t_end_s) - float(cast.t_end_s)),
+                    }
+            k = len(omega_errors_pct)
+            out[name] = {
+                "peak_to_peak_m": p2ps[:k],
+                "reduction": red[:k],
+                "zeta_peak_to_peak_m": p2ps[k:],
+                "zeta_reduction": red[k:],
+            }
+    k = len(omega_errors_pct)
+    return RobustnessStudy(
+        omega_error_pct=tuple(float(e) for e in omega_errors_pct),
+        zeta_scales=tuple(float(z) for z in zeta_scales),
+        baseline_m={"omega": base[:k], "zeta": base[k:]},
+        methods=out,
+        cast_cost=cost,
+        identified=ident,
+        notes=notes,
+        settings={
+            "n": n,
+            "window_s": W,
+            "paper": st_paper.to_dict(),
+            "robust": st_robust.to_dict(),
+            "record": "t_end + W + 0.5 s per trajectory",
+            "rods": [label for label, _ in rods],
+        },
+    )
+
+
+def robustness_figure(study: RobustnessStudy) -> Any:
+    """Reduction vs first-mode error, one line per method (an input shaper's sensitivity curve)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    x = list(study.omega_error_pct)
+    for name, d in study.methods.items():
+        y = [np.nan if v is None else 100.0 * v for v in d["reduction"]]
+        ax.plot(x, y, marker="o", label=name)
+    ax.axhline(85.0, color="0.6", lw=0.8, ls="--")
+    ax.axhline(97.0, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel("first-mode error of the played rod [%]")
+    ax.set_ylabel("reduction of the tip peak-to-peak [%]")
+    ax.set_ylim(-50, 100)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
+    return fig
