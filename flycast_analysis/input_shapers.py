@@ -114,7 +114,7 @@ def shape_cast(
     """
     t_end = float(cast.t_end_s) + float(t_imp[-1])
     k = math.ceil(t_end / dt_s - 1e-9)
-    t = np.arange(k + 1) * dt_s
+    t: _F64 = np.asarray(np.arange(k + 1) * dt_s, dtype=np.float64)
     q = np.zeros((t.size, 3))
     qd = np.zeros_like(q)
     qdd = np.zeros_like(q)

@@ -78,6 +78,9 @@ __all__ = [
 #: Relative growth of the measured peak-to-peak that stops a robust-design
 #: iteration (:func:`shape_iteratively`): the issue's 2 % "within the best so far".
 MONOTONE_TOL = 0.02
+#: Largest relative change of the identified frequency an ILC step accepts as
+#: "the same first mode" (heuristic: the modes of the chain are >= 3x apart).
+ILC_MODE_TOL = 0.3
 
 
 # ---------------------------------------------------------- the iteration
@@ -301,13 +304,44 @@ def shape_iteratively(
     rec = nominal or measure(cast, 0)
     records: list[IterationRecord] = []
     stopped: str | None = None
+    first: ShapeStep | None = None
     for n in range(1, int(n_max) + 1):
         try:
             fit = rec.measurement.fit
             if fit is None:
                 raise IdentificationError(str(rec.measurement.fit_error))
             d0, dd0 = rec.measurement.x0(x0_source)
-            step = shape_step(
+            if (
+                settings.design.design == "robust"
+                and first is not None
+                and fit.method == "free"
+                and abs(fit.omega_n_rad_s / first.model.omega_n_rad_s - 1.0) > ILC_MODE_TOL
+            ):
+                # the residual's slowest large mode is no longer the first one
+                stopped = (
+                    f"iteration {n}: the measured residual's mode ({fit.f_n_hz:.3g} Hz) is not "
+                    f"the shaped first mode ({first.model.omega_n_rad_s / 2 / math.pi:.3g} Hz): "
+                    "the first mode is below the others, nothing left for this model to cancel"
+                )
+                break
+            if settings.design.design == "robust" and first is not None and fit.method == "free":
+                # robust design, n >= 2: ILC increment from the measured residual
+                from .iterative_ilc import ilc_step
+                from .shaping import SecondOrderModel
+
+                step = ilc_step(
+                    rec.trajectory,
+                    t_s=first.t_s,
+                    T_s=first.T_s,
+                    t_stop_s=rec.measurement.arm_stop_t_s,
+                    fit=fit,
+                    model=SecondOrderModel(fit.omega_n_rad_s, fit.zeta, settings.gamma_in),
+                    settings=settings,
+                    name=f"{getattr(cast, 'name', 'cast')}_iter{n}",
+                )
+            else:
+                step = None
+            step = step or shape_step(
                 rec.trajectory,
                 t_s=rec.measurement.rsp.t_s,
                 omega_n_rad_s=fit.omega_n_rad_s,
@@ -317,6 +351,7 @@ def shape_iteratively(
                 settings=settings,
                 name=f"{getattr(cast, 'name', 'cast')}_iter{n}",
             )
+            first = first or step
             new = measure(step.trajectory, n)
             if settings.design.design == "robust":
                 # robust design: accept an iteration only if the *measured*
@@ -329,8 +364,8 @@ def shape_iteratively(
                 got = new.measurement.p2p_stop.value_m
                 if not (got <= best * (1.0 + MONOTONE_TOL)):
                     stopped = (
-                        f"iteration {n}: measured peak-to-peak {got:.4g} m is above the best so far "
-                        f"{best:.4g} m (+{MONOTONE_TOL:.0%}); kept iteration {rec.n}"
+                        f"iteration {n}: measured peak-to-peak {got:.4g} m is above the best "
+                        f"so far {best:.4g} m (+{MONOTONE_TOL:.0%}); kept iteration {rec.n}"
                     )
                     break
             records.append(IterationRecord(rec.n, rec.trajectory, rec.sim, rec.measurement, step))

@@ -159,7 +159,7 @@ def _fit_once(
     except np.linalg.LinAlgError:
         cov = np.full((p.size, p.size), np.nan)
     sl = slice(1 + 4 * i, 5 + 4 * i)
-    return p, n, i, cov[sl, sl], math.sqrt(float(np.mean(r**2)))
+    return p, n, i, np.asarray(cov[sl, sl], dtype=np.float64), math.sqrt(float(np.mean(r**2)))
 
 
 def fit_free_decay(
@@ -229,7 +229,7 @@ def fit_free_decay(
         if sel.sum() < n_min_samples or (tt[sel][-1] - tt[sel][0]) * w < 2 * math.pi * MIN_CYCLES:
             continue
         try:
-            pv, nv, iv, _, _ = _fit_once(tt[sel] - tt[sel][0], yy[sel], max_modes, pencil_order)
+            pv, _nv, iv, _, _ = _fit_once(tt[sel] - tt[sel][0], yy[sel], max_modes, pencil_order)
         except IdentificationError:
             continue
         alv, wv = float(pv[3 + 4 * iv]), float(pv[4 + 4 * iv])
