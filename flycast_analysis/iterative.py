@@ -81,6 +81,9 @@ MONOTONE_TOL = 0.02
 #: Largest relative change of the identified frequency an ILC step accepts as
 #: "the same first mode" (heuristic: the modes of the chain are >= 3x apart).
 ILC_MODE_TOL = 0.3
+#: Extra trials per ILC iteration after a worse one (heuristic: the first probe of
+#: a higher mode's gain can have the wrong sign; one secant fixes it).
+ILC_RETRIES = 2
 
 
 # ---------------------------------------------------------- the iteration
@@ -305,6 +308,7 @@ def shape_iteratively(
     records: list[IterationRecord] = []
     stopped: str | None = None
     first: ShapeStep | None = None
+    ilc: Any = None  # iterative_ilc.ModalIlc once the robust iteration needs it
     for n in range(1, int(n_max) + 1):
         try:
             fit = rec.measurement.fit
@@ -324,23 +328,22 @@ def shape_iteratively(
                     "the first mode is below the others, nothing left for this model to cancel"
                 )
                 break
+            step = None
             if settings.design.design == "robust" and first is not None and fit.method == "free":
-                # robust design, n >= 2: ILC increment from the measured residual
-                from .iterative_ilc import ilc_step
-                from .shaping import SecondOrderModel
+                # robust design, n >= 2: modal ILC increment from the measured residual
+                from .iterative_ilc import ModalIlc
 
-                step = ilc_step(
-                    rec.trajectory,
-                    t_s=first.t_s,
-                    T_s=first.T_s,
-                    t_stop_s=rec.measurement.arm_stop_t_s,
-                    fit=fit,
-                    model=SecondOrderModel(fit.omega_n_rad_s, fit.zeta, settings.gamma_in),
-                    settings=settings,
-                    name=f"{getattr(cast, 'name', 'cast')}_iter{n}",
-                )
-            else:
-                step = None
+                if ilc is None:
+                    r0 = records[0]
+                    ilc = ModalIlc.start(
+                        settings,
+                        first,
+                        (r0.sim, r0.measurement.arm_stop_t_s),
+                        (rec.sim, rec.measurement.arm_stop_t_s),
+                    )
+                else:
+                    ilc.observe(rec.sim, rec.measurement.arm_stop_t_s)
+                step = ilc.step(rec.trajectory, name=f"{getattr(cast, 'name', 'cast')}_iter{n}")
             step = step or shape_step(
                 rec.trajectory,
                 t_s=rec.measurement.rsp.t_s,
@@ -353,6 +356,20 @@ def shape_iteratively(
             )
             first = first or step
             new = measure(step.trajectory, n)
+            retries = 0
+            while (
+                ilc is not None
+                and retries < ILC_RETRIES
+                and not (new.measurement.p2p_stop.value_m <= rec.measurement.p2p_stop.value_m)
+            ):
+                # a worse trial still measures the gains: refresh them, retry from the
+                # accepted trajectory (each retry is one more trial on the rod)
+                accepted = [x.copy() for x in ilc.last]
+                ilc.observe(new.sim, new.measurement.arm_stop_t_s)
+                ilc.revert(accepted)
+                retries += 1
+                step = ilc.step(rec.trajectory, name=f"{getattr(cast, 'name', 'cast')}_iter{n}")
+                new = measure(step.trajectory, n)
             if settings.design.design == "robust":
                 # robust design: accept an iteration only if the *measured*
                 # peak-to-peak does not grow (tolerance MONOTONE_TOL); else keep

@@ -1,21 +1,34 @@
-"""An ILC-style shaping step from the *measured* residual (issue 11 item 3).
+"""An ILC-style shaping update from the *measured* residual (issue 11 item 3).
 
 The paper's step (:func:`flycast_analysis.iterative_step.shape_step`)
 re-designs the whole correction from the model alone: once the model thinks
-x(T) = 0 it adds nothing, whatever the real tip does. This step instead reads
-the residual first-mode state off the free decay after the arm stop (the
-"free" identification: amplitude and phase at the record start t_stop),
-carries it back to t_s + T with the model's free dynamics (the arm holds
-still in between), and designs an *increment* of the correction on the same
-interval [t_s, t_s + T] that cancels it (the same KKT rows, the robust rows
-included, with zero net wrist-rate change), applied with the gain beta.
-With a model gain off by a factor kappa the error contracts by
-|1 - beta kappa| per trial (the usual ILC condition 0 < beta kappa < 2).
+x(T) = 0 it adds nothing, whatever the real tip does. :class:`ModalIlc`
+instead reads the residual of each of the first ``n_modes`` modes off the
+free decay after the arm stop (:func:`flycast_analysis.sysid_free.fit_free_modes`),
+carries it back to t_s + T with that mode's free dynamics (the arm holds still
+in between), and designs an *increment* of the correction on the same
+interval [t_s, t_s + T] that cancels it: the same Bernstein basis and cost,
+one pair of rows per mode, the robust rows of the first mode (d/domega of the
+increment's first-mode response = 0, so the robustness of the first design
+is kept), zero net wrist-rate change, and u'(T) = 0 with the
+"velocity+acceleration" terminal.
+
+Each mode's input gain is measured, not assumed. Write a mode's state at
+t_s + T as the complex number z = delta + i (delta' + alpha delta) / omega_d
+(free motion rotates and shrinks it). The model with unit gain predicts the
+change dz_pred that a correction makes; the trials measure dz_meas. Their
+ratio kappa = dz_meas / dz_pred (a complex gain: magnitude = the input gain
+gamma of that mode, phase = the model's timing error) is estimated from the
+first design step (nominal cast -> first shaped cast) and refreshed after
+every increment (a secant / Broyden update); the next increment targets
+dz_pred = -z / kappa. With a perfect kappa this is a one-step (deadbeat)
+update; with kappa off by a factor k the error contracts by |1 - k| per trial.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg
@@ -23,77 +36,270 @@ from numpy.typing import NDArray
 
 from . import shaping
 from .errors import IdentificationError, ShapingError
+from .iterative_measure import tip_lag
 from .iterative_step import ShapeStep, ShapingSettings, sample_on_grid
-from .sim.casts import JointTrajectory, SampledTrajectory
-from .sysid import SecondOrderFit
+from .shaping_kkt import (
+    Correction,
+    SecondOrderModel,
+    basis_integrals,
+    bernstein_basis,
+    kernels,
+    solve_kkt,
+    trapezoid_weights,
+)
+from .shaping_robust import sensitivity_kernels
+from .sim.casts import SampledTrajectory
+from .sim.simulate import SimResult
+from .sysid_free import fit_free_modes
 
 _F64 = NDArray[np.float64]
 
+#: Camera-rate subsampling of the simulated lag for the modal fit [Hz].
+RATE_HZ = 120.0
+#: Two measured modes are "the same" within this relative frequency difference.
+MODE_TOL = 0.3
+#: Bounds on |kappa| (heuristic: a gain estimate outside 1/5 ... 5 of the model's
+#: comes from a change too small to measure and is not used).
+KAPPA_RANGE = (0.2, 5.0)
+#: Modes the ILC cancels. 1: cancelling the second (6.3 Hz) mode too with this
+#: linear update was measured to diverge (its probe kicks the first mode and the
+#: large 6 Hz correction is outside the linear range: 0.61 -> 3.6 m).
+N_MODES = 1
+#: Gain of the increment [1] (1: deadbeat with the measured kappa).
+ILC_GAIN = 1.0
 
-def residual_state_at_stop(fit: SecondOrderFit) -> tuple[float, float]:
-    """(delta [rad], delta' [rad/s]) of the fitted first mode at the free-decay record start."""
-    if fit.method != "free":
-        raise IdentificationError(
-            "the ILC step needs the free-decay identification (method 'free')"
-        )
-    a = fit.amplitude_m * math.cos(fit.phase_rad)
-    b = -fit.amplitude_m * math.sin(fit.phase_rad)
-    return a / fit.L2_m, (-fit.alpha_1_s * a + fit.omega_d_rad_s * b) / fit.L2_m
+
+@dataclass
+class _Mode:
+    omega_n: float
+    zeta: float
+    kappa: complex = 1.0 + 0.0j
+
+    def model(self) -> SecondOrderModel:
+        return SecondOrderModel(self.omega_n, self.zeta, 1.0)
+
+    def to_z(self, x: _F64) -> complex:
+        a = self.zeta * self.omega_n
+        wd = self.omega_n * math.sqrt(1 - self.zeta**2)
+        return complex(x[0], (x[1] + a * x[0]) / wd)
+
+    def from_z(self, z: complex) -> _F64:
+        a = self.zeta * self.omega_n
+        wd = self.omega_n * math.sqrt(1 - self.zeta**2)
+        return np.array([z.real, z.imag * wd - a * z.real])
 
 
-def ilc_step(
-    traj: JointTrajectory,
-    *,
-    t_s: float,
-    T_s: float,
-    t_stop_s: float,
-    fit: SecondOrderFit,
-    model: shaping.SecondOrderModel,
-    settings: ShapingSettings,
-    name: str = "shaped_ilc",
-) -> ShapeStep:
-    """Add a correction increment on [t_s, t_s + T] that cancels the measured residual.
+def _modal_states(
+    sim: SimResult, t_stop: float, t_ref: float, modes: list[_Mode] | None
+) -> tuple[list[_Mode], list[_F64]]:
+    """Fit the free decay from t_stop; each reference mode's state at t_ref [rad, rad/s]."""
+    lag, _, chord = tip_lag(sim)
+    t = sim.t
+    step = max(1, round(1.0 / (float(t[1] - t[0]) * RATE_HZ)))
+    k = int(np.searchsorted(t, t_stop))
+    L2 = float(np.mean(chord[k:]))
+    fitted = fit_free_modes(t[k::step] - t[k], lag[k::step], max_modes=3)
+    # slowest first: (alpha, omega_d, a, b)
+    if modes is None:
+        t_rec = float(t[-1] - t[k])
+        amp = [math.hypot(a, b) for _, _, a, b in fitted]
+        modes = [
+            _Mode(math.hypot(al, w), al / math.hypot(al, w))
+            for (al, w, _, _), A_k in zip(fitted, amp, strict=True)
+            # heuristic: a mode must be damped, complete 1 cycle in the record and
+            # reach 5 % of the largest amplitude
+            if al >= 0 and w * t_rec >= 2 * math.pi and A_k >= 0.05 * max(amp)
+        ]
+    states = []
+    for m in modes:
+        wd_ref = m.omega_n * math.sqrt(1 - m.zeta**2)
+        match = [f for f in fitted if abs(f[1] / wd_ref - 1.0) < MODE_TOL]
+        if not match:
+            states.append(np.zeros(2))  # the mode is below what the fit resolves
+            continue
+        al, w, a, b = match[0]
+        x_stop = np.array([a / L2, (-al * a + w * b) / L2])
+        A, _ = shaping.state_matrices(m.model())
+        states.append(scipy.linalg.expm(A * (t_ref - float(t[k]))) @ x_stop)
+    return modes, states
 
-    Parameters
+
+@dataclass
+class ModalIlc:
+    """State of the modal ILC across trials (see the module doc).
+
+    Attributes
     ----------
-    traj : JointTrajectory
-        The trajectory that was played (already shaped).
-    t_s, T_s : float
-        Interval start (the RSP) and length of the existing correction [s].
-    t_stop_s : float
-        Arm stop of the measured trial, the free-decay record start [s].
-    fit : SecondOrderFit
-        The "free" fit of that record (its mode and residual amplitude/phase).
-    model : shaping.SecondOrderModel
-        The design model (omega_n, zeta from the fit, gamma_in from the settings).
     settings : ShapingSettings
-
-    Returns
-    -------
-    ShapeStep
-        ``x0`` holds the residual at t_s + T [rad, rad/s] that was targeted.
+    t_s, T_s : float
+        The correction interval of the first design [s].
+    modes : list
+        Reference modes (from the nominal cast's free decay) with their kappa.
+    last : list of ndarray
+        The measured state of each mode at t_s + T after the last trial.
+    pending : list of complex or None
+        dz_pred of the increment just applied, for the secant update.
+    history : list of dict
+        kappa and residual per update (for the JSON).
     """
-    e_stop = np.array(residual_state_at_stop(fit))
-    A, _ = shaping.state_matrices(model)
-    lag = float(t_stop_s) - (float(t_s) + float(T_s))
-    # the arm holds after t_s + T: free dynamics carry the state back to t_s + T
-    x_err = scipy.linalg.expm(-A * max(lag, 0.0)) @ e_stop
-    dt = settings.grid_dt_s
-    t_rel = shaping.design_grid(T_s, dt)
-    T = float(t_rel[-1])
-    # the increment sees the error as if it rang from t_s: x0 with e^{AT} x0 = x_err
-    x0 = np.linalg.solve(scipy.linalg.expm(A * T), x_err)
-    corr = shaping.design_correction(
-        model, x0, t_rel, np.zeros_like(t_rel), settings.design, wrist_rate_at_end=0.0
-    )
-    k_end = math.ceil(max(t_s + T, float(traj.t_end_s)) / dt - 1e-9)
-    t: _F64 = np.asarray(np.arange(k_end + 1) * dt, dtype=np.float64)
-    q, qd, qdd = sample_on_grid(traj, t)
-    if not np.all(np.isfinite(corr.u_corr)):
-        raise ShapingError("ILC increment is not finite")
-    qw, qdw, qddw = shaping.apply_correction(
-        t, q[:, 2], qd[:, 2], qdd[:, 2], t_s, corr, settings.design.beta
-    )
-    q[:, 2], qd[:, 2], qdd[:, 2] = qw, qdw, qddw
-    new = SampledTrajectory(t, q, qd, qdd, name=name)
-    return ShapeStep(new, corr, float(t_s), T, (float(x_err[0]), float(x_err[1])), model)
+
+    settings: ShapingSettings
+    t_s: float
+    T_s: float
+    modes: list[_Mode]
+    last: list[_F64]
+    pending: list[complex] | None = None
+    history: list[dict[str, object]] = field(default_factory=list)
+
+    @classmethod
+    def start(
+        cls,
+        settings: ShapingSettings,
+        first: ShapeStep,
+        nominal: tuple[SimResult, float],
+        shaped: tuple[SimResult, float],
+        n_modes: int = N_MODES,
+    ) -> ModalIlc:
+        """kappa of each mode from the first design step (nominal trial -> first shaped trial)."""
+        t_ref = first.t_s + first.T_s
+        # reference modes from the first shaped trial: its ringing is small, so
+        # linear (the nominal's +-50 deg ringing shifts the frequencies)
+        modes, x_1 = _modal_states(shaped[0], shaped[1], t_ref, None)
+        modes, x_1 = modes[:n_modes], x_1[:n_modes]
+        if not modes:
+            raise IdentificationError("modal ILC: no mode in the first shaped trial's free decay")
+        _, x_nom = _modal_states(nominal[0], nominal[1], t_ref, modes)
+        beta = settings.design.beta
+        t_rel = first.correction.t_rel
+        u = beta * first.correction.u_corr
+        w = trapezoid_weights(t_rel)
+        g, h = kernels(modes[0].model(), t_rel, float(t_rel[-1]))
+        dpred = modes[0].to_z(np.array([w @ (g * u), w @ (h * u)]))
+        modes[0].kappa = _kappa(modes[0].to_z(x_1[0]) - modes[0].to_z(x_nom[0]), dpred, 1.0)
+        # The higher modes' nominal states are not usable (their frequency shifts
+        # in the nominal's large ringing, and ~1 s of propagation turns that into
+        # a phase error of radians): start them at the first mode's gain, a probe
+        # that the secant corrects after the next trial (sign included).
+        for m in modes[1:]:
+            m.kappa = modes[0].kappa
+        ilc = cls(settings, first.t_s, first.T_s, modes, x_1)
+        ilc.history.append({"kappa": [m.kappa for m in modes], "state": [x.tolist() for x in x_1]})
+        return ilc
+
+    def observe(self, sim: SimResult, t_stop: float) -> None:
+        """Measure a trial played after :meth:`step`; refresh each kappa by the secant."""
+        _, x = _modal_states(sim, t_stop, self.t_s + self.T_s, self.modes)
+        if self.pending is not None:
+            for m, xo, xn, dp in zip(self.modes, self.last, x, self.pending, strict=True):
+                m.kappa = _kappa(m.to_z(xn) - m.to_z(xo), dp, m.kappa)
+        self.last = x
+        self.history.append(
+            {"kappa": [m.kappa for m in self.modes], "state": [v.tolist() for v in x]}
+        )
+
+    def revert(self, accepted: list[_F64]) -> None:
+        """After a rejected trial (kappa already refreshed by :meth:`observe`): restore the
+        accepted trial's residual as the one the next increment cancels."""
+        self.last = [np.asarray(x, dtype=float).copy() for x in accepted]
+        self.pending = None
+
+    def step(self, traj: SampledTrajectory | object, name: str = "shaped_ilc") -> ShapeStep:
+        """The next trajectory: ``traj`` plus the increment that cancels the measured residual."""
+        st = self.settings
+        dt = st.grid_dt_s
+        t_rel = shaping.design_grid(self.T_s, dt)
+        T, N, m = float(t_rel[-1]), t_rel.size, int(st.design.m)
+        Phi = bernstein_basis(np.arange(N) / (N - 1), m)
+        lam0, lam1, lam2 = st.design.lambdas
+        D1, D2 = np.diff(Phi, 1, axis=0), np.diff(Phi, 2, axis=0)
+        Q = lam0 * Phi.T @ Phi + lam1 * D1.T @ D1 + lam2 * D2.T @ D2
+        w = trapezoid_weights(t_rel)
+        rows: list[_F64] = []
+        rhs: list[float] = []
+        names: list[str] = []
+        targets = []
+        for k, (md, x) in enumerate(zip(self.modes, self.last, strict=True)):
+            g, h = kernels(md.model(), t_rel, T)
+            target = md.from_z(-md.to_z(x) / md.kappa) * ILC_GAIN
+            targets.append(target)
+            rows += [(w * g) @ Phi, (w * h) @ Phi]
+            rhs += [float(target[0]), float(target[1])]
+            names += [f"mode{k + 1}_delta", f"mode{k + 1}_delta_rate"]
+        if st.design.design == "robust":
+            order = st.design.robust_order
+            ks = sensitivity_kernels(self.modes[0].model(), T - t_rel, order)
+            for j, (dg, dh) in enumerate(ks):
+                rows += [(w * dg) @ Phi, (w * dh) @ Phi]
+                rhs += [0.0, 0.0]
+                sfx = "domega" if j == 0 else "domega2"
+                names += [f"ddelta_{sfx}", f"ddelta_rate_{sfx}"]
+        if st.design.terminal != "paper":
+            rows.append(T * basis_integrals(m))
+            rhs.append(0.0)
+            names.append("wrist_rate")
+        if st.design.terminal == "velocity+acceleration":
+            slope = np.zeros(m + 1)
+            slope[m] = -1.0 / T
+            rows.append(slope)
+            rhs.append(0.0)
+            names.append("u_corr_slope_T")
+        if len(rows) > m + 1:
+            raise ShapingError(
+                f"modal ILC: {len(rows)} rows for m + 1 = {m + 1} coefficients; raise shaping.m"
+            )
+        C, d = np.vstack(rows), np.asarray(rhs)
+        a, nu, cond = solve_kkt(Q, C, d)
+        u = Phi @ a
+        self.pending = [
+            md.to_z(np.array([w @ (kernels(md.model(), t_rel, T)[0] * u),
+                              w @ (kernels(md.model(), t_rel, T)[1] * u)]))
+            for md in self.modes
+        ]  # fmt: skip
+        corr = Correction(
+            t_rel=t_rel,
+            u_corr=u,
+            coeffs=a,
+            multipliers=nu,
+            x_b=np.zeros(2),
+            x_T_pred=np.asarray(targets[0], dtype=float),
+            kkt_condition=cond,
+            constraint_residual=float(np.max(np.abs(C @ a - d))),
+            cost=float(a @ Q @ a),
+            rows=tuple(names),
+            terminal=st.design.terminal,
+            quadrature="trapezoid",
+        )
+        k_end = math.ceil(max(self.t_s + T, float(traj.t_end_s)) / dt - 1e-9)  # type: ignore[attr-defined]
+        t: _F64 = np.asarray(np.arange(k_end + 1) * dt, dtype=np.float64)
+        q, qd, qdd = sample_on_grid(traj, t)  # type: ignore[arg-type]
+        qw, qdw, qddw = shaping.apply_correction(
+            t, q[:, 2], qd[:, 2], qdd[:, 2], self.t_s, corr, 1.0
+        )
+        q[:, 2], qd[:, 2], qdd[:, 2] = qw, qdw, qddw
+        new = SampledTrajectory(t, q, qd, qdd, name=name)
+        m1 = self.modes[0]
+        x1 = self.last[0]
+        return ShapeStep(
+            new,
+            corr,
+            self.t_s,
+            T,
+            (float(x1[0]), float(x1[1])),
+            SecondOrderModel(m1.omega_n, m1.zeta, abs(m1.kappa)),
+        )
+
+
+def _kappa(dmeas: complex, dpred: complex, old: complex) -> complex:
+    """The real secant gain: least squares of dmeas = kappa dpred, kappa real.
+
+    Real, because an input gain is real (its sign included); a phase between
+    dmeas and dpred is read as measurement error, not as gain. ``old`` when
+    the change is not measurable or the estimate implausible (KAPPA_RANGE).
+    """
+    den = abs(dpred) ** 2
+    if den == 0:
+        return old
+    k = (dmeas * dpred.conjugate()).real / den
+    if not (KAPPA_RANGE[0] <= abs(k) <= KAPPA_RANGE[1]):
+        return old
+    return complex(k, 0.0)

@@ -70,7 +70,7 @@ class ShapingSettings:
     period_multiple: float = 1.0
     grid_dt_s: float = 1e-3
     #: T in damped periods when design.design == "robust" (period_multiple reading)
-    robust_period_multiple: float = 2.0
+    robust_period_multiple: float = 3.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gamma_in) and self.gamma_in != 0):
@@ -100,7 +100,7 @@ class ShapingSettings:
         # gamma_in > 0: 0 leaves the model without input (no correction exists);
         # a negative gain would flip the correction's sign (the paper sweeps
         # positive gains only, Fig. 8). T > 0 whichever reading is used.
-        sec.setdefault("robust_period_multiple", 2.0)
+        sec.setdefault("robust_period_multiple", 3.0)
         for key in (
             "gamma_in",
             "t_end_s",
@@ -308,6 +308,14 @@ def shape_step(
     q, qd, qdd = sample_on_grid(traj, t)
     _, qd_g, qdd_g = traj.evaluate(t_s + t_rel)
     x0 = (float(delta0), float(delta_dot0))
+    x0_domega = None
+    if settings.design.design == "robust" and settings.design.robust_x0 != "fixed":
+        from .shaping_robust import x0_sensitivity
+
+        t_pre = np.linspace(0.0, t_s, max(round(t_s / dt), 2) + 1)
+        x0_domega = x0_sensitivity(model, t_pre, traj.evaluate(t_pre)[2][:, 2], np.asarray(x0))
+        if settings.design.robust_x0 == "model_delta":
+            x0_domega[1] = 0.0
     corr = shaping.design_correction(
         model,
         np.asarray(x0),
@@ -315,6 +323,7 @@ def shape_step(
         qdd_g[:, 2],
         settings.design,
         wrist_rate_at_end=float(qd_g[-1, 2]),
+        x0_domega=x0_domega,
     )
     qw, qdw, qddw = shaping.apply_correction(
         t, q[:, 2], qd[:, 2], qdd[:, 2], t_s, corr, settings.design.beta

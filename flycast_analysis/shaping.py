@@ -145,6 +145,7 @@ def design_correction(
     design: ShapingDesign,
     *,
     wrist_rate_at_end: float | None = None,
+    x0_domega: ArrayLike | None = None,
 ) -> Correction:
     """The least-cost correction that zeroes x(T) (eqs. 13-25), plus optional wrist rows.
 
@@ -161,6 +162,8 @@ def design_correction(
     wrist_rate_at_end : float, optional
         Nominal wrist velocity theta'_w,nom(t_s + T) [rad/s]; required when
         ``design.terminal`` is not "paper".
+    x0_domega : array_like, shape (2,), optional
+        d x0 / d omega_n for the robust rows (:func:`shaping_robust.robust_rows`).
 
     Returns
     -------
@@ -274,8 +277,9 @@ def design_correction(
         from .shaping_robust import robust_rows
 
         r_rows, r_rhs, r_names = robust_rows(
-            model, x0a, t, u, trapezoid_weights(t), tau_c, w_c, P_c, design.robust_order
-        )
+            model, x0a, t, u, trapezoid_weights(t), tau_c, w_c, P_c, design.robust_order,
+            None if x0_domega is None else np.asarray(x0_domega, dtype=float),
+        )  # fmt: skip
         rows, rhs, names = rows + r_rows, rhs + r_rhs, names + r_names
     C, d = np.vstack(rows), np.asarray(rhs, dtype=float)
     a, nu, cond = solve_kkt(Q, C, d)

@@ -154,6 +154,8 @@ class ShapingDesign:
     design: str = "paper"
     #: highest frequency derivative zeroed by the robust design (1 or 2)
     robust_order: int = 1
+    #: how the robust rows treat the state at t_s: fixed, model, model_delta
+    robust_x0: str = "fixed"
 
     def __post_init__(self) -> None:
         if int(self.m) != self.m or self.m < 0:
@@ -170,6 +172,10 @@ class ShapingDesign:
             raise ShapingError(f"quadrature must be one of {QUADRATURES}, got {self.quadrature!r}")
         if self.design not in ("paper", "robust"):
             raise ShapingError(f"design must be 'paper' or 'robust', got {self.design!r}")
+        if self.robust_x0 not in ("fixed", "model", "model_delta"):
+            raise ShapingError(
+                f"robust_x0 must be fixed, model or model_delta, got {self.robust_x0!r}"
+            )
         if self.robust_order not in (1, 2):
             raise ShapingError(f"robust_order must be 1 or 2, got {self.robust_order!r}")
 
@@ -211,6 +217,11 @@ class ShapingDesign:
         robust_order = section.get("robust_order", 1)
         if robust_order not in (1, 2) or isinstance(robust_order, bool):
             raise ConfigError(f"shaping.robust_order must be 1 or 2, got {robust_order!r}")
+        robust_x0 = section.get("robust_x0", "fixed")
+        if robust_x0 not in ("fixed", "model", "model_delta"):
+            raise ConfigError(
+                f"shaping.robust_x0 must be fixed, model or model_delta, got {robust_x0!r}"
+            )
         if design == "robust":
             n_rows += 2 * int(robust_order)
         if not _is_number(m) or int(m) != m or m < n_rows - 1:
@@ -240,6 +251,7 @@ class ShapingDesign:
                 quadrature=quadrature,
                 design=design,
                 robust_order=int(robust_order),
+                robust_x0=robust_x0,
             )
         except ShapingError as exc:
             raise ConfigError(f"shaping: {exc}") from None
@@ -253,6 +265,7 @@ class ShapingDesign:
             "quadrature": self.quadrature,
             "design": self.design,
             "robust_order": int(self.robust_order),
+            "robust_x0": self.robust_x0,
         }
 
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import ShapingError
@@ -117,6 +118,7 @@ def robust_rows(
     w_c: _F64,
     basis_c: _F64,
     order: int = 1,
+    x0_domega: _F64 | None = None,
 ) -> tuple[list[_F64], list[float], list[str]]:
     """Equality rows d^j x(T) / domega^j = 0, j = 1 .. order, for C a = d.
 
@@ -133,6 +135,10 @@ def robust_rows(
     basis_c : ndarray, shape (M, m + 1)
         Basis functions at ``tau_c``.
     order : {1, 2}
+    x0_domega : ndarray, shape (2,), optional
+        d x0 / d omega_n [rad s, rad]: how the state at t_s itself moves with
+        the rod's frequency (the cast before the RSP rides on the same rod).
+        Added through e^{A T} to the first-derivative rows; None = x0 fixed.
 
     Returns
     -------
@@ -150,8 +156,41 @@ def robust_rows(
     for j in range(order):
         (gn, hn), (gc, hc) = k_nom[j], k_c[j]
         resid = dPhi[j] @ x0 + np.array([w_grid @ (gn * u_nom), w_grid @ (hn * u_nom)])
+        if j == 0 and x0_domega is not None:
+            A = np.array(
+                [[0.0, 1.0], [-(model.omega_n_rad_s**2), -2 * model.zeta * model.omega_n_rad_s]]
+            )
+            resid = resid + scipy.linalg.expm(A * T) @ np.asarray(x0_domega, dtype=float)
         rows += [(w_c * gc) @ basis_c, (w_c * hc) @ basis_c]
         rhs += [-float(resid[0]), -float(resid[1])]
         sfx = "domega" if j == 0 else "domega2"
         names += [f"ddelta_{sfx}", f"ddelta_rate_{sfx}"]
     return rows, rhs, names
+
+
+def x0_sensitivity(model: SecondOrderModel, t_pre: _F64, u_pre: _F64, x0_measured: _F64) -> _F64:
+    """d x(t_s) / d omega_n [rad s, rad] predicted by the model for the cast before the RSP.
+
+    The model, driven by the wrist acceleration ``u_pre`` [rad/s^2] on the
+    grid ``t_pre`` [s] (0 ... t_s, rod at rest at 0), gives x(t_s) and its
+    omega-derivative (the kernels' derivatives); the derivative is scaled by
+    |x0_measured| / |x0_model| (the model's gain is not the rod's).
+    Measured on the Table 1 rod (+-10 % rods): the model predicts the delta
+    part (+0.149 / -0.136 rad vs +0.171 / -0.134 rad) but the wrong sign of
+    the delta' part (+0.93 / -0.61 rad/s vs -0.88 / +0.90 rad/s), which the
+    nonlinear loading bend sets.
+    """
+    unit = SecondOrderModel(model.omega_n_rad_s, model.zeta, 1.0)
+    ts = float(t_pre[-1])
+    r = ts - t_pre
+    w = np.full(t_pre.size, float(t_pre[1] - t_pre[0]))
+    w[0] *= 0.5
+    w[-1] *= 0.5
+    G, H = _gh(unit.omega_n_rad_s, unit.zeta, r)
+    x_model = np.array([w @ (G * u_pre), w @ (H * u_pre)])
+    ((dg, dh),) = sensitivity_kernels(unit, r, 1)
+    dx = np.array([w @ (dg * u_pre), w @ (dh * u_pre)])
+    wn = model.omega_n_rad_s
+    n_model = math.hypot(x_model[0] * wn, x_model[1])
+    n_meas = math.hypot(float(x0_measured[0]) * wn, float(x0_measured[1]))
+    return dx * (n_meas / n_model if n_model > 0 else 0.0)

@@ -41,7 +41,8 @@ class SweepResult:
     peak_to_peak_other_m : list of list of float or None
         The same in the other reading [m].
     failures : list of list of str or None
-        Why a case failed.
+        Why a case's iteration stopped before n_max (its peak-to-peak is then
+        the last measured iteration's).
     nominal_m : float
         Peak-to-peak of the unshaped cast [m].
     n_max : int
@@ -72,7 +73,10 @@ class SweepResult:
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``flycast study sweep`` (rows: gamma_in, columns: beta)."""
-        n_fail = sum(f is not None for row in self.failures for f in row)
+        # failures[i][j] is the reason an iteration stopped early; a case fails
+        # only if it has no number at all
+        n_stop = sum(f is not None for row in self.failures for f in row)
+        n_fail = sum(v is None for row in self.peak_to_peak_m for v in row)
         return {
             "best": self.best(),
             "gamma_in": self.gamma_in,
@@ -84,6 +88,7 @@ class SweepResult:
             "n_max": self.n_max,
             "cases": len(self.gamma_in) * len(self.beta),
             "failed_cases": n_fail,
+            "stopped_early_cases": n_stop,
             "failures": self.failures,
             "settings": self.settings.to_dict(),
         }
@@ -113,10 +118,12 @@ def _case(
     st: StudySettings = _WORKER["settings"]
     shp = replace(st.shaping, gamma_in=gamma, design=replace(st.shaping.design, beta=beta))
     res = st.run(_WORKER["n_max"], shaping=shp, nominal=_WORKER["nominal"], on_failure="stop")
-    if res.stopped is not None:
-        return i, j, None, None, res.stopped
+    # A case whose iteration stops early (a negative re-identified zeta, the arm
+    # never stopping, ...) still has a number: the peak-to-peak of the last
+    # trajectory that was measured, the one a lab would keep; the reason is
+    # returned with it (issue 11: "a number with a reason, never a crash").
     m = res.records[-1].measurement
-    return i, j, m.peak_to_peak_m(st.reading), m.peak_to_peak_m(_other(st.reading)), None
+    return i, j, m.peak_to_peak_m(st.reading), m.peak_to_peak_m(_other(st.reading)), res.stopped
 
 
 def sweep_study(

@@ -357,3 +357,16 @@ def fit_free_from_track(
     fit = fit_second_order(t[sel] - t_stop_s, y[sel], chord[sel], method="free")
     d0, dd0 = state_at(t, y, t_rsp_s, fit.L2_m)
     return replace(fit, delta0=d0, delta_dot0=dd0)
+
+
+def fit_free_modes(
+    t: Any, y: Any, *, max_modes: int = 2, pencil_order: int = 10
+) -> list[tuple[float, float, float, float]]:
+    """Every fitted mode of a free-decay record, slowest first: (alpha [1/s], omega_d [rad/s],
+    a [m], b [m]) with y ~ c0 + sum exp(-alpha t) (a cos(omega_d t) + b sin(omega_d t)), t from
+    the record start [s]. The fit of :func:`fit_free_decay` without its window variants."""
+    tt = np.asarray(t, dtype=float)
+    yy = np.asarray(y, dtype=float)
+    p, n, _, _, _ = _fit_once(tt - tt[0], yy, max_modes, pencil_order)
+    blocks = [tuple(float(v) for v in p[1 + 4 * k : 5 + 4 * k]) for k in range(n)]
+    return sorted(((b[2], b[3], b[0], b[1]) for b in blocks), key=lambda m: m[1])

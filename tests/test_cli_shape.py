@@ -207,7 +207,9 @@ class TestShape:
     def test_T_too_short(self, tmp_path, analysis_json, capsys):
         cfg = tmp_path / "short.yaml"
         cfg.write_text(
-            WIDE + "shaping:\n  interval_reading: period_multiple\n  period_multiple: 0.01\n"
+            WIDE
+            + "shaping:\n  interval_reading: period_multiple\n  period_multiple: 0.01\n"
+            + "  robust_period_multiple: 0.01\n"  # the robot's default design is robust
         )
         out = tmp_path / "out.csv"
         assert (

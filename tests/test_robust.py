@@ -173,3 +173,72 @@ def test_free_decay_refuses_a_growing_record() -> None:
     y = np.exp(0.5 * t) * np.cos(11.2 * t)
     with pytest.raises(IdentificationError, match="grows"):
         fit_second_order(t, y, 2.5, method="free")
+
+
+# ------------------------------------------------------------------- ILC pieces
+def test_kappa_is_the_real_least_squares_gain() -> None:
+    from flycast_analysis.iterative_ilc import _kappa
+
+    assert _kappa(complex(1.5, -3.0), complex(1.0, -2.0), 1.0) == pytest.approx(1.5)
+    # a pure phase error has no real gain component: the old estimate is kept
+    assert _kappa(complex(0.0, 1.0), complex(1.0, 0.0), 0.7) == 0.7
+    assert _kappa(complex(-2.0, 0.0), complex(1.0, 0.0), 1.0) == pytest.approx(-2.0)
+
+
+def test_x0_sensitivity_matches_finite_difference_of_the_model() -> None:
+    from flycast_analysis.shaping_robust import x0_sensitivity
+
+    ts = 0.59
+    t = np.linspace(0, ts, 591)
+    u = 60 * np.exp(-((t - 0.45) ** 2) / (2 * 0.06**2)) - 30 * np.exp(-((t - 0.55) ** 2) / 0.002)
+
+    def x_model(w: float) -> np.ndarray:
+        m = shaping.SecondOrderModel(w, 0.011, 1.0)
+        g, h = shaping.kernels(m, t, ts)
+        wt = shaping.trapezoid_weights(t)
+        return np.array([wt @ (g * u), wt @ (h * u)])
+
+    w0, dw = 11.1, 1e-4
+    fd = (x_model(w0 + dw) - x_model(w0 - dw)) / (2 * dw)
+    got = x0_sensitivity(shaping.SecondOrderModel(w0, 0.011, 0.7), t, u, x_model(w0))
+    np.testing.assert_allclose(got, fd, rtol=1e-5)
+
+
+@pytest.fixture(scope="module")
+def robust_iterations():
+    import dataclasses
+    import warnings as _w
+
+    from flycast_analysis.config import load_config
+    from flycast_analysis.errors import DataQualityWarning
+    from flycast_analysis.studies import study_settings
+
+    cfg = load_config(None)
+    st = study_settings(cfg, sysid_method="free", x0_source="measured", design="robust")
+    st = dataclasses.replace(st, duration_s=4.0)
+    with _w.catch_warnings():
+        _w.simplefilter("ignore", DataQualityWarning)
+        return st.run(3, on_failure="stop")
+
+
+def test_robust_iteration_is_non_increasing_and_keeps_the_cast_before_the_rsp(
+    robust_iterations,
+) -> None:
+    recs = robust_iterations.records
+    p = [r.measurement.p2p_stop.value_m for r in recs]
+    best = p[0]
+    for v in p[1:]:
+        assert v <= best * 1.02  # the issue's "within 2 % of the best so far"
+        best = min(best, v)
+    assert p[-1] < 0.25 * p[0]
+    # the tip before the RSP is the nominal's (<= 1 mm)
+    t_s = recs[0].measurement.rsp.t_s
+    k = int(np.searchsorted(recs[0].sim.t, t_s))
+    for r in recs[1:]:
+        d = np.hypot(
+            r.sim.tip_x[:k] - recs[0].sim.tip_x[:k], r.sim.tip_y[:k] - recs[0].sim.tip_y[:k]
+        )
+        assert float(np.max(d)) <= 1e-3
+    # the rod's damping is re-identified on the shaped casts (issue: <= 0.03)
+    for r in recs[1:]:
+        assert r.measurement.fit is not None and r.measurement.fit.zeta <= 0.03

@@ -126,9 +126,17 @@ shaping:
                         # (also d x(T)/d omega_n = 0 and its velocity twin; shaping_robust.py,
                         # issue 11). The Table 2 study keeps the paper's design
   robot_design: robust  # the same for trajectories written for the robot (issue 11: robust default)
-  robust_order: 1       # highest frequency derivative zeroed by the robust design (1 or 2)
-  robust_period_multiple: 2.0   # T in damped periods for the robust design [1] (period_multiple
-                        # reading): SHAPING_NOTES, insensitivity is bought with interval length
+  robust_order: 2       # highest frequency derivative zeroed by the robust design (1 or 2).
+                        # Measured (robust iterations, Table 1 rod): order 1 stalls at 93 % (T = 2
+                        # periods) or is less robust; order 2 with T = 3 periods reaches 97.7 % at n = 3
+  robust_period_multiple: 3.0   # T in damped periods for the robust design [1] (period_multiple
+                        # reading): SHAPING_NOTES, insensitivity is bought with interval length.
+                        # Measured: 2.0 -> 89-93 %, 2.5 diverged at n = 2, 3.0 -> 97.7 % at n = 3
+  robust_x0: model_delta   # how the robust rows treat the state at the RSP: fixed, model (the
+                        # linear model's d x0 / d omega_n, scaled to the measured x0) or model_delta
+                        # (its delta part only). Heuristic, measured on +-10 % rods: the model gets
+                        # d delta0 / d omega right (+0.149 / -0.136 vs +0.171 / -0.134 rad) but the
+                        # sign of d delta_dot0 / d omega wrong; model_delta: 97.7 % at n = 3 vs fixed 95.9 %
 
 limits:
   # Joint limits a written robot trajectory must respect (flycast_analysis.io.trajectory).
