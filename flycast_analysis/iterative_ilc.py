@@ -48,7 +48,7 @@ from .shaping_kkt import (
     trapezoid_weights,
 )
 from .shaping_robust import sensitivity_kernels
-from .sim.casts import SampledTrajectory
+from .sim.casts import JointTrajectory, SampledTrajectory
 from .sim.simulate import SimResult
 from .sysid_free import fit_free_modes
 
@@ -203,7 +203,7 @@ class ModalIlc:
         self.last = [np.asarray(x, dtype=float).copy() for x in accepted]
         self.pending = None
 
-    def step(self, traj: SampledTrajectory | object, name: str = "shaped_ilc") -> ShapeStep:
+    def step(self, traj: JointTrajectory, name: str = "shaped_ilc") -> ShapeStep:
         """The next trajectory: ``traj`` plus the increment that cancels the measured residual."""
         st = self.settings
         dt = st.grid_dt_s
@@ -269,9 +269,9 @@ class ModalIlc:
             terminal=st.design.terminal,
             quadrature="trapezoid",
         )
-        k_end = math.ceil(max(self.t_s + T, float(traj.t_end_s)) / dt - 1e-9)  # type: ignore[attr-defined]
+        k_end = math.ceil(max(self.t_s + T, float(traj.t_end_s)) / dt - 1e-9)
         t: _F64 = np.asarray(np.arange(k_end + 1) * dt, dtype=np.float64)
-        q, qd, qdd = sample_on_grid(traj, t)  # type: ignore[arg-type]
+        q, qd, qdd = sample_on_grid(traj, t)
         qw, qdw, qddw = shaping.apply_correction(
             t, q[:, 2], qd[:, 2], qdd[:, 2], self.t_s, corr, 1.0
         )

@@ -58,9 +58,10 @@ WINDOW_VARIANTS: tuple[tuple[float, float], ...] = (
     (0.5, 0.25),
 )
 #: Least RMS amplitude of a mode, relative to the largest, for it to be the
-#: reported (lowest-frequency) one. Heuristic: 10 % keeps a first mode that
-#: shaping has cut below the second, but not pencil noise poles.
-MIN_REL_AMPLITUDE = 0.1
+#: reported (lowest-frequency) one. Heuristic, measured: after three robust
+#: shapings the first mode is 1.3 mm against the second's 38 mm (3.4 %) and is
+#: still fitted to zeta 0.0097, f_d 1.780 Hz on a 0.1 mm-noise export; 3 %.
+MIN_REL_AMPLITUDE = 0.03
 #: Least relative frequency separation of two fitted modes (see _fit_once).
 SEPARATION = 0.3
 #: Fewest cycles of the reported mode a free-decay record must hold.

@@ -242,3 +242,72 @@ def test_robust_iteration_is_non_increasing_and_keeps_the_cast_before_the_rsp(
     # the rod's damping is re-identified on the shaped casts (issue: <= 0.03)
     for r in recs[1:]:
         assert r.measurement.fit is not None and r.measurement.fit.zeta <= 0.03
+
+
+# ------------------------------------------------------------- config and study
+@pytest.mark.parametrize(
+    ("key", "value", "match"),
+    [
+        ("design", "bogus", "shaping.design"),
+        ("robot_design", "bogus", "shaping.robot_design"),
+        ("robust_order", 3, "shaping.robust_order"),
+        ("robust_x0", "bogus", "shaping.robust_x0"),
+        ("robust_period_multiple", -1.0, "shaping.robust_period_multiple"),
+    ],
+)
+def test_robust_config_keys_are_checked(key: str, value: object, match: str) -> None:
+    from flycast_analysis.config import load_config
+    from flycast_analysis.errors import ConfigError
+    from flycast_analysis.iterative import ShapingSettings
+
+    sec = {**load_config(None)["shaping"], key: value}
+    tk = "robot_terminal" if key == "robot_design" else "terminal"
+    with pytest.raises(ConfigError, match=match):
+        ShapingSettings.from_config(sec, terminal_key=tk)
+
+
+def test_defaults_robot_robust_studies_paper() -> None:
+    from flycast_analysis.config import load_config
+    from flycast_analysis.iterative import ShapingSettings
+
+    sec = load_config(None)["shaping"]
+    assert ShapingSettings.from_config(sec).design.design == "paper"
+    assert ShapingSettings.from_config(sec, terminal_key="robot_terminal").design.design == "robust"
+
+
+@pytest.mark.parametrize("error", [-0.2, 0.1])
+def test_stiffness_scale_moves_the_first_mode_by_the_error(error: float) -> None:
+    import dataclasses
+
+    from flycast_analysis.config import load_config
+    from flycast_analysis.sim.modes import linear_modes
+    from flycast_analysis.sim.params import RodParams
+    from flycast_analysis.studies_robustness import stiffness_scale_for
+
+    rod = RodParams.from_config(load_config(None)["rod"])
+    s = stiffness_scale_for(rod, error, math.pi / 2)
+    f0 = linear_modes(rod, math.pi / 2)[0].f_n_hz
+    f1 = linear_modes(dataclasses.replace(rod, stiffness=rod.stiffness * s), math.pi / 2)[0].f_n_hz
+    assert f1 / f0 == pytest.approx(1 + error, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_robustness_cli_writes_the_issue_json(tmp_path) -> None:
+    import json
+
+    from flycast_analysis.cli import main
+
+    out = tmp_path / "rob.json"
+    assert main(["study", "robustness", "--json", str(out), "--n", "1"]) == 0
+    d = json.loads(out.read_text())
+    assert d["omega_error_pct"] == [-20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0]
+    assert set(d["methods"]) == {"paper_1", "paper_n", "robust_1", "robust_n", "zv", "zvd", "ei"}
+    for m in d["methods"].values():
+        assert len(m["peak_to_peak_m"]) == 7 and len(m["reduction"]) == 7
+    for c in d["cast_cost"].values():
+        for k in ("tip_speed_at_rsp_m_s", "rsp_time_s", "added_duration_s",
+                  "peak_wrist_rate_rad_s", "peak_wrist_acc_rad_s2"):  # fmt: skip
+            assert k in c
+    assert (tmp_path / "rob_sensitivity.png").exists()
+    # ZVD at the design point: the classic result, > 90 % on the nominal rod
+    assert d["methods"]["zvd"]["reduction"][3] > 0.9

@@ -320,10 +320,10 @@ def run_robustness(args: argparse.Namespace) -> int:
         cfg, cast=args.cast, sysid_method="free", x0_source="measured"
     ).shaping
     robust_sh = replace(robust_sh, design=replace(robust_sh.design, design="robust"))
-    # the robust interval is ~2 periods: the record must hold it, the arm stop and W
+    # the robust interval is 3 periods (1.7 s): the record must hold it, the free decay and W
     robust = replace(
         st, shaping=robust_sh, sysid_method="free", x0_source="measured",
-        duration_s=max(st.duration_s, 3.5),
+        duration_s=max(st.duration_s, 4.5),
     )  # fmt: skip
     study = robustness_study(paper, robust, n=int(args.n))
     stem = out_json.stem
