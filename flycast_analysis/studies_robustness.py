@@ -241,6 +241,18 @@ def robustness_study(
     )
 
 
+def robustness_table(study: RobustnessStudy) -> str:
+    """The reductions as a Markdown table: one row per method, first-mode errors then zeta scales."""
+    hdr = ["method"] + [f"{e:+g} %" if e else "0" for e in study.omega_error_pct]
+    hdr += [f"zeta x {z:g}" for z in study.zeta_scales]
+    lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
+    for name, d in study.methods.items():
+        vals = list(d["reduction"]) + list(d.get("zeta_reduction", []))
+        cells = ["-" if v is None else f"{100 * v:.0f} %" for v in vals]
+        lines.append("| " + " | ".join([name, *cells]) + " |")
+    return "\n".join(lines)
+
+
 def robustness_figure(study: RobustnessStudy) -> Any:
     """Reduction vs first-mode error, one line per method (an input shaper's sensitivity curve)."""
     import matplotlib

@@ -310,7 +310,7 @@ def run_robustness(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from ..studies import study_settings
-    from ..studies_robustness import robustness_figure, robustness_study
+    from ..studies_robustness import robustness_figure, robustness_study, robustness_table
 
     cfg, st, out_json, out_dir = _setup(args)
     paper = replace(
@@ -330,4 +330,5 @@ def run_robustness(args: argparse.Namespace) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     files = _figure(lambda: robustness_figure(study), out_dir / f"{stem}_sensitivity")
     write_json(out_json, study.to_dict())
+    print(robustness_table(study))
     return _done(out_json, files)
