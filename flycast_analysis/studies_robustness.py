@@ -242,7 +242,7 @@ def robustness_study(
 
 
 def robustness_table(study: RobustnessStudy) -> str:
-    """The reductions as a Markdown table: one row per method, first-mode errors then zeta scales."""
+    """The reductions as a Markdown table: per method, first-mode errors then zeta scales."""
     hdr = ["method"] + [f"{e:+g} %" if e else "0" for e in study.omega_error_pct]
     hdr += [f"zeta x {z:g}" for z in study.zeta_scales]
     lines = ["| " + " | ".join(hdr) + " |", "|" + "---|" * len(hdr)]
