@@ -26,11 +26,16 @@ workflow:
 
 # Package sections: any subset of flycast_analysis/data/defaults.yaml.
 #
-# The synthetic takes record 2.5 s from the cast start (package default 2.0 s,
-# the paper's recording): a shaped cast's arm stops later (t_end := t_s + T,
-# about 1.2 s), and its peak-to-peak window (analysis.window_s = 1.2 s from the
-# arm stop) must fit in the record as the nominal cast's does, so that before
-# and after are measured over the same W. (Table 2 does not change: 2.0 s and
-# 2.5 s give the same numbers to 3 digits.)
+# The synthetic takes record 4.0 s from the cast start (package default 2.0 s,
+# the paper's recording): a shaped cast's arm stops later (t_end := t_s + T;
+# the robot's robust design has T = 3 damped periods, so ~2.3 s), and its
+# peak-to-peak window (analysis.window_s = 1.2 s from the arm stop) and the free
+# decay the "free" identification reads must fit in the record as the nominal
+# cast's do, so that before and after are measured over the same W. Measured
+# (forward cast, one robust shaping from one trial): 2.0 s records give a
+# fallback window inside the correction (1.01 m); 4.0 s give 0.118 m, with the
+# rod's zeta 0.0106 (analysis.method: free; nls reads 0.257).
 simulation:
-  duration_s: 2.5
+  duration_s: 4.0
+analysis:
+  method: free   # issue 11: the free decay after the arm stop, so "after" trials report the rod's zeta

@@ -14,3 +14,8 @@ workflow:
     units: mm
   shaping: true
   studies: false
+# as config/config.yaml: records long enough for the robust design's longer interval
+simulation:
+  duration_s: 4.0
+analysis:
+  method: free
