@@ -1,12 +1,11 @@
 """Classic input shapers as data (impulse amplitudes A_i and times t_i), and their use on a cast.
 
-The registry follows Klipper's ``shaper_defs`` style: each shaper is a
-function of (f_d [Hz], zeta [1]) that returns ``(A, T)``, the impulse
-amplitudes [1] (summing to 1) and times [s] (first at 0). Convolving a
-command with the impulse train delays and blends it so that a second-order
-mode at (f_d, zeta) is left without residual vibration:
-
-(f_n the undamped natural frequency, T_d = 1 / (f_n sqrt(1 - zeta^2)) the damped period)
+The registry (:data:`SHAPERS`) is data in the style of Klipper's
+``shaper_defs``: each shaper is a function of (f_n [Hz], zeta [1]) that returns
+``(A, T)``, the impulse amplitudes [1] (summing to 1) and times [s] (first at
+0). Convolving a command with the impulse train delays and blends it so that a
+second-order mode at (f_n, zeta) is left without residual vibration (f_n the
+undamped natural frequency, T_d = 1 / (f_n sqrt(1 - zeta^2)) the damped period):
 
 * ZV (Singer & Seering 1990): K = exp(-zeta pi / sqrt(1 - zeta^2)),
   A = [1, K] / (1 + K), t = [0, T_d / 2]; zero residual at the design frequency.

@@ -54,6 +54,10 @@ from .sysid_free import fit_free_modes
 
 _F64 = NDArray[np.float64]
 
+#: Shortest simulated record for the robust iteration [s]: t_s (~0.6 s) + T
+#: (3 damped periods, ~1.7 s) + W (1.2 s) + ~1 s more of free decay to read the
+#: residual from (heuristic, for the Table 1 rod's ~1.8 Hz first mode).
+ROBUST_RECORD_S = 4.5
 #: Camera-rate subsampling of the simulated lag for the modal fit [Hz].
 RATE_HZ = 120.0
 #: Two measured modes are "the same" within this relative frequency difference.

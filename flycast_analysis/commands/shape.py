@@ -134,6 +134,17 @@ def run_shape(args: argparse.Namespace) -> int:
         from ..studies import study_settings
 
         st = study_settings(cfg, cast=args.cast)
+        if settings.design.design == "robust":
+            # the robust iteration reads the residual from the free decay after the
+            # arm stop (ILC), so it needs that identification and a long record
+            from dataclasses import replace
+
+            from ..iterative_ilc import ROBUST_RECORD_S
+
+            st = replace(
+                st, sysid_method="free", x0_source="measured",
+                duration_s=max(st.duration_s, ROBUST_RECORD_S),
+            )  # fmt: skip
         k = int(cfg["shaping"]["n_max"]) if args.iteration is None else int(args.iteration)
         res = st.run(k, shaping=settings)
         rec = res.records[-1]

@@ -321,9 +321,11 @@ def run_robustness(args: argparse.Namespace) -> int:
     ).shaping
     robust_sh = replace(robust_sh, design=replace(robust_sh.design, design="robust"))
     # the robust interval is 3 periods (1.7 s): the record must hold it, the free decay and W
+    from ..iterative_ilc import ROBUST_RECORD_S
+
     robust = replace(
         st, shaping=robust_sh, sysid_method="free", x0_source="measured",
-        duration_s=max(st.duration_s, 4.5),
+        duration_s=max(st.duration_s, ROBUST_RECORD_S),
     )  # fmt: skip
     study = robustness_study(paper, robust, n=int(args.n))
     stem = out_json.stem
