@@ -40,7 +40,8 @@ def limits(cfg):
 
 
 def _settings(cfg, **over):
-    sec = {**cfg["shaping"], **over}
+    """The robot's settings with the paper's design (the case of issue 9) unless overridden."""
+    sec = {**cfg["shaping"], "robot_design": "paper", **over}
     return ShapingSettings.from_config(sec, terminal_key="robot_terminal", grid_dt_s=1e-3)
 
 
@@ -72,6 +73,25 @@ class TestShapeStepEndsAtRest:
         assert abs(tr.qd[-1, 2]) < 1e-9  # [rad/s]: the row targets the last sample
         assert tr.qdd[-1, 2] == first.trajectory.qdd[-1, 2]  # the nominal's: u_corr(T) = 0
         _assert_at_rest(tr, limits)
+
+    def test_shorter_interval_robust_design(self, cfg, limits):
+        """The robust design (3 periods, extra rows) ends at rest the same way."""
+        settings = _settings(cfg, robot_design="robust")
+        cast = cast_from_config(cfg, "table1")
+        first = shape_step(cast, t_s=T_S, settings=settings, **MODEL_1)
+        second = shape_step(first.trajectory, t_s=T_S, settings=settings, **MODEL_2)
+        assert second.T_s < first.T_s
+        tr = second.trajectory
+        t, q, qd, qdd = (round_as_written(a) for a in (tr.t, tr.q, tr.qd, tr.qdd))
+        assert np.all(np.rad2deg(np.abs(qd[-1])) < REST_VELOCITY_DEG_S)
+        assert np.all(np.rad2deg(np.abs(qdd[-1])) < REST_ACCELERATION_DEG_S2)
+        # the made-up models' corrections exceed the placeholder angle limits: check the rest
+        wide = replace(
+            limits,
+            angle_min_rad=np.full(3, -10.0),
+            angle_max_rad=np.full(3, 10.0),
+        )
+        assert check_trajectory(t, q, qd, qdd, wide, 1000.0) == []
 
     def test_longer_interval_than_previous(self, cfg, limits):
         """The other order: the new interval extends the file; it ends at t_s + T, at rest."""

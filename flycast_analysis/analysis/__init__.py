@@ -68,6 +68,7 @@ if TYPE_CHECKING:
         tip_lag,
     )
     from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
+    from ._sysid_free import fit_free_decay, fit_free_from_track, fit_free_modes
     from ._sysid_methods import matrix_pencil
     from ._tracks import MAX_GAP_S, TrackInfo, extract_track, fill_short_gaps, sanitize_name
     from ._tracks_io import read_track_parquet, write_track_parquet
@@ -107,6 +108,9 @@ __all__ = [
     "detect_rsp",
     "extract_track",
     "fill_short_gaps",
+    "fit_free_decay",
+    "fit_free_from_track",
+    "fit_free_modes",
     "fit_second_order",
     "identify_after",
     "matrix_pencil",

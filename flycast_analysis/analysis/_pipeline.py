@@ -45,6 +45,7 @@ from ._metrics import (
 )
 from ._signals import RodSignals, detect_rsp, identify_after
 from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, nan_to_none
+from ._sysid_free import fit_free_from_track
 from ._tracks import MAX_GAP_S, TrackInfo, extract_track
 
 #: Default identification record after the RSP [s]: ~1.8 cycles of the
@@ -299,14 +300,13 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
     t = sig.t
     rsp = detect_rsp(sig, math.radians(s.min_bend_deg))
     t_fit_end = min(rsp.t_s + fit_window_s, float(t[-1]))
-    if t_fit_end < rsp.t_s + fit_window_s - 0.5 / info.rate_hz:
+    if s.method != "free" and t_fit_end < rsp.t_s + fit_window_s - 0.5 / info.rate_hz:
         warnings.warn(
             f"identification record clipped to {t_fit_end - rsp.t_s:.3f} s by the record end "
             f"(fit_window_s = {fit_window_s} s)",
             DataQualityWarning,
             stacklevel=2,
         )
-    fit = identify_after(sig, rsp.t_s, t_fit_end, s.method)
     stop = detect_arm_stop(
         t,
         sig.handle_angle,
@@ -316,6 +316,12 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
         hold_s=s.arm_stop_hold_s,
         fallback_t_s=rsp.t_s + s.shaping_interval_s,
     )
+    if s.method == "free":
+        # the free decay from the arm stop to the record end; fit_window_s is that length
+        fit = fit_free_from_track(track, rsp.t_s, stop.t_s, stop.method)
+        t_fit_end = rsp.t_s + (float(t[-1]) - stop.t_s)
+    else:
+        fit = identify_after(sig, rsp.t_s, t_fit_end, s.method)
     if stop.method == "fallback":
         warnings.warn(
             f"the arm never stops by the speed test ({thr} rad/s); window starts at "

@@ -87,8 +87,11 @@ __all__ = [
     "fit_second_order",
 ]
 
-Method = Literal["nls", "pencil", "paper"]
-METHODS: tuple[str, ...] = ("nls", "pencil", "paper")
+Method = Literal["nls", "pencil", "paper", "free"]
+#: "free" (:mod:`flycast_analysis.analysis._sysid_free`) reads the record as a free decay
+#: (no drift, lowest mode reported, window-sensitivity errors): give it the
+#: record from the arm stop.
+METHODS: tuple[str, ...] = ("nls", "pencil", "paper", "free")
 
 #: Names that carry a standard error in :attr:`SecondOrderFit.stderr`.
 STDERR_NAMES: tuple[str, ...] = (
@@ -365,6 +368,10 @@ def _fit(
     t_rec = float(tt[-1] - tt[0]) + dt
     flags: list[str] = []
 
+    if method == "free":
+        from ._sysid_free import fit_free_decay
+
+        return SecondOrderFit(**fit_free_decay(tt, yy, chord[ok], n_min_samples=n_min_samples))
     if method == "paper":
         p, n_modes, w_se, z_se = paper_estimate(tt, yy)
         cov, rmse = _covariance(p, tt, yy, n_modes)

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
         fig8_sweep,
         fig9_terminal_angle,
         fig10_rebound,
+        robustness_sensitivity,
         save_figure,
     )
     from ._tables import (
@@ -52,6 +53,7 @@ __all__ = [
     "parse_trial_name",
     "read_trials_sheet",
     "render_html",
+    "robustness_sensitivity",
     "save_figure",
     "table3",
     "track_view",

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
         IterationsStudy,
         ModelComparison,
         ReboundStudy,
+        RobustnessStudy,
         SweepResult,
         TerminalAngleStudy,
     )
@@ -195,4 +196,23 @@ def fig10_rebound(study: ReboundStudy) -> Figure:
         fontsize=9,
     )
     ax.legend(fontsize=7, ncol=2)
+    return fig
+
+
+def robustness_sensitivity(study: RobustnessStudy) -> Figure:
+    """Reduction vs first-mode error, one line per method (an input shaper's sensitivity curve)."""
+    fig = Figure(figsize=(6.4, 4.0))
+    ax = fig.subplots()
+    x = list(study.omega_error_pct)
+    for name, d in study.methods.items():
+        y = [np.nan if v is None else 100.0 * v for v in d["reduction"]]
+        ax.plot(x, y, marker="o", label=name)
+    ax.axhline(85.0, color="0.6", lw=0.8, ls="--")
+    ax.axhline(97.0, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel("first-mode error of the played rod [%]")
+    ax.set_ylabel("reduction of the tip peak-to-peak [%]")
+    ax.set_ylim(-50, 100)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    fig.tight_layout()
     return fig

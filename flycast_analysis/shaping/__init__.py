@@ -28,6 +28,7 @@ if TYPE_CHECKING:
         interval_T,
         residual_state,
     )
+    from ._input_shapers import SHAPERS, Shaper, residual_ratio, shape_cast, shaper
     from ._kkt import (
         Correction,
         ShapingDesign,
@@ -39,6 +40,13 @@ if TYPE_CHECKING:
         solve_kkt,
         state_matrices,
         trapezoid_weights,
+    )
+    from ._robust import (
+        DESIGNS,
+        robust_rows,
+        sensitivity_kernels,
+        transition_sensitivity,
+        x0_sensitivity,
     )
     from ._step import (
         TRIAL_FIELDS,
@@ -54,9 +62,12 @@ if TYPE_CHECKING:
 
 
 __all__ = [
+    "DESIGNS",
+    "SHAPERS",
     "TRIAL_FIELDS",
     "Correction",
     "ShapeStep",
+    "Shaper",
     "ShapingDesign",
     "ShapingSettings",
     "apply_correction",
@@ -69,15 +80,22 @@ __all__ = [
     "interval_length",
     "kernels",
     "propagate_piecewise_linear",
+    "residual_ratio",
     "residual_state",
+    "robust_rows",
     "sample_on_grid",
     "sample_trajectory",
+    "sensitivity_kernels",
+    "shape_cast",
     "shape_from_trial",
     "shape_step",
+    "shaper",
     "solve_kkt",
     "state_matrices",
     "trajectory_to_dict",
+    "transition_sensitivity",
     "trapezoid_weights",
+    "x0_sensitivity",
 ]
 
 __getattr__, __dir__ = attach(__name__, __file__)

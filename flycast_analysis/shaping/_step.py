@@ -73,6 +73,8 @@ class ShapingSettings:
     t_end_s: float = 0.8
     period_multiple: float = 1.0
     grid_dt_s: float = 1e-3
+    #: T in damped periods when design.design == "robust" (period_multiple reading)
+    robust_period_multiple: float = 3.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gamma_in) and self.gamma_in != 0):
@@ -102,7 +104,14 @@ class ShapingSettings:
         # gamma_in > 0: 0 leaves the model without input (no correction exists);
         # a negative gain would flip the correction's sign (the paper sweeps
         # positive gains only, Fig. 8). T > 0 whichever reading is used.
-        for key in ("gamma_in", "t_end_s", "period_multiple", "grid_dt_s"):
+        sec.setdefault("robust_period_multiple", 3.0)
+        for key in (
+            "gamma_in",
+            "t_end_s",
+            "period_multiple",
+            "grid_dt_s",
+            "robust_period_multiple",
+        ):
             v = sec.get(key)
             if (
                 isinstance(v, bool)
@@ -118,6 +127,7 @@ class ShapingSettings:
                 t_end_s=float(sec["t_end_s"]),
                 period_multiple=float(sec["period_multiple"]),
                 grid_dt_s=float(sec["grid_dt_s"]),
+                robust_period_multiple=float(sec["robust_period_multiple"]),
             )
         except KeyError as exc:
             raise ConfigError(f"shaping.{exc.args[0]} is missing") from None
@@ -133,6 +143,7 @@ class ShapingSettings:
             "t_end_s": self.t_end_s,
             "period_multiple": self.period_multiple,
             "grid_dt_s": self.grid_dt_s,
+            "robust_period_multiple": self.robust_period_multiple,
         }
 
 
@@ -226,7 +237,9 @@ def interval_length(settings: ShapingSettings, t_s: float, omega_d_rad_s: float)
             t_s=t_s,
             t_end_s=settings.t_end_s,
             omega_d_rad_s=omega_d_rad_s,
-            multiple=settings.period_multiple,
+            multiple=settings.robust_period_multiple
+            if settings.design.design == "robust"
+            else settings.period_multiple,
         )
     )
 
@@ -310,6 +323,14 @@ def shape_step(
     q, qd, qdd = sample_on_grid(traj, t)
     _, _, qdd_g = traj.evaluate(t_s + t_rel)
     x0 = (float(delta0), float(delta_dot0))
+    x0_domega = None
+    if settings.design.design == "robust" and settings.design.robust_x0 != "fixed":
+        from ._robust import x0_sensitivity
+
+        t_pre = np.linspace(0.0, t_s, max(round(t_s / dt), 2) + 1)
+        x0_domega = x0_sensitivity(model, t_pre, traj.evaluate(t_pre)[2][:, 2], np.asarray(x0))
+        if settings.design.robust_x0 == "model_delta":
+            x0_domega[1] = 0.0
     # The wrist row must stop the wrist at the LAST row t[-1] >= t_s + T (the arm
     # holds after it), not at t_s + T: from t_s + T on the wrist follows the
     # nominal acceleration plus the constant offset beta dv, so its rate at t[-1]
@@ -323,6 +344,7 @@ def shape_step(
         qdd_g[:, 2],
         settings.design,
         wrist_rate_at_end=float(qd[-1, 2]),
+        x0_domega=x0_domega,
     )
     qw, qdw, qddw = apply_correction(
         t, q[:, 2], qd[:, 2], qdd[:, 2], t_s, corr, settings.design.beta

@@ -15,7 +15,14 @@ from typing import TYPE_CHECKING
 from .._lazy import attach
 
 if TYPE_CHECKING:
+    from ._ilc import ROBUST_RECORD_S, ModalIlc
     from ._iteration import IterationRecord, IterativeResult, measure_trajectory, shape_iteratively
+    from ._robustness import (
+        RobustnessStudy,
+        robustness_study,
+        robustness_table,
+        stiffness_scale_for,
+    )
     from ._studies import (
         IterationsStudy,
         ModelComparison,
@@ -34,11 +41,14 @@ if TYPE_CHECKING:
 
 
 __all__ = [
+    "ROBUST_RECORD_S",
     "IterationRecord",
     "IterationsStudy",
     "IterativeResult",
+    "ModalIlc",
     "ModelComparison",
     "ReboundStudy",
+    "RobustnessStudy",
     "StudySettings",
     "SweepResult",
     "TerminalAngleStudy",
@@ -50,7 +60,10 @@ __all__ = [
     "model_comparison",
     "perturb_rod",
     "rebound_study",
+    "robustness_study",
+    "robustness_table",
     "shape_iteratively",
+    "stiffness_scale_for",
     "study_settings",
     "sweep_study",
     "terminal_angle_study",

@@ -43,6 +43,17 @@ __all__ = [
 ]
 
 
+#: Relative growth of the measured peak-to-peak that stops a robust-design
+#: iteration (:func:`shape_iteratively`): the issue's 2 % "within the best so far".
+MONOTONE_TOL = 0.02
+#: Largest relative change of the identified frequency an ILC step accepts as
+#: "the same first mode" (heuristic: the modes of the chain are >= 3x apart).
+ILC_MODE_TOL = 0.3
+#: Extra trials per ILC iteration after a worse one (heuristic: the first probe of
+#: a higher mode's gain can have the wrong sign; one secant fixes it).
+ILC_RETRIES = 2
+
+
 # ---------------------------------------------------------- the iteration
 @dataclass(frozen=True)
 class IterationRecord:
@@ -264,13 +275,44 @@ def shape_iteratively(
     rec = nominal or measure(cast, 0)
     records: list[IterationRecord] = []
     stopped: str | None = None
+    first: ShapeStep | None = None
+    ilc: Any = None  # _ilc.ModalIlc once the robust iteration needs it
     for n in range(1, int(n_max) + 1):
         try:
             fit = rec.measurement.fit
             if fit is None:
                 raise IdentificationError(str(rec.measurement.fit_error))
             d0, dd0 = rec.measurement.x0(x0_source)
-            step = shape_step(
+            if (
+                settings.design.design == "robust"
+                and first is not None
+                and fit.method == "free"
+                and abs(fit.omega_n_rad_s / first.model.omega_n_rad_s - 1.0) > ILC_MODE_TOL
+            ):
+                # the residual's slowest large mode is no longer the first one
+                stopped = (
+                    f"iteration {n}: the measured residual's mode ({fit.f_n_hz:.3g} Hz) is not "
+                    f"the shaped first mode ({first.model.omega_n_rad_s / 2 / math.pi:.3g} Hz): "
+                    "the first mode is below the others, nothing left for this model to cancel"
+                )
+                break
+            step = None
+            if settings.design.design == "robust" and first is not None and fit.method == "free":
+                # robust design, n >= 2: modal ILC increment from the measured residual
+                from ._ilc import ModalIlc
+
+                if ilc is None:
+                    r0 = records[0]
+                    ilc = ModalIlc.start(
+                        settings,
+                        first,
+                        (r0.sim, r0.measurement.arm_stop_t_s),
+                        (rec.sim, rec.measurement.arm_stop_t_s),
+                    )
+                else:
+                    ilc.observe(rec.sim, rec.measurement.arm_stop_t_s)
+                step = ilc.step(rec.trajectory, name=f"{getattr(cast, 'name', 'cast')}_iter{n}")
+            step = step or shape_step(
                 rec.trajectory,
                 t_s=rec.measurement.rsp.t_s,
                 omega_n_rad_s=fit.omega_n_rad_s,
@@ -280,8 +322,39 @@ def shape_iteratively(
                 settings=settings,
                 name=f"{getattr(cast, 'name', 'cast')}_iter{n}",
             )
+            first = first or step
+            new = measure(step.trajectory, n)
+            retries = 0
+            while (
+                ilc is not None
+                and retries < ILC_RETRIES
+                and not (new.measurement.p2p_stop.value_m <= rec.measurement.p2p_stop.value_m)
+            ):
+                # a worse trial still measures the gains: refresh them, retry from the
+                # accepted trajectory (each retry is one more trial on the rod)
+                accepted = [x.copy() for x in ilc.last]
+                ilc.observe(new.sim, new.measurement.arm_stop_t_s)
+                ilc.revert(accepted)
+                retries += 1
+                step = ilc.step(rec.trajectory, name=f"{getattr(cast, 'name', 'cast')}_iter{n}")
+                new = measure(step.trajectory, n)
+            if settings.design.design == "robust":
+                # robust design: accept an iteration only if the *measured*
+                # peak-to-peak does not grow (tolerance MONOTONE_TOL); else keep
+                # the best trajectory and say why the iteration stopped
+                best = min(
+                    [r.measurement.p2p_stop.value_m for r in records]
+                    + [rec.measurement.p2p_stop.value_m]
+                )
+                got = new.measurement.p2p_stop.value_m
+                if not (got <= best * (1.0 + MONOTONE_TOL)):
+                    stopped = (
+                        f"iteration {n}: measured peak-to-peak {got:.4g} m is above the best "
+                        f"so far {best:.4g} m (+{MONOTONE_TOL:.0%}); kept iteration {rec.n}"
+                    )
+                    break
             records.append(IterationRecord(rec.n, rec.trajectory, rec.sim, rec.measurement, step))
-            rec = measure(step.trajectory, n)
+            rec = new
         except (
             ShapingError,
             IdentificationError,
