@@ -1,79 +1,60 @@
-"""What the summary report says: sections of text, tables and figures, built once.
+"""What the summary report says, built once: the sections of :class:`ReportContent`.
 
-The HTML and the PDF writers render the same :class:`ReportContent`, so the
-two files have the same content. Numbers come from the result tables (the
-Table 3 analog agrees with ``results/tables/*.csv`` by construction) and the
-per-trial analysis JSONs; nothing is recomputed here except the nominal
-trajectory drawn beside each shaped one.
+The order is the reading order of both files: the first page (the lab's
+question answered beside the paper's Table 3), the trials (per-trial table,
+Figs. 12-13 analogs, ω_n and ζ), the shaped trajectories, the simulation
+studies (each through its registered view, :mod:`.study_views`), and the
+Methods/Provenance appendix (the resolved config printed once, inputs with
+checksums). Numbers come from the result tables (the first page agrees with
+``results/tables/*.csv`` by construction), the per-trial analysis JSONs, the
+trajectory sidecars and the study JSONs; nothing is recomputed here except
+the nominal trajectory drawn beside each shaped one.
 """
 
 from __future__ import annotations
 
 import csv
-import datetime as _dt
 import hashlib
 import json
 import math
-import platform
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
-from matplotlib.figure import Figure
 
-from .. import __version__
-from ..config import config_hash
 from ..tables import CONDITIONS, load_analyses, read_trials_sheet, trial_metadata
 from . import figures as F
+from .first_page import FLAG_COLUMNS, cast_order, first_page_blocks, playback_summary
+from .model import (
+    Block,
+    FigureItem,
+    Heading,
+    Links,
+    ReportContent,
+    Section,
+    Table,
+    Text,
+    figure_block,
+    fixed,
+    fmt,
+)
+from .provenance import provenance_section
+from .study_views import study_blocks
 
-
-@dataclass(frozen=True)
-class Text:
-    """A paragraph."""
-
-    text: str
-
-
-@dataclass(frozen=True)
-class Table:
-    """A table of strings (already formatted) with a title and an optional note."""
-
-    title: str
-    columns: tuple[str, ...]
-    rows: tuple[tuple[str, ...], ...]
-    note: str = ""
-
-
-@dataclass(frozen=True)
-class FigureItem:
-    """A figure with a title; ``png`` set for an image a study wrote itself."""
-
-    title: str
-    figure: Figure | None = None
-    png: bytes | None = None
-    caption: str = ""
-
-
-Block = Text | Table | FigureItem
-
-
-@dataclass
-class Section:
-    """A titled list of blocks."""
-
-    title: str
-    blocks: list[Block] = field(default_factory=list)
-
-
-@dataclass
-class ReportContent:
-    """Everything the report shows, in order."""
-
-    title: str
-    sections: list[Section]
+__all__ = [
+    "Block",
+    "FigureItem",
+    "Heading",
+    "Links",
+    "ReportContent",
+    "Section",
+    "Table",
+    "Text",
+    "build_content",
+    "sha256_file",
+]
 
 
 def _read_csv(path: str | Path | None) -> list[dict[str, str]]:
@@ -81,22 +62,6 @@ def _read_csv(path: str | Path | None) -> list[dict[str, str]]:
         return []
     with open(path, encoding="utf-8", newline="") as fh:
         return list(csv.DictReader(fh))
-
-
-def _mm(text: str) -> str:
-    try:
-        v = float(text)
-    except ValueError:
-        return ""
-    return f"{v * 1e3:.2f}" if math.isfinite(v) else ""
-
-
-def _fmt(v: Any, digits: int = 4) -> str:
-    if isinstance(v, bool) or v is None:
-        return "" if v is None else str(v)
-    if isinstance(v, int | float):
-        return f"{v:.{digits}g}" if math.isfinite(v) else ""
-    return str(v)
 
 
 def sha256_file(path: str | Path) -> str:
@@ -108,50 +73,16 @@ def sha256_file(path: str | Path) -> str:
     return h.hexdigest()
 
 
-def table3(
-    peak_rows: Sequence[Mapping[str, str]], summary_rows: Sequence[Mapping[str, str]]
-) -> list[Table]:
-    """The Table 3 analog: per cast, each trial before/after [mm], the means, the reduction."""
-    out = []
-    for cast in sorted({r["cast"] for r in peak_rows}):
-        by = {
-            c: [r for r in peak_rows if r["cast"] == cast and r["condition"] == c]
-            for c in CONDITIONS
-        }
-        n = max(len(v) for v in by.values())
-        rows = []
-        for i in range(n):
-            cells = [f"trial {i + 1}"]
-            for c in CONDITIONS:
-                r = by[c][i] if i < len(by[c]) else None
-                cells.append(f"{_mm(r['peak_to_peak_m'])} ({r['trial']})" if r else "")
-            rows.append(tuple(cells))
-        summ = {r["condition"]: r for r in summary_rows if r["cast"] == cast}
-        mean = ["mean"] + [_mm(summ[c]["mean_m"]) if c in summ else "" for c in CONDITIONS]
-        sd = ["sd"] + [_mm(summ[c]["sd_m"]) if c in summ else "" for c in CONDITIONS]
-        red = summ.get("after", {}).get("reduction_pct", "")
-        red_text = f"{float(red):.1f} %" if red else ""
-        rows += [tuple(mean), tuple(sd), ("reduction", "", red_text)]
-        out.append(
-            Table(
-                f"Peak-to-peak amplitude of the rod tip, cast '{cast}' [mm]",
-                ("", "before", "after"),
-                tuple(rows),
-                "reduction = 100 (1 - mean after / mean before), from the unrounded values",
-            )
-        )
-    return out
-
-
 def _records(analyses: Sequence[str | Path], sheet: str | Path | None) -> list[dict[str, Any]]:
     recs = load_analyses(sorted(Path(a) for a in analyses))
     rows = read_trials_sheet(sheet)
     for r in recs:
         meta = trial_metadata(str(r["trial"]), rows)
         r["_cast"], r["_condition"], r["_iteration"] = meta.cast, meta.condition, meta.iteration
+    order = cast_order({str(r["_cast"]) for r in recs})
     recs.sort(
         key=lambda r: (
-            r["_cast"],
+            order.index(str(r["_cast"])),
             CONDITIONS.index(r["_condition"]) if r["_condition"] in CONDITIONS else 9,
             r["_iteration"],
             r["trial"],
@@ -160,10 +91,54 @@ def _records(analyses: Sequence[str | Path], sheet: str | Path | None) -> list[d
     return recs
 
 
-def _cast_section(recs: Sequence[Mapping[str, Any]], tracks: Sequence[str | Path]) -> Section:
-    sec = Section("Rod and tip motion per cast (Figs. 12-13 analog)")
+def _trial_table(
+    recs: Sequence[Mapping[str, Any]], peak_rows: Sequence[Mapping[str, str]]
+) -> Table:
+    """One row per accepted trial: peak-to-peak, ω_n ± se, ζ ± se, t_RSP (+ any flag columns)."""
+    by_trial = {r["trial"]: r for r in peak_rows}
+    flag_cols = [c for c in FLAG_COLUMNS if any(c in r for r in peak_rows)]
+    rows = []
+    for r in recs:
+        if r.get("status") == "rejected":
+            continue
+        wn, wn_se, z, z_se = F.modal_values(r)
+        row = by_trial.get(str(r["trial"]), {})
+        p2p = row.get("peak_to_peak_m") or r.get("peak_to_peak_m")
+        cells = [
+            str(r["trial"]),
+            str(r["_cast"]),
+            str(r["_condition"]),
+            fixed(float(p2p), 3) if p2p not in (None, "") else "not measured",
+            f"{fixed(wn, 2)} ± {fixed(wn_se, 2)}",
+            f"{fixed(z, 4)} ± {fixed(z_se, 4)}",
+            fixed(r.get("rsp_time_s"), 3),
+        ]
+        for c in flag_cols:
+            cells.append(str(row.get(c) or "none"))
+        rows.append(tuple(cells))
+    return Table(
+        "Every accepted trial",
+        (
+            "trial",
+            "cast",
+            "condition",
+            "peak-to-peak [m]",
+            "ω_n ± se [rad/s]",
+            "ζ ± se [-]",
+            "t_RSP [s]",
+            *flag_cols,
+        ),
+        tuple(rows),
+        "se: standard error of the trial's fit. The per-trial rows of "
+        "results/tables/peak_to_peak.csv, with ω_n from the analysis JSONs.",
+        key="trials",
+    )
+
+
+def _cast_figures(recs: Sequence[Mapping[str, Any]], tracks: Sequence[str | Path]) -> list[Block]:
     by_trial = {Path(p).stem: Path(p) for p in tracks}
-    casts = sorted({str(r["_cast"]) for r in recs if r.get("status") != "rejected"})
+    casts = cast_order({str(r["_cast"]) for r in recs if r.get("status") != "rejected"})
+    out: list[Block] = []
     for cast in casts:
         views: dict[str, tuple[str, F.TrackView, float | None]] = {}
         for cond in CONDITIONS:
@@ -183,77 +158,129 @@ def _cast_section(recs: Sequence[Mapping[str, Any]], tracks: Sequence[str | Path
                     )
                     break
         if views:
-            sec.blocks.append(
-                FigureItem(
-                    f"Cast '{cast}'",
+            shown = ", ".join(f"{c}: {v[0]}" for c, v in views.items())
+            out.append(
+                figure_block(
+                    f"Cast '{cast}': rod and tip before and after shaping (Figs. 12-13 analog)",
                     F.cast_figure(cast, views),
-                    caption="The first accepted trial of each condition. Rod configurations at "
-                    "the cast start and at the two ends of the peak-to-peak amplitude (the "
-                    "diameter of the tip positions in the window after the arm stop).",
+                    f"Rod configurations at the start and at the two ends of the peak-to-peak, "
+                    f"the tip path and the tip's x(t), y(t) of the first accepted trial of each "
+                    f"condition ({shown}); the two ends of the peak-to-peak are marked, as the "
+                    "paper's green points in Figs. 12-13.",
+                    f"Four panels for cast {cast}: rod configurations, tip path, tip x and y "
+                    "against time, before shaping in orange and after in blue.",
                 )
             )
-    if not sec.blocks:
-        sec.blocks.append(Text("No accepted trial has a track to draw."))
-    return sec
+    if not out:
+        out.append(Text("No accepted trial has a track to draw."))
+    return out
 
 
-def _modal_section(recs: Sequence[Mapping[str, Any]]) -> Section:
-    sec = Section("Second-order model per trial: ω_n and ζ")
+def _modal_comparison(ok: Sequence[Mapping[str, Any]]) -> str:
+    """One sentence: mean ω_n and ζ before and after shaping, over all casts."""
+    means = {}
+    for cond in CONDITIONS:
+        vals = [F.modal_values(r) for r in ok if r["_condition"] == cond]
+        wn = [v[0] for v in vals if math.isfinite(v[0])]
+        z = [v[2] for v in vals if math.isfinite(v[2])]
+        if wn and z:
+            means[cond] = (sum(wn) / len(wn), sum(z) / len(z))
+    if len(means) < 2:
+        return ""
+    (wb, zb), (wa, za) = means["before"], means["after"]
+    why = (
+        "; the larger apparent ζ after shaping is the correction taking energy out of the "
+        "swing after the RSP, not a change of the rod"
+        if za > zb
+        else ""
+    )
+    return (
+        f"Mean over trials: ω_n {wb:.2f} → {wa:.2f} rad/s, ζ {zb:.3f} → {za:.3f} "
+        f"(before → after){why}."
+    )
+
+
+def _trials_section(
+    recs: Sequence[Mapping[str, Any]],
+    tracks: Sequence[str | Path],
+    peak_rows: Sequence[Mapping[str, str]],
+) -> Section:
+    sec = Section("Trials: before and after shaping", key="trials")
     ok = [r for r in recs if r.get("status") != "rejected"]
     if not ok:
         sec.blocks.append(Text("No accepted trial."))
         return sec
+    sec.blocks.append(_trial_table(recs, peak_rows))
+    sec.blocks.extend(_cast_figures(recs, tracks))
     sec.blocks.append(
-        FigureItem("ω_n and ζ per trial", F.modal_figure(ok, [str(r["trial"]) for r in ok]))
-    )
-    rows = []
-    for r in ok:
-        wn, wn_se, z, z_se = F.modal_values(r)
-        rows.append(
-            (
-                str(r["trial"]),
-                str(r["_cast"]),
-                str(r["_condition"]),
-                _fmt(wn),
-                _fmt(wn_se, 2),
-                _fmt(z),
-                _fmt(z_se, 2),
-                _fmt(r.get("f_d_hz")),
-                _fmt(r.get("L2_m")),
-                _fmt(r.get("rsp_time_s")),
-                str(len(r.get("warnings") or [])),
-            )
-        )
-    sec.blocks.append(
-        Table(
-            "Identified parameters",
-            (
-                "trial",
-                "cast",
-                "condition",
-                "ω_n [rad/s]",
-                "± se",
-                "ζ [-]",
-                "± se",
-                "f_d [Hz]",
-                "L2 [m]",
-                "t_RSP [s]",
-                "warnings",
-            ),
-            tuple(rows),
-            "se: standard error of the fit (stderr of the analysis JSON).",
+        figure_block(
+            "ω_n and ζ per trial",
+            F.modal_figure(ok, [str(r["trial"]) for r in ok]),
+            "The identified natural frequency and damping ratio of each accepted trial with "
+            "±1 standard error. " + _modal_comparison(ok),
+            "Two dot plots with error bars: natural frequency in rad/s and damping ratio per "
+            "trial, before in orange and after in blue.",
         )
     )
-    warn_rows = [(str(r["trial"]), str(w)) for r in ok for w in (r.get("warnings") or [])]
-    if warn_rows:
-        sec.blocks.append(Table("Data-quality warnings", ("trial", "warning"), tuple(warn_rows)))
     return sec
+
+
+def _sidecar_rows(meta: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
+    """The numbers a reader needs from a trajectory sidecar (the full file is linked)."""
+    ident = meta.get("identified") or {}
+    sh = meta.get("shaping") or {}
+    step = meta.get("step") or {}
+    corr = step.get("correction") or {}
+    tr = meta.get("trajectory") or {}
+    src = meta.get("source") or {}
+    rows = [
+        ("iteration", fmt(meta.get("iteration"))),
+        (
+            "shaped from",
+            f"{src.get('n_trials', len(src.get('trials') or []))} trials "
+            f"({src.get('combined_by', 'combined')})",
+        ),
+        (
+            "model (ω_n, ζ, L2)",
+            f"{fixed(ident.get('omega_n_rad_s'), 3)} rad/s, {fixed(ident.get('zeta'), 4)}, "
+            f"{fixed(ident.get('L2_m'), 3)} m",
+        ),
+        (
+            "state at the RSP (δ0, δ̇0)",
+            f"{fixed(ident.get('delta0'), 4)} rad, {fixed(ident.get('delta_dot0'), 3)} rad/s "
+            f"at t_s = {fixed(step.get('t_s'), 3)} s",
+        ),
+        (
+            "shaping (γ_in, β, m, terminal)",
+            f"{fmt(sh.get('gamma_in'))}, {fmt(sh.get('beta'))}, {fmt(sh.get('m'))}, "
+            f"{sh.get('terminal', 'not recorded')}",
+        ),
+        ("interval T", f"{fixed(step.get('T_s'), 3)} s ({sh.get('interval_reading', '')})"),
+        (
+            "correction",
+            f"peak {fixed(corr.get('u_corr_peak_rad_s2'), 1)} rad/s², "
+            f"cost {fmt(corr.get('cost'))}, "
+            f"KKT condition {fmt(corr.get('kkt_condition'), 2)}, constraint residual "
+            f"{fmt(corr.get('constraint_residual'), 2)}",
+        ),
+        (
+            "file",
+            f"{tr.get('file', 'not recorded')}: {fmt(tr.get('n_rows'))} rows at "
+            f"{fmt(tr.get('controller_rate_hz'))} Hz to {fixed(tr.get('t_end_s'), 3)} s; "
+            f"checks {tr.get('checks', 'not recorded')}",
+        ),
+        ("CSV SHA-256", str(tr.get("csv_sha256", "not recorded"))),
+    ]
+    play = playback_summary(meta)
+    if play:
+        rows.append(("simulated playback of the file", play))
+    return tuple(rows)
 
 
 def _trajectory_section(trajectories: Sequence[str | Path], cfg: Mapping[str, Any]) -> Section:
     from ..sim.casts import cast_from_config
 
-    sec = Section("Shaped trajectories")
+    sec = Section("Shaped trajectories written for the robot", key="trajectories")
     if not trajectories:
         sec.blocks.append(
             Text(
@@ -269,9 +296,13 @@ def _trajectory_section(trajectories: Sequence[str | Path], cfg: Mapping[str, An
         if cast in (cfg.get("casts") or {}):
             q, qd, _ = cast_from_config(cfg, cast).evaluate(t)
             nominal, nominal_rate = q[:, 2], qd[:, 2]
+        sec.blocks.append(Heading(f"{path.name} (cast '{cast}')"))
+        side = path.with_suffix(".json")
+        meta = json.loads(side.read_text(encoding="utf-8")) if side.is_file() else {}
+        t_s = (meta.get("step") or {}).get("t_s")
         sec.blocks.append(
-            FigureItem(
-                path.name,
+            figure_block(
+                f"Wrist trajectory {path.stem}: nominal and shaped",
                 F.trajectory_figure(
                     path.stem,
                     t,
@@ -280,60 +311,31 @@ def _trajectory_section(trajectories: Sequence[str | Path], cfg: Mapping[str, An
                     nominal,
                     nominal_rate,
                 ),
-                caption=f"{path}: the wrist joint; 'before' is the nominal cast preset '{cast}'.",
+                f"The wrist angle and velocity of the written file against the nominal cast "
+                f"preset '{cast}'; the two agree to the RSP"
+                + (f" (t_s = {t_s:.3f} s)" if isinstance(t_s, float) and math.isfinite(t_s) else "")
+                + ", after which the correction re-accelerates the wrist (the rebound of 5.4).",
+                f"Two line plots against time: wrist angle in degrees and wrist velocity in "
+                f"degrees per second, nominal in orange and shaped in blue, for cast {cast}.",
             )
         )
-        side = path.with_suffix(".json")
-        if side.is_file():
-            rows = _flatten(json.loads(side.read_text(encoding="utf-8")))
-            if rows:
-                sec.blocks.append(Table(f"{side.name}", ("key", "value"), tuple(rows[:40])))
+        if meta:
+            sec.blocks.append(
+                Table(
+                    f"Sidecar {side.name}, summarised",
+                    ("item", "value"),
+                    _sidecar_rows(meta),
+                    key=f"sidecar-{path.stem}",
+                )
+            )
+        sec.blocks.append(
+            Links("Full files", (("trajectory CSV", str(path)), ("sidecar JSON", str(side))))
+        )
     return sec
 
 
-def _flatten(obj: Any, prefix: str = "") -> list[tuple[str, str]]:
-    """Scalars and short numeric lists of a JSON object as (dotted key, text) rows."""
-    rows: list[tuple[str, str]] = []
-    if isinstance(obj, Mapping):
-        for k in sorted(obj):
-            rows += _flatten(obj[k], f"{prefix}.{k}" if prefix else str(k))
-    elif isinstance(obj, list):
-        if len(obj) <= 8 and all(not isinstance(v, Mapping | list) for v in obj):
-            rows.append((prefix, ", ".join(_fmt(v) for v in obj)))
-        else:
-            rows.append((prefix, f"[{len(obj)} entries]"))
-    else:
-        rows.append((prefix, _fmt(obj)))
-    return rows
-
-
-def _record_tables(name: str, obj: Any) -> list[Table]:
-    """Lists of records (dicts with the same keys) in a study JSON, as tables."""
-    out = []
-    if isinstance(obj, Mapping):
-        for k in sorted(obj):
-            v = obj[k]
-            if (
-                isinstance(v, list)
-                and v
-                and len(v) <= 60
-                and all(isinstance(e, Mapping) for e in v)
-            ):
-                cols = tuple(str(c) for c in v[0])
-                if all(tuple(str(c) for c in e) == cols for e in v) and len(cols) <= 12:
-                    rows = tuple(
-                        tuple(
-                            _fmt(e[c]) if not isinstance(e[c], list | Mapping) else "…"
-                            for c in v[0]
-                        )
-                        for e in v
-                    )
-                    out.append(Table(f"{name}: {k}", cols, rows))
-    return out
-
-
 def _studies_section(studies_dir: str | Path | None, names: Sequence[str]) -> Section:
-    sec = Section("Simulation studies (Table 2 and Figs. 6-10 analogs)")
+    sec = Section("Simulation studies (section 5: Table 2, Figs. 6-10)", key="studies")
     if not names:
         sec.blocks.append(
             Text("The simulation studies are switched off (workflow.studies: false).")
@@ -342,32 +344,21 @@ def _studies_section(studies_dir: str | Path | None, names: Sequence[str]) -> Se
     missing: list[str] = []
     failed: list[tuple[str, str]] = []
     root = Path(studies_dir) if studies_dir else None
-    for name in names:
+    from .study_views import STUDY_VIEWS
+
+    # The registry's order first (the paper's order), then any other study.
+    order = [n for n in STUDY_VIEWS if n in names] + [n for n in names if n not in STUDY_VIEWS]
+    for name in order:
         js = root / f"{name}.json" if root else None
-        pngs = sorted((root / name).glob("*.png")) if root and (root / name).is_dir() else []
-        if js is None or not js.is_file():
+        if root is None or js is None or not js.is_file():
             missing.append(name)
             continue
         obj = json.loads(js.read_text(encoding="utf-8"))
         if isinstance(obj, Mapping) and obj.get("status") == "failed":
-            failed.append((name, str(obj.get("error", ""))))
+            failed.append((name, str(obj.get("error") or "failed with no message")))
             continue
-        tables = _record_tables(name, obj)
-        sec.blocks.extend(tables)
-        scalars = [r for r in _flatten(obj) if not r[1].startswith("[")]
-        if scalars:
-            sec.blocks.append(
-                Table(
-                    f"{name}: values",
-                    ("key", "value"),
-                    tuple(scalars[:60]),
-                    "" if len(scalars) <= 60 else f"first 60 of {len(scalars)}",
-                )
-            )
-        for png in pngs:
-            sec.blocks.append(FigureItem(f"{name}: {png.name}", png=png.read_bytes()))
-        if not pngs:
-            sec.blocks.append(Text(f"Study '{name}' wrote no PNG figure."))
+        pngs = sorted((root / name).glob("*.png")) if (root / name).is_dir() else []
+        sec.blocks.extend(study_blocks(name, obj if isinstance(obj, Mapping) else {}, pngs))
     if failed:
         sec.blocks.append(Table("Studies that failed", ("study", "error"), tuple(failed)))
     if missing:
@@ -399,65 +390,35 @@ def build_content(
     )
     recs = _records(analyses, sheet)
     synthetic = any("results/synthetic" in Path(p).as_posix() for p in inputs)
-    overview = Section(
-        "Overview",
-        [
-            Text(
-                f"{len(recs)} trials: {len(peak_rows)} accepted, {len(rej_rows)} rejected. "
-                + (
-                    "The trials are synthetic (the bundled simulator with perturbed rod "
-                    "parameters and marker noise), because the raw folder holds no take."
-                    if synthetic
-                    else "The trials are the Motive takes of the raw folder."
-                )
-            )
-        ],
+    first = Section(
+        "At a glance: residual vibration before and after shaping",
+        first_page_blocks(
+            records=recs,
+            peak_rows=peak_rows,
+            summary_rows=summ_rows,
+            rejected_rows=rej_rows,
+            trajectories=trajectories,
+            synthetic=synthetic,
+        ),
+        key="at-a-glance",
     )
-    t3 = Section("Residual vibration before and after shaping (Table 3 analog)")
-    t3.blocks.extend(table3(peak_rows, summ_rows) or [Text("No accepted trial.")])
-    rej = Section("Rejected trials")
-    rej.blocks.append(
-        Table(
-            "Trials the analysis refused",
-            ("trial", "error"),
-            tuple((r["trial"], r["error"]) for r in rej_rows),
-        )
-        if rej_rows
-        else Text("No trial was rejected.")
-    )
-    prov = Section("Provenance")
-    prov.blocks.append(
-        Table(
-            "Run",
-            ("item", "value"),
-            (
-                ("flycast-analysis version", __version__),
-                ("config file", str(config_file or "(package defaults)")),
-                ("config hash", config_hash(cfg)),
-                ("snakemake version", snakemake_version or "(not run by snakemake)"),
-                ("python", platform.python_version()),
-                # A provenance timestamp: only in the report, never in the tables.
-                ("generated (UTC)", _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S")),
-            ),
-        )
-    )
-    prov.blocks.append(
-        Table(
-            "Input takes (SHA-256)",
-            ("file", "sha256"),
-            tuple((str(p), sha256_file(p)) for p in sorted(map(str, inputs))),
-        )
+    prov = provenance_section(
+        cfg=cfg,
+        config_file=config_file,
+        inputs=inputs,
+        snakemake_version=snakemake_version,
+        tables=[p for p in (peak_to_peak, summary, rejected) if p],
+        sha256=sha256_file,
     )
     return ReportContent(
         "flycast-analysis: summary report",
+        "Residual vibration of a fly rod's tip before and after trajectory shaping; a "
+        "reproduction of Hakamata, Endo and Sugahara, Robotics 2026, 15, 42.",
         [
-            overview,
-            t3,
-            _cast_section(recs, tracks),
-            _modal_section(recs),
+            first,
+            _trials_section(recs, tracks, peak_rows),
             _trajectory_section(trajectories, cfg),
             _studies_section(studies_dir, studies),
-            rej,
             prov,
         ],
     )

@@ -1,39 +1,35 @@
 """The self-contained HTML report: one file, inline CSS, figures as base64 PNG data URIs.
 
-No script, no external URL: the file opens offline in any browser.
+No script, no external URL: the file opens offline in any browser. Tables
+are responsive: on a narrow screen (a phone, under 700 px) each row becomes
+a card of ``column: value`` lines, so nothing overflows the page width.
 """
 
 from __future__ import annotations
 
 import base64
-import io
+import os
 from pathlib import Path
 from typing import Any
 
 import jinja2
 
 from ..io.atomic import write_text_atomic
-from .content import FigureItem, ReportContent, Table, Text
-
-#: PNG resolution of the report's own figures [dots per inch].
-PNG_DPI = 90
+from .model import Block, FigureItem, Heading, Links, ReportContent, Table, Text
 
 
-def figure_png(item: FigureItem, dpi: int = PNG_DPI) -> bytes:
-    """The PNG bytes of a figure block (rendered, or as the study wrote it)."""
-    if item.png is not None:
-        return item.png
-    if item.figure is None:
-        raise ValueError(f"figure {item.title!r} has neither a figure nor a PNG")
-    buf = io.BytesIO()
-    # No Software/date metadata: the same figure gives the same bytes.
-    item.figure.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    return buf.getvalue()
+def _href(path: str, base_dir: Path | None) -> str:
+    """A link to a local file, relative to the HTML file's folder (POSIX separators)."""
+    if base_dir is None:
+        return Path(path).as_posix()
+    return Path(os.path.relpath(Path(path).resolve(), base_dir.resolve())).as_posix()
 
 
-def _block(block: Text | Table | FigureItem) -> dict[str, Any]:
+def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
     if isinstance(block, Text):
-        return {"kind": "text", "text": block.text}
+        return {"kind": "text", "text": block.text, "style": block.style}
+    if isinstance(block, Heading):
+        return {"kind": "heading", "text": block.text}
     if isinstance(block, Table):
         return {
             "kind": "table",
@@ -41,26 +37,46 @@ def _block(block: Text | Table | FigureItem) -> dict[str, Any]:
             "columns": block.columns,
             "rows": block.rows,
             "note": block.note,
+            "key": block.key,
         }
-    png = base64.b64encode(figure_png(block)).decode("ascii")
-    return {"kind": "figure", "title": block.title, "caption": block.caption, "png_b64": png}
+    if isinstance(block, Links):
+        return {
+            "kind": "links",
+            "title": block.title,
+            "links": [(label, _href(p, base_dir), p) for label, p in block.items],
+        }
+    assert isinstance(block, FigureItem)
+    return {
+        "kind": "figure",
+        "title": block.title,
+        "caption": block.caption,
+        "alt": block.alt or block.title,
+        "png_b64": base64.b64encode(block.png).decode("ascii"),
+    }
 
 
-def render_html(content: ReportContent) -> str:
-    """The report as one HTML document (autoescaped)."""
+def render_html(content: ReportContent, base_dir: str | Path | None = None) -> str:
+    """The report as one HTML document (autoescaped); links relative to ``base_dir``."""
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("flycast_analysis.report", "templates"),
         autoescape=True,
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
     )
+    base = Path(base_dir) if base_dir is not None else None
     sections = [
-        {"title": s.title, "blocks": [_block(b) for b in s.blocks]} for s in content.sections
+        {
+            "title": s.title,
+            "key": s.key or f"s{i + 1}",
+            "appendix": s.appendix,
+            "blocks": [_block(b, base) for b in s.blocks],
+        }
+        for i, s in enumerate(content.sections)
     ]
-    ctx = {"title": content.title, "sections": sections}
+    ctx = {"title": content.title, "subtitle": content.subtitle, "sections": sections}
     return env.get_template("summary.html.j2").render(content=ctx)
 
 
 def write_html(content: ReportContent, path: str | Path) -> None:
-    """Write :func:`render_html` to ``path`` atomically."""
-    write_text_atomic(path, render_html(content))
+    """Write :func:`render_html` to ``path`` atomically (links relative to its folder)."""
+    write_text_atomic(path, render_html(content, Path(path).parent))

@@ -1,103 +1,315 @@
-"""The PDF report: the same content as the HTML, one matplotlib page per figure or table.
+"""The PDF report: the content model set as flowing A4 pages with matplotlib alone.
 
-Text and tables are drawn with matplotlib (``Axes.table``), long tables over
-several pages, so the PDF needs nothing but matplotlib.
+Blocks are laid out top to bottom in the order of the content (the same as
+the HTML): headings, wrapped paragraphs, tables (column widths measured with
+the Agg renderer, long cells wrapped, long tables continued on the next page
+with their header), figures (the block's PNG placed at the text width, with
+the caption below). Each section starts a page. Every page is a new
+:class:`~matplotlib.figure.Figure` made here, so nothing in the content is
+changed by writing the PDF.
 """
 
 from __future__ import annotations
 
-import textwrap
+import io
 from collections.abc import Sequence
+from functools import lru_cache
 from pathlib import Path
 
+import numpy as np
+from matplotlib.backends.backend_agg import RendererAgg
 from matplotlib.backends.backend_pdf import PdfPages
 from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
+from matplotlib.image import imread
+from matplotlib.patches import Rectangle
 
 from ..io.atomic import atomic_path
-from . import figures as F
-from .content import FigureItem, ReportContent, Table, Text
+from .model import Block, FigureItem, Heading, Links, ReportContent, Table, Text
 
-#: Table rows per PDF page.
-ROWS_PER_PAGE = 28
-_PAGE = (11.0, 8.5)  # US letter, landscape [in]
+PAGE_W, PAGE_H = 8.27, 11.69  # A4 portrait [in]
+MARGIN_X, MARGIN_TOP, MARGIN_BOTTOM = 0.6, 0.65, 0.6  # [in]
+TEXT_W = PAGE_W - 2 * MARGIN_X  # [in]
+BODY_PT, TABLE_PT, CAPTION_PT = 9.0, 7.5, 7.5  # font sizes [pt]
+LINE = 1.3  # line height / font size
+CELL_PAD = 0.05  # [in] each side of a cell
+_ACCENT = "#0072b2"
+
+_RENDERER = RendererAgg(100, 100, 72)  # 72 dpi: a measured width in pixels is in points
 
 
-def _wrap(cell: str, width: int) -> str:
-    return "\n".join(textwrap.wrap(cell, width)) if len(cell) > width else cell
+@lru_cache(maxsize=20000)
+def _width_in(text: str, size: float, bold: bool = False) -> float:
+    """Width of one line of text [in] (DejaVu Sans, measured with Agg)."""
+    prop = FontProperties(size=size, weight="bold" if bold else "normal")
+    w, _, _ = _RENDERER.get_text_width_height_descent(text, prop, ismath=False)
+    return float(w) / 72.0
 
 
-def _table_pages(table: Table, section: str) -> list[Figure]:
-    pages = []
-    rows = list(table.rows) or [tuple("" for _ in table.columns)]
-    width = max(12, 160 // max(1, len(table.columns)))
-    for start in range(0, len(rows), ROWS_PER_PAGE):
-        chunk = rows[start : start + ROWS_PER_PAGE]
-        fig = Figure(figsize=_PAGE)
-        ax = fig.add_axes((0.04, 0.06, 0.92, 0.80))
-        ax.set_axis_off()
-        more = (
-            f" (rows {start + 1}-{start + len(chunk)} of {len(rows)})"
-            if len(rows) > ROWS_PER_PAGE
-            else ""
+def _wrap(text: str, width_in: float, size: float, bold: bool = False) -> list[str]:
+    """Greedy word wrap to ``width_in``; a word longer than a line is cut."""
+    lines: list[str] = []
+    for para in text.split("\n"):
+        line = ""
+        for word in para.split(" "):
+            cand = f"{line} {word}" if line else word
+            if _width_in(cand, size, bold) <= width_in:
+                line = cand
+                continue
+            if line:
+                lines.append(line)
+            while _width_in(word, size, bold) > width_in and len(word) > 1:
+                k = len(word)
+                while k > 1 and _width_in(word[:k], size, bold) > width_in:
+                    k -= 1
+                lines.append(word[:k])
+                word = word[k:]
+            line = word
+        lines.append(line)
+    return lines
+
+
+def _line_h(size: float) -> float:
+    return size * LINE / 72.0
+
+
+class _Pages:
+    """A cursor over pages: ``y`` is the distance from the page top [in]."""
+
+    def __init__(self, title: str) -> None:
+        self.title = title
+        self.pages: list[Figure] = []
+        self.fig: Figure | None = None
+        self.y = MARGIN_TOP
+
+    def new_page(self) -> Figure:
+        fig = Figure(figsize=(PAGE_W, PAGE_H))
+        n = len(self.pages) + 1
+        if n > 1:
+            fig.text(MARGIN_X / PAGE_W, 1 - 0.35 / PAGE_H, self.title, fontsize=7, color="0.5")
+        fig.text(
+            1 - MARGIN_X / PAGE_W, 0.3 / PAGE_H, f"page {n}", fontsize=7, color="0.5", ha="right"
         )
-        fig.text(0.04, 0.95, section, fontsize=10, color="0.4")
-        fig.text(0.04, 0.91, table.title + more, fontsize=13, weight="bold")
-        tab = ax.table(
-            cellText=[[_wrap(str(c), width) for c in r] for r in chunk],
-            colLabels=list(table.columns),
-            loc="upper left",
-            cellLoc="left",
+        self.pages.append(fig)
+        self.fig = fig
+        self.y = MARGIN_TOP
+        return fig
+
+    @property
+    def room(self) -> float:
+        return PAGE_H - MARGIN_BOTTOM - self.y
+
+    def need(self, h: float) -> Figure:
+        if self.fig is None or h > self.room:
+            self.new_page()
+        assert self.fig is not None
+        return self.fig
+
+    def text(
+        self,
+        text: str,
+        size: float = BODY_PT,
+        *,
+        bold: bool = False,
+        color: str = "0.1",
+        x: float = MARGIN_X,
+        width: float = TEXT_W,
+        after: float = 0.08,
+    ) -> None:
+        """Wrapped text; a paragraph may continue on the next page."""
+        lh = _line_h(size)
+        for line in _wrap(text, width, size, bold):
+            fig = self.need(lh)
+            fig.text(
+                x / PAGE_W,
+                1 - self.y / PAGE_H,
+                line,
+                fontsize=size,
+                va="top",
+                weight="bold" if bold else "normal",
+                color=color,
+                parse_math=False,
+            )
+            self.y += lh
+        self.y += after
+
+
+def _col_widths(table: Table, width: float, size: float) -> list[float]:
+    """Column widths [in]: natural widths, the widest capped (water-filling) to fit ``width``."""
+    cols = len(table.columns)
+    nat = []
+    for j in range(cols):
+        cells = [table.columns[j], *(r[j] for r in table.rows)]
+        w = max(_width_in(c, size, bold=(i == 0)) for i, c in enumerate(cells))
+        nat.append(w + 2 * CELL_PAD)
+    if sum(nat) <= width:
+        return nat
+    lo, hi = 0.0, max(nat)
+    for _ in range(40):  # the cap c with sum(min(nat, c)) = width
+        c = 0.5 * (lo + hi)
+        if sum(min(n, c) for n in nat) > width:
+            hi = c
+        else:
+            lo = c
+    return [min(n, lo) for n in nat]
+
+
+def _draw_rows(
+    pages: _Pages,
+    table: Table,
+    rows: Sequence[tuple[str, ...]],
+    x0: float,
+    width: float,
+    size: float,
+    *,
+    repeat_title: str,
+) -> None:
+    widths = _col_widths(Table(table.title, table.columns, tuple(rows)), width, size)
+    lh = _line_h(size)
+
+    def cells_lines(cells: Sequence[str], bold: bool) -> list[list[str]]:
+        return [_wrap(c, w - 2 * CELL_PAD, size, bold) for c, w in zip(cells, widths, strict=True)]
+
+    head = cells_lines(table.columns, True)
+    head_h = max(len(c) for c in head) * lh + 2 * CELL_PAD
+
+    def draw(cells: list[list[str]], h: float, bold: bool) -> None:
+        fig = pages.fig
+        assert fig is not None
+        top = pages.y
+        if bold:
+            fig.patches.append(
+                Rectangle(
+                    (x0 / PAGE_W, 1 - (top + h) / PAGE_H),
+                    sum(widths) / PAGE_W,
+                    h / PAGE_H,
+                    transform=fig.transFigure,
+                    facecolor="#e8eff6",
+                    edgecolor="none",
+                )
+            )
+        x = x0
+        for lines, w in zip(cells, widths, strict=True):
+            fig.text(
+                (x + CELL_PAD) / PAGE_W,
+                1 - (top + CELL_PAD) / PAGE_H,
+                "\n".join(lines),
+                fontsize=size,
+                va="top",
+                linespacing=LINE,
+                parse_math=False,
+                weight="bold" if bold else "normal",
+            )
+            x += w
+        y_line = 1 - (top + h) / PAGE_H
+        fig.lines.append(
+            _hline(fig, x0 / PAGE_W, (x0 + sum(widths)) / PAGE_W, y_line, 0.8 if bold else 0.3)
         )
-        tab.auto_set_font_size(False)
-        tab.set_fontsize(9 if len(table.columns) <= 6 else 7)
-        tab.auto_set_column_width(list(range(len(table.columns))))
-        tab.scale(1.0, 1.4)
-        if table.note:
-            fig.text(0.04, 0.02, table.note, fontsize=8, color="0.3")
-        pages.append(fig)
-    return pages
+        pages.y += h
+
+    first = True
+    for row in rows:
+        lines = cells_lines(row, False)
+        h = max(len(c) for c in lines) * lh + 2 * CELL_PAD
+        if first or h > pages.room:
+            if not first or head_h + h > pages.room:
+                pages.new_page()
+                if not first:
+                    pages.text(repeat_title, size, bold=True, color="0.35", x=x0, width=width)
+            draw(head, head_h, True)
+            first = False
+        draw(lines, h, False)
+    if first:  # a table with no row: its header only
+        pages.need(head_h)
+        draw(head, head_h, True)
 
 
-def _text_page(title: str, section: str, paragraphs: Sequence[str]) -> Figure:
-    fig = Figure(figsize=_PAGE)
-    fig.text(0.04, 0.95, section, fontsize=10, color="0.4")
-    fig.text(0.04, 0.90, title, fontsize=16, weight="bold")
-    body = "\n\n".join("\n".join(textwrap.wrap(p, 120)) for p in paragraphs)
-    fig.text(0.04, 0.84, body, fontsize=10, va="top")
-    return fig
+def _hline(fig: Figure, x0: float, x1: float, y: float, lw: float):  # type: ignore[no-untyped-def]
+    from matplotlib.lines import Line2D
+
+    return Line2D([x0, x1], [y, y], transform=fig.transFigure, color="0.55", lw=lw)
 
 
-def _pages(content: ReportContent) -> list[Figure]:
-    pages = [_text_page(content.title, "", [s.title for s in content.sections])]
-    for sec in content.sections:
-        texts = [b.text for b in sec.blocks if isinstance(b, Text)]
-        if texts:
-            pages.append(_text_page(sec.title, "", texts))
+def _table(pages: _Pages, table: Table) -> None:
+    pages.need(_line_h(BODY_PT) + 4 * _line_h(TABLE_PT))
+    pages.text(table.title, BODY_PT, bold=True, after=0.03)
+    _draw_rows(
+        pages,
+        table,
+        table.rows,
+        MARGIN_X,
+        TEXT_W,
+        TABLE_PT,
+        repeat_title=f"{table.title} (continued)",
+    )
+    pages.y += 0.05
+    if table.note:
+        pages.text(table.note, CAPTION_PT, color="0.35")
+    pages.y += 0.1
+
+
+def _figure(pages: _Pages, item: FigureItem) -> None:
+    img = imread(io.BytesIO(item.png), format="png")
+    h_px, w_px = img.shape[:2]
+    w = TEXT_W * item.width_frac
+    h = w * h_px / w_px
+    max_h = 0.52 * (PAGE_H - MARGIN_TOP - MARGIN_BOTTOM)
+    if h > max_h:
+        w, h = w * max_h / h, max_h
+    cap_lines = len(_wrap(f"{item.title}. {item.caption}", TEXT_W, CAPTION_PT))
+    fig = pages.need(h + cap_lines * _line_h(CAPTION_PT) + 0.15)
+    x = MARGIN_X + (TEXT_W - w) / 2
+    ax = fig.add_axes((x / PAGE_W, 1 - (pages.y + h) / PAGE_H, w / PAGE_W, h / PAGE_H))
+    ax.imshow(np.asarray(img), interpolation="none", aspect="auto")
+    ax.set_axis_off()
+    pages.y += h + 0.06
+    pages.text(f"{item.title}. {item.caption}", CAPTION_PT, color="0.25", after=0.2)
+
+
+def _block(pages: _Pages, block: Block) -> None:
+    if isinstance(block, Heading):
+        pages.need(_line_h(11) + 1.6)  # keep a heading with what follows
+        pages.y += 0.08
+        pages.text(block.text, 11, bold=True, color="#0b4f7c", after=0.06)
+    elif isinstance(block, Text):
+        if block.style == "lead":
+            pages.text(block.text, 10, color="0.05", after=0.15)
+        else:
+            pages.text(
+                block.text,
+                CAPTION_PT if block.style == "note" else BODY_PT,
+                color="0.35" if block.style == "note" else "0.1",
+            )
+    elif isinstance(block, Table):
+        _table(pages, block)
+    elif isinstance(block, Links):
+        pages.text(
+            f"{block.title}: " + "; ".join(f"{label} ({p})" for label, p in block.items),
+            CAPTION_PT,
+            color="0.35",
+            after=0.15,
+        )
+    else:
+        _figure(pages, block)
+
+
+def layout_pages(content: ReportContent) -> list[Figure]:
+    """The report as page figures, in the content's order (each section on a new page)."""
+    pages = _Pages(content.title)
+    for i, sec in enumerate(content.sections):
+        pages.new_page()
+        if i == 0:
+            pages.text(content.title, 16, bold=True, after=0.02)
+            pages.text(content.subtitle, BODY_PT, color="0.35", after=0.12)
+        pages.text(sec.title, 13, bold=True, color=_ACCENT, after=0.1)
         for block in sec.blocks:
-            if isinstance(block, Table):
-                pages.extend(_table_pages(block, sec.title))
-            elif isinstance(block, FigureItem):
-                if block.figure is not None:
-                    fig = block.figure
-                else:
-                    assert block.png is not None
-                    fig = F.image_figure(block.png, block.title)
-                if block.caption:
-                    fig.text(
-                        0.01,
-                        0.002,
-                        "\n".join(textwrap.wrap(block.caption, 180)),
-                        fontsize=7,
-                        color="0.3",
-                        va="bottom",
-                    )
-                pages.append(fig)
-    return pages
+            _block(pages, block)
+    return pages.pages
 
 
 def write_pdf(content: ReportContent, path: str | Path) -> int:
     """Write the report PDF atomically; return the number of pages."""
-    pages = _pages(content)
+    pages = layout_pages(content)
     with atomic_path(path) as tmp:
         # No creation date: the same content gives the same bytes.
         with PdfPages(tmp, metadata={"Title": content.title, "CreationDate": None}) as pdf:
