@@ -1,188 +1,70 @@
-"""Tests of flycast_analysis.report (content, HTML, PDF) on fabricated results."""
+"""Tests of flycast_analysis.report (content model, views, HTML, PDF) on fabricated results.
+
+The fabricated results (tests/report_fixtures.py) have two casts, every study
+of the default workflow plus the robustness study, one trajectory sidecar
+with a simulated playback, and one rejected trial. The browser and PDF page
+checks are in tests/test_report_render.py.
+"""
 
 from __future__ import annotations
 
-import base64
+import csv
 import json
 import math
 import re
+import shutil
+import subprocess
 
 import matplotlib
 
 matplotlib.use("Agg")
 
-import numpy as np
 import pandas as pd
 import pytest
+from report_fixtures import MARKERS, ROBUSTNESS, analysis, fake_track, make_results, reject_study
 
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
-from flycast_analysis.report import build_content, write_report
-from flycast_analysis.report.content import FigureItem, Table, Text, table3
+from flycast_analysis.report import STUDY_VIEWS, build_content, render_html, write_report
 from flycast_analysis.report.figures import modal_values, track_view
-from flycast_analysis.report.html import render_html
+from flycast_analysis.report.first_page import (
+    PAPER_TABLE3,
+    at_a_glance_table,
+    parse_mean_sd_cell,
+    playback_summary,
+)
+from flycast_analysis.report.model import FigureItem, Heading, Table, Text, is_placeholder
+from flycast_analysis.report.pdf import layout_pages
+from flycast_analysis.report.study_views import generic_summary, study_blocks
 from flycast_analysis.tables import write_tables
 
-MARKERS = ("Rod:J0", "Rod:J1", "Rod:J2", "Rod:J3", "Rod:J4", "Rod:Tip")
-PNG_1PX = base64.b64decode(
-    "iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNk+M9QDwADhgGAWjR9awAAAABJRU5ErkJggg=="
-)
-
-
-def fake_track(amplitude_m: float, seed: int = 0) -> pd.DataFrame:
-    """A straight rod swung up about the wrist, then a damped tip oscillation."""
-    t = np.arange(0, 2.0, 1 / 120)
-    angle = np.radians(95 + 35 * np.clip(t / 0.8, 0, 1))
-    cols = {"t": t}
-    s = np.linspace(0, 2.658, len(MARKERS))
-    osc = amplitude_m * np.exp(-1.5 * t) * np.sin(2 * np.pi * 3 * t) * (t > 0.5)
-    for name, si in zip(MARKERS, s, strict=True):
-        frac = si / s[-1]
-        cols[f"m_{name}_x"] = 0.3 + si * np.cos(angle) + frac**2 * osc * np.sin(angle)
-        cols[f"m_{name}_y"] = 1.0 + si * np.sin(angle) - frac**2 * osc * np.cos(angle)
-    cols["m_Arm:Elbow_x"] = np.full_like(t, 0.1)
-    cols["m_Arm:Elbow_y"] = np.full_like(t, 0.8)
-    cols["tip_x"], cols["tip_y"] = cols["m_Rod:Tip_x"], cols["m_Rod:Tip_y"]
-    return pd.DataFrame(cols)
-
-
-def _analysis(trial, p2p, wn=19.0, zeta=0.05):
-    return {
-        "trial": trial,
-        "peak_to_peak_m": p2p,
-        "f_d_hz": wn / (2 * math.pi),
-        "f_n_hz": wn / (2 * math.pi),
-        "zeta": zeta,
-        "rsp_time_s": 0.6,
-        "rsp_frame": 72,
-        "L2_m": 1.5,
-        "delta0": 0.1,
-        "delta_dot0": 0.0,
-        "arm_stop_time_s": 0.8,
-        "stderr": {"f_n_hz": 0.02, "zeta": 0.004},
-        "peak_to_peak_m_from_rsp": p2p,
-        "warnings": ["tip occluded 3 frames"] if trial.endswith("2") else [],
-    }
+_STAMP = re.compile(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d")
 
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
-    """Fabricated workflow results in a temp folder (two casts, one rejected trial)."""
-    tmp_path = tmp_path_factory.mktemp("results")
-    ana, trk = tmp_path / "analysis", tmp_path / "tracks"
-    ana.mkdir()
-    trk.mkdir()
-    values = {
-        "forward_before_1": 0.030,
-        "forward_before_2": 0.034,
-        "forward_after_1": 0.010,
-        "forward_after_2": 0.012,
-        "back_before_1": 0.02,
-        "back_after_1": 0.015,
-    }
-    for trial, p2p in values.items():
-        (ana / f"{trial}.json").write_text(json.dumps(_analysis(trial, p2p)))
-        fake_track(p2p).to_parquet(trk / f"{trial}.parquet")
-    (ana / "junk.json").write_text(
-        json.dumps(
-            {
-                "trial": "junk",
-                "status": "rejected",
-                "error": "flycast analyze: error: junk.csv: line 1: not a Motive CSV <export>",
-            }
-        )
-    )
-    assert (
-        main(
-            [
-                "reject",
-                "--trial",
-                "junk2",
-                "--log",
-                str(tmp_path / "nolog"),
-                "--out",
-                str(tmp_path / "junk2.json"),
-                "--track-out",
-                str(trk / "junk.parquet"),
-            ]
-        )
-        == 0
-    )
-    traj = tmp_path / "forward_iter1.csv"
-    t = np.arange(0, 0.8001, 0.01)
-    pd.DataFrame(
-        {
-            "t_s": t,
-            "theta_s_rad": 0.2,
-            "theta_e_rad": 1.0,
-            "theta_w_rad": np.radians(95 + 35 * t / 0.8),
-            "omega_s_rad_s": 0.0,
-            "omega_e_rad_s": 0.0,
-            "omega_w_rad_s": np.radians(35 / 0.8),
-            "alpha_s_rad_s2": 0.0,
-            "alpha_e_rad_s2": 0.0,
-            "alpha_w_rad_s2": 0.0,
-        }
-    ).to_csv(traj, index=False)
-    traj.with_suffix(".json").write_text(json.dumps({"cast": "forward", "iteration": 1}))
-    studies = tmp_path / "studies"
-    (studies / "iterations").mkdir(parents=True)
-    (studies / "iterations.json").write_text(
-        json.dumps(
-            {
-                "rows": [{"iteration": 0, "p2p_mm": 12.5}, {"iteration": 1, "p2p_mm": 3.2}],
-                "omega_n_rad_s": 19.1,
-            }
-        )
-    )
-    (studies / "iterations" / "fig7.png").write_bytes(PNG_1PX)
-    assert (
-        main(
-            [
-                "reject",
-                "--study",
-                "rebound",
-                "--log",
-                str(tmp_path / "nolog"),
-                "--out",
-                str(studies / "rebound.json"),
-                "--out-dir",
-                str(studies / "rebound"),
-            ]
-        )
-        == 0
-    )
-    raw = tmp_path / "raw.csv"
-    raw.write_bytes(b"Format Version,1.25\n")
-    tables = {k: tmp_path / f"{k}.csv" for k in ("peak", "summary", "rejected")}
-    write_tables(
-        sorted(ana.glob("*.json")),
-        sheet=None,
-        peak_to_peak=tables["peak"],
-        summary=tables["summary"],
-        rejected=tables["rejected"],
-    )
-    kwargs = dict(
-        cfg=load_config(),
-        config_file=None,
-        analyses=sorted(ana.glob("*.json")),
-        tracks=sorted(trk.glob("*.parquet")),
-        trajectories=[traj],
-        studies_dir=studies,
-        studies=["iterations", "sweep", "rebound"],
-        inputs=[raw],
-        peak_to_peak=tables["peak"],
-        summary=tables["summary"],
-        rejected=tables["rejected"],
-        snakemake_version="9.27.1",
-    )
-    return tmp_path, kwargs
+    """Fabricated workflow results in a temp folder: (folder, build_content kwargs)."""
+    tmp = tmp_path_factory.mktemp("results")
+    return tmp, make_results(tmp)
 
 
 @pytest.fixture(scope="module")
 def content(results):
     """The report content of :func:`results`, built once (figures are slow to draw)."""
     return build_content(**results[1])
+
+
+def _tables(content):
+    return [b for s in content.sections for b in s.blocks if isinstance(b, Table)]
+
+
+def _table(content, key):
+    return next(t for t in _tables(content) if t.key == key)
+
+
+def _read(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
 
 
 class TestTrackView:
@@ -193,78 +75,288 @@ class TestTrackView:
     def test_columns(self):
         v = track_view(fake_track(0.01))
         assert v is not None
-        assert v.rod.shape[1:] == (6, 2) and v.arm.shape[1:] == (1, 2)
-        np.testing.assert_allclose(v.rod[:, -1], v.tip)
+        assert v.rod.shape[1:] == (len(MARKERS), 2) and v.arm.shape[1:] == (1, 2)
+        assert (v.rod[:, -1] == v.tip).all()
 
 
 class TestModalValues:
+    def test_from_omega_n(self):
+        wn, wn_se, z, z_se = modal_values(analysis("a_before_1", 0.01, wn=20.0))
+        assert (wn, wn_se) == (20.0, 0.012) and (z, z_se) == (0.0105, 0.0008)
+
     def test_from_f_n(self):
-        wn, wn_se, z, z_se = modal_values(_analysis("a", 0.01, wn=20.0))
-        assert wn == pytest.approx(20.0) and wn_se == pytest.approx(2 * math.pi * 0.02)
-        assert (z, z_se) == (0.05, 0.004)
+        rec = {"f_n_hz": 2.0, "zeta": 0.1, "stderr": {"f_n_hz": 0.01}}
+        wn, wn_se, _, z_se = modal_values(rec)
+        assert wn == pytest.approx(4 * math.pi) and wn_se == pytest.approx(0.02 * math.pi)
+        assert math.isnan(z_se)
 
     def test_missing(self):
         assert all(math.isnan(v) for v in modal_values({}))
 
 
-class TestTable3:
-    def test_empty(self):
-        assert table3([], []) == []
+class TestPaperTable3:
+    def test_reductions_from_raw_values(self):
+        # Table 3: 1.163 -> 0.179 m; section 6.2 back: 1.22 -> 0.0768 m (printed 93.2 %).
+        assert 100 * PAPER_TABLE3["forward"].reduction() == pytest.approx(84.6, abs=0.05)
+        assert 100 * PAPER_TABLE3["back"].reduction() == pytest.approx(93.70, abs=0.01)
+        assert PAPER_TABLE3["back"].printed_reduction == "93.2 %"
 
-    def test_rows(self, content):
-        tabs = [b for s in content.sections for b in s.blocks if isinstance(b, Table)]
-        fwd = next(b for b in tabs if "cast 'forward'" in b.title)
-        assert fwd.rows[0] == ("trial 1", "30.00 (forward_before_1)", "10.00 (forward_after_1)")
-        assert fwd.rows[2] == ("mean", "32.00", "11.00")
-        assert fwd.rows[-1] == ("reduction", "", f"{100 * (1 - 0.011 / 0.032):.1f} %")
+
+class TestAtAGlance:
+    def test_empty(self):
+        assert at_a_glance_table([]).rows == ()
+
+    def test_numbers_equal_the_summary_table(self, results, content):
+        """Every number of this run's rows is the one in peak_to_peak_summary.csv (rounded)."""
+        _, kw = results
+        summ = {(r["cast"], r["condition"]): r for r in _read(kw["summary"])}
+        tab = _table(content, "at-a-glance")
+        ours = [r for r in tab.rows if r[1].startswith("this run")]
+        assert [r[0] for r in ours] == ["forward", "back"]  # the paper's order
+        for row in ours:
+            for cond, cell in zip(("before", "after"), row[2:4], strict=True):
+                mean, sd, n = parse_mean_sd_cell(cell)
+                ref = summ[(row[0], cond)]
+                assert n == int(ref["n"])
+                assert mean == pytest.approx(float(ref["mean_m"]), abs=5e-4)
+                assert sd == pytest.approx(float(ref["sd_m"]), abs=5e-4)
+            red = float(row[4].removesuffix(" %"))
+            assert red == pytest.approx(float(summ[(row[0], "after")]["reduction_pct"]), abs=0.05)
+
+    def test_paper_rows(self, content):
+        tab = _table(content, "at-a-glance")
+        paper = {r[0]: r for r in tab.rows if r[1].startswith("paper")}
+        assert paper["forward"][2:] == (
+            "1.16 ± 0.093 (n = 3)",
+            "0.179 ± 0.011 (n = 3)",
+            "84.6 % (printed ≈ 85 %)",
+        )
+        assert paper["back"][2:] == ("1.22 (n = 1)", "0.0768 (n = 1)", "93.7 % (printed 93.2 %)")
+
+    def test_first_page_blocks(self, content):
+        first = content.sections[0]
+        assert first.key == "at-a-glance"
+        lead = first.blocks[0]
+        assert isinstance(lead, Text) and lead.style == "lead"
+        assert "forward 2.627 → 0.148 m" in lead.text
+        keys = [b.key for b in first.blocks if isinstance(b, Table)]
+        assert keys == ["at-a-glance", "model", "trajectories", "flagged"]
+        model = _table(content, "model")
+        assert model.rows[0][:4] == ("forward", "before", "3", "11.30 ± 0.00")
+        traj = {r[0]: r for r in _table(content, "trajectories").rows}
+        assert traj["forward"][6] == "passed"
+        assert traj["forward"][7] == "2.630 → 0.151 m; 94.3 % less; reading: arm_stop"
+        assert traj["back"][7] == "not in the sidecar"
+        flagged = _table(content, "flagged").rows
+        assert ("junk", "rejected") == flagged[0][:2] and "not a Motive CSV" in flagged[0][2]
+        assert flagged[1] == ("back_before_2", "flagged", "tip occluded for 3 frames")
+
+
+class TestNoPlaceholder:
+    def test_no_cell_is_a_placeholder(self, content):
+        for tab in _tables(content):
+            assert tab.rows, tab.title
+            for row in tab.rows:
+                assert len(row) == len(tab.columns), tab.title
+                bad = [c for c in row if is_placeholder(c)]
+                assert not bad, (tab.title, row)
+
+    @pytest.mark.parametrize("cell", ["", " ", "…", "...", "nan", "NaN", "None", "null"])
+    def test_is_placeholder(self, cell):
+        assert is_placeholder(cell)
+
+    def test_not_placeholder(self):
+        assert not is_placeholder("not available") and not is_placeholder("0.0")
+
+
+class TestStudyViews:
+    def test_registry(self):
+        assert list(STUDY_VIEWS) == [
+            "fig6",
+            "iterations",
+            "sweep",
+            "terminal-angle",
+            "rebound",
+            "robustness",
+        ]
+
+    def test_table2(self, content):
+        tab = _table(content, "table2")
+        assert tab.columns[:5] == (
+            "n_max",
+            "ours [m]",
+            "ours vs n_max = 0",
+            "paper [m]",
+            "paper vs n_max = 0",
+        )
+        assert tab.rows[3][:5] == ("3", "0.443", "−87.1 %", "0.470", "−83.2 %")
+        assert "least at n_max = 3 (0.443 m, −87.1 %)" in tab.note
+
+    def test_every_figure_has_a_two_part_caption(self, content):
+        figs = [b for s in content.sections for b in s.blocks if isinstance(b, FigureItem)]
+        # two casts, omega/zeta, two trajectories, six studies
+        assert len(figs) == 11
+        for f in figs:
+            assert f.png.startswith(b"\x89PNG") and f.alt and f.caption.count(". ") >= 1, f.title
+
+    def test_captions_compare_with_the_paper(self, content):
+        caps = {
+            f.title.split(":")[0]: f.caption
+            for s in content.sections
+            for f in s.blocks
+            if isinstance(f, FigureItem)
+        }
+        assert "Slope 1.080 against the paper's 1.261 (−14 %)" in caps["Fig. 9"]
+        assert "0.442 m at γ_in = 0.700, β = 0.486 (−87.1 % from 3.434 m)" in caps["Fig. 8"]
+        assert "re-accelerates by 0.63 rad/s" in caps["Fig. 10"]
+
+    def test_robustness(self, tmp_path):
+        png = tmp_path / "robustness_sensitivity.png"
+        png.write_bytes(b"\x89PNG fake")
+        blocks = study_blocks("robustness", ROBUSTNESS, [png])
+        assert isinstance(blocks[0], Heading) and "ω_n" in blocks[0].text
+        fig = blocks[1]
+        assert isinstance(fig, FigureItem) and fig.png == b"\x89PNG fake"
+        assert "from −20 to +20 %" in fig.caption and "kkt keeps ≥ 65 %" in fig.caption
+        sens, cost = (b for b in blocks if isinstance(b, Table))
+        assert sens.columns == (
+            "ω_n error [%]",
+            "kkt [m]",
+            "kkt reduction",
+            "zv [m]",
+            "zv reduction",
+        )
+        assert sens.rows[0] == ("−20", "1.200", "−65.0 %", "1.500", "−56.0 %")
+        assert len(sens.rows) == 5
+        assert cost.rows[1] == ("zv", "20.10", "0.601", "0.270", "7.2", "95")
+
+    def test_robustness_absent_figure(self):
+        blocks = study_blocks("robustness", {"omega_error_pct": []}, [])
+        assert any(isinstance(b, Text) and "no figure" in b.text for b in blocks)
+
+    def test_unknown_study_gets_the_generic_view(self, tmp_path):
+        blocks = study_blocks("new-study", {"slope": 1.5, "settings": {"a": 1}, "xs": [1]}, [])
+        assert isinstance(blocks[0], Heading)
+        tab = next(b for b in blocks if isinstance(b, Table))
+        assert tab.rows == (("slope", "1.5"),)
+        assert generic_summary({}, []) == [blocks[1]]
+
+    def test_study_settings_not_repeated(self, content):
+        html = render_html(content)
+        # Every study JSON has a settings block; the report prints the config once.
+        assert "dt_s = 0.001" in html and "settings.dt_s" not in html
+
+
+class TestPlayback:
+    def test_absent(self):
+        assert playback_summary({}) == ""
+
+    def test_keys(self):
+        text = playback_summary(
+            {"playback": {"nominal_m": 2.0, "file_m": 0.5, "reduction_pct": 75.0, "extra": 3}}
+        )
+        assert text == "2.000 → 0.500 m; 75.0 % less; extra = 3"
+
+
+class TestFlagColumns:
+    def test_warning_and_flag_columns_shown(self, tmp_path):
+        kw = make_results(tmp_path, flag_columns=True)
+        content = build_content(**kw)
+        flagged = {r[0]: r for r in _table(content, "flagged").rows}
+        assert flagged["junk"][2].endswith("; tip marker guessed")
+        assert flagged["back_after_2"] == ("back_after_2", "flagged", "tip = farthest marker")
+        trials = _table(content, "trials")
+        assert trials.columns[-1] == "flag"
+        assert {r[0]: r[-1] for r in trials.rows}["back_after_2"] == "tip = farthest marker"
 
 
 class TestBuildContent:
     def test_sections(self, content):
-        titles = [s.title for s in content.sections]
-        assert titles[0] == "Overview" and titles[-1] == "Provenance"
-        blocks = {s.title: s.blocks for s in content.sections}
-        rej = blocks["Rejected trials"][0]
-        assert isinstance(rej, Table) and rej.rows[0][0] == "junk"
-        assert "not a Motive CSV" in rej.rows[0][1]
-        figs = [b for s in content.sections for b in s.blocks if isinstance(b, FigureItem)]
-        # two casts + modal + trajectory + one study PNG
-        assert len(figs) == 5
-        texts = " ".join(b.text for s in content.sections for b in s.blocks if isinstance(b, Text))
-        assert "Missing study results: sweep" in texts
-        failed = next(b for b in blocks[titles[5]] if isinstance(b, Table) and "failed" in b.title)
-        assert failed.rows == (("rebound", "analysis failed with no message"),)
-        prov = dict(blocks["Provenance"][0].rows)
-        assert prov["snakemake version"] == "9.27.1" and len(prov["config hash"]) == 16
-        sha = blocks["Provenance"][1].rows[0][1]
+        keys = [s.key for s in content.sections]
+        assert keys == ["at-a-glance", "trials", "trajectories", "studies", "provenance"]
+        assert content.sections[-1].appendix
+
+    def test_provenance(self, content):
+        run = dict(_table(content, "run").rows)
+        assert run["Snakemake version"] == "9.27.1"
+        assert re.fullmatch(r"[0-9a-f]{16}", run["config hash (resolved config)"])
+        sha = _table(content, "inputs").rows[0][1]
         assert re.fullmatch(r"[0-9a-f]{64}", sha)
+        settings = dict(_table(content, "settings").rows)
+        assert list(settings)[:3] == ["rod", "arm", "casts"]
+        assert "gamma_in = 0.7" in settings["shaping"]
+
+    def test_failed_and_missing_study(self, tmp_path):
+        kw = make_results(tmp_path)
+        reject_study(kw["studies_dir"], "rebound", tmp_path)
+        kw["studies"] = [*kw["studies"], "absent"]
+        content = build_content(**kw)
+        studies = content.sections[3].blocks
+        failed = next(b for b in studies if isinstance(b, Table) and "failed" in b.title)
+        assert failed.rows == (("rebound", "analysis failed with no message"),)
+        assert any(
+            isinstance(b, Text) and "Missing study results: absent" in b.text for b in studies
+        )
+
+    def test_studies_off(self, results):
+        _, kw = results
+        content = build_content(**{**kw, "studies": []})
+        assert "switched off" in content.sections[3].blocks[0].text
 
 
 class TestWriteReport:
-    def test_html_self_contained_and_pdf(self, results):
-        tmp, kw = results
-        html, pdf = tmp / "r" / "summary.html", tmp / "r" / "summary.pdf"
-        write_report(html=html, pdf=pdf, **kw)
-        text = html.read_text()
-        srcs = re.findall(r'<img src="([^"]+)"', text)
-        assert len(srcs) == 5 and all(s.startswith("data:image/png;base64,") for s in srcs)
-        assert (
-            "<script" not in text
-            and "http://" not in text.replace("http://www.w3.org", "")
-            and "https://" not in text
-        )
+    def test_html_self_contained(self, results, content):
+        tmp, _ = results
+        text = render_html(content, tmp / "reports")
+        srcs = re.findall(r'<img src="([^"]+)" alt="([^"]+)"', text)
+        assert len(srcs) == 11 and all(s.startswith("data:image/png;base64,") for s, _ in srcs)
+        assert "<script" not in text and "<link" not in text
+        assert "https://" not in text and "http://" not in text
         assert "junk.csv: line 1: not a Motive CSV &lt;export&gt;" in text  # escaped
-        assert pdf.read_bytes().startswith(b"%PDF") and pdf.stat().st_size > 10_000
+        # Sidecars linked relative to the HTML file.
+        assert 'href="../trajectories/forward_iter1.json"' in text
+
+    def test_order_independent_and_same_order(self, results, tmp_path):
+        """PDF first or HTML first: the same files; the PDF's headings in the HTML's order."""
+        _, kw = results
+        content = build_content(**kw)
+        a_html, a_pdf = tmp_path / "a" / "s.html", tmp_path / "a" / "s.pdf"
+        b_html, b_pdf = tmp_path / "b" / "s.html", tmp_path / "b" / "s.pdf"
+        from flycast_analysis.report import write_html, write_pdf
+
+        write_html(content, a_html)
+        write_pdf(content, a_pdf)
+        write_pdf(content, b_pdf)
+        write_html(content, b_html)
+        assert a_html.read_text() == b_html.read_text()
+        assert a_pdf.read_bytes() == b_pdf.read_bytes()
+        if shutil.which("pdftotext") is None:
+            pytest.fail("pdftotext is required: run .ci/install-system-deps")
+        pdf_text = subprocess.run(
+            ["pdftotext", "-raw", str(a_pdf), "-"], capture_output=True, text=True, check=True
+        ).stdout
+        html_text = re.sub(r"data:image/png;base64,[^\"]+", "", a_html.read_text())
+        titles = [b.title for s in content.sections for b in s.blocks if isinstance(b, Table)]
+        titles += [s.title for s in content.sections]
+        pos_pdf = [pdf_text.find(t) for t in titles]
+        body = html_text.index("</nav>")  # after the table of contents
+        pos_html = [html_text.find(t.replace("'", "&#39;"), body) for t in titles]
+        assert min(pos_pdf) >= 0 and min(pos_html) >= 0, (titles, pos_pdf, pos_html)
+        order = sorted(range(len(titles)), key=lambda i: pos_html[i])
+        assert sorted(range(len(titles)), key=lambda i: pos_pdf[i]) == order
 
     def test_html_deterministic_except_timestamp(self, results, content):
         _, kw = results
         a = render_html(content)
         b = render_html(build_content(**kw))
-        strip = re.compile(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d")
-        assert strip.sub("", a) == strip.sub("", b)
+        assert _STAMP.sub("", a) == _STAMP.sub("", b)
+
+    def test_pdf_pages(self, content):
+        pages = layout_pages(content)
+        assert 5 <= len(pages) <= 15
 
     def test_cli(self, results, tmp_path):
-        tmp, kw = results
+        _, kw = results
         rc = main(
             [
                 "report",
@@ -285,18 +377,16 @@ class TestWriteReport:
                 "--rejected",
                 str(kw["rejected"]),
                 "--html",
-                str(tmp / "c.html"),
+                str(tmp_path / "c.html"),
                 "--pdf",
-                str(tmp / "c.pdf"),
+                str(tmp_path / "c.pdf"),
             ]
         )
         assert rc == 0
-        text = (tmp / "c.html").read_text()
-        assert "switched off" in text and "No trajectory was shaped" in text
+        text = (tmp_path / "c.html").read_text()
+        assert "switched off" in text and "No trajectory was" in text
 
     def test_no_trials(self, tmp_path):
-        for n in ("p", "s", "r"):
-            (tmp_path / f"{n}.csv").write_text("x\n")
         write_tables(
             [],
             sheet=None,
@@ -304,7 +394,7 @@ class TestWriteReport:
             summary=tmp_path / "s.csv",
             rejected=tmp_path / "r.csv",
         )
-        write_report(
+        content = write_report(
             html=tmp_path / "e.html",
             pdf=tmp_path / "e.pdf",
             cfg=load_config(),
@@ -319,7 +409,9 @@ class TestWriteReport:
             summary=tmp_path / "s.csv",
             rejected=tmp_path / "r.csv",
         )
-        assert "0 trials" in (tmp_path / "e.html").read_text()
+        assert "No accepted trial" in (tmp_path / "e.html").read_text()
+        for tab in _tables(content):
+            assert not any(is_placeholder(c) for r in tab.rows for c in r), tab.title
 
 
 class TestReject:

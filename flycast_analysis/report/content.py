@@ -277,6 +277,27 @@ def _sidecar_rows(meta: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
     return tuple(rows)
 
 
+def _trajectory_caption(
+    cast: str,
+    t: np.ndarray,
+    shaped: np.ndarray,
+    nominal: np.ndarray | None,
+    t_s: Any,
+) -> str:
+    """What the trajectory figure shows, and where shaped and nominal differ [deg]."""
+    head = f"The wrist angle and velocity of the written file against the nominal cast '{cast}'."
+    if nominal is None or not isinstance(t_s, float) or not math.isfinite(t_s):
+        return head + " The nominal cast is not a preset of the config: shaped trajectory only."
+    diff = np.degrees(np.abs(shaped - nominal))
+    pre = float(diff[t < t_s].max()) if (t < t_s).any() else 0.0
+    post = float(diff[t >= t_s].max()) if (t >= t_s).any() else 0.0
+    return (
+        head + f" They differ by at most {pre:.2g}° before the RSP (t_s = {t_s:.3f} s) and "
+        f"by up to {post:.1f}° after it, where the correction re-accelerates the wrist "
+        "(the rebound of the paper's section 5.4)."
+    )
+
+
 def _trajectory_section(trajectories: Sequence[str | Path], cfg: Mapping[str, Any]) -> Section:
     from ..sim.casts import cast_from_config
 
@@ -311,10 +332,7 @@ def _trajectory_section(trajectories: Sequence[str | Path], cfg: Mapping[str, An
                     nominal,
                     nominal_rate,
                 ),
-                f"The wrist angle and velocity of the written file against the nominal cast "
-                f"preset '{cast}'; the two agree to the RSP"
-                + (f" (t_s = {t_s:.3f} s)" if isinstance(t_s, float) and math.isfinite(t_s) else "")
-                + ", after which the correction re-accelerates the wrist (the rebound of 5.4).",
+                _trajectory_caption(cast, t, df["theta_w_rad"].to_numpy(np.float64), nominal, t_s),
                 f"Two line plots against time: wrist angle in degrees and wrist velocity in "
                 f"degrees per second, nominal in orange and shaped in blue, for cast {cast}.",
             )
