@@ -246,7 +246,7 @@ def _sidecar_rows(meta: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
             f"{fixed(ident.get('L2_m'), 3)} m",
         ),
         (
-            "state at the RSP (δ0, δ̇0)",
+            "state at the RSP (δ0, dδ/dt at 0)",
             f"{fixed(ident.get('delta0'), 4)} rad, {fixed(ident.get('delta_dot0'), 3)} rad/s "
             f"at t_s = {fixed(step.get('t_s'), 3)} s",
         ),
@@ -255,7 +255,11 @@ def _sidecar_rows(meta: Mapping[str, Any]) -> tuple[tuple[str, str], ...]:
             f"{fmt(sh.get('gamma_in'))}, {fmt(sh.get('beta'))}, {fmt(sh.get('m'))}, "
             f"{sh.get('terminal', 'not recorded')}",
         ),
-        ("interval T", f"{fixed(step.get('T_s'), 3)} s ({sh.get('interval_reading', '')})"),
+        (
+            "interval T",
+            f"{fixed(step.get('T_s'), 3)} s"
+            + (f" ({sh['interval_reading']})" if sh.get("interval_reading") else ""),
+        ),
         (
             "correction",
             f"peak {fixed(corr.get('u_corr_peak_rad_s2'), 1)} rad/s², "

@@ -1,8 +1,9 @@
 """The self-contained HTML report: one file, inline CSS, figures as base64 PNG data URIs.
 
 No script, no external URL: the file opens offline in any browser. Tables
-are responsive: on a narrow screen (a phone, under 700 px) each row becomes
-a card of ``column: value`` lines, so nothing overflows the page width.
+are responsive: on a narrow screen (a phone, under 700 px) a narrow table
+stays a grid in a smaller font and a wide one becomes one card of
+``column: value`` lines per row (:func:`fits_phone`), so nothing overflows.
 """
 
 from __future__ import annotations
@@ -25,6 +26,25 @@ def _href(path: str, base_dir: Path | None) -> str:
     return Path(os.path.relpath(Path(path).resolve(), base_dir.resolve())).as_posix()
 
 
+#: Heuristic: the width a table may need at most to stay a table on a phone [characters]
+#: (a 390 px screen at the phone font, 6.5 px a character, minus the cell padding).
+PHONE_TABLE_CHARS = 44
+
+
+def fits_phone(table: Table) -> bool:
+    """True if the table is narrow enough to stay a grid on a phone; else it becomes cards.
+
+    A heuristic: per column the longer of its header's longest word and its
+    longest cell, plus 2 characters of padding, summed over the columns.
+    """
+    total = 0
+    for j, head in enumerate(table.columns):
+        word = max((len(w) for w in head.split()), default=0)
+        cell = max((len(r[j]) for r in table.rows), default=0)
+        total += max(word, cell) + 2
+    return total <= PHONE_TABLE_CHARS
+
+
 def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
     if isinstance(block, Text):
         return {"kind": "text", "text": block.text, "style": block.style}
@@ -38,6 +58,10 @@ def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
             "rows": block.rows,
             "note": block.note,
             "key": block.key,
+            # On a phone: a grid if it fits, else cards (a key/value table without labels).
+            "phone": "fits"
+            if fits_phone(block)
+            else ("cards pairs" if len(block.columns) == 2 else "cards"),
         }
     if isinstance(block, Links):
         return {

@@ -148,9 +148,13 @@ def iterations_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
             (
                 str(k),
                 fixed(o, 3),
-                pct(1 - o / base) if o is not None and base else "not available",
+                "reference"
+                if i == 0
+                else (pct(1 - o / base) if o is not None and base else "not available"),
                 fixed(p, 3) if p is not None else "not in the paper",
-                pct(1 - p / PAPER_TABLE2_M[0]) if p is not None else "not in the paper",
+                "reference"
+                if i == 0
+                else (pct(1 - p / PAPER_TABLE2_M[0]) if p is not None else "not in the paper"),
                 fixed(_num(fd[i]) if i < len(fd) else None, 3),
                 fixed(_num(zeta[i]) if i < len(zeta) else None, 3),
             )
