@@ -458,3 +458,24 @@ class TestShapeAccepted:
         assert rc == 1
         assert "no accepted trial to shape from" in capsys.readouterr().err
         assert not (tmp_path / "t.csv").exists()
+
+
+class TestSnakemakeReportCaptions:
+    """workflow/report/figure.rst has a caption for every figure name the report writes."""
+
+    def test_every_study_view_has_a_caption(self):
+        from pathlib import Path
+
+        rst = (Path(__file__).parents[1] / "workflow" / "report" / "figure.rst").read_text()
+        for name in STUDY_VIEWS:
+            assert f'"study-{name}":' in rst, name
+        assert '"modal":' in rst and '"cast-"' in rst and '"trajectory-"' in rst
+
+    def test_figure_files(self, content, tmp_path):
+        from flycast_analysis.report import write_figures
+
+        paths = write_figures(content, tmp_path / "figures")
+        names = [p.name for p in paths]
+        assert names[:3] == ["01-cast-forward.png", "02-cast-back.png", "03-modal.png"]
+        assert "11-study-robustness.png" in names and len(names) == 11
+        assert all(p.read_bytes().startswith(b"\x89PNG") for p in paths)

@@ -26,8 +26,9 @@ def register(sub: Any) -> None:
     r = sub.add_parser(
         "report",
         help="the summary report: one self-contained HTML file and a PDF",
-        description="Render the summary report (Table 3 analog, per-cast figures, model "
-        "parameters, shaped trajectories, studies, rejected trials, provenance).",
+        description="Render the summary report: a first page beside the paper's Table 3, the "
+        "trials (Figs. 12-13 analogs, omega_n and zeta), the shaped trajectories, the studies "
+        "(Table 2, Figs. 6-10, robustness), and a methods/provenance appendix.",
     )
     r.add_argument("--config", help="YAML config over the package defaults")
     r.add_argument("--sheet", help="trials sheet (TSV); optional")
@@ -43,6 +44,9 @@ def register(sub: Any) -> None:
     r.add_argument("--snakemake-version", help="for provenance")
     r.add_argument("--html", required=True)
     r.add_argument("--pdf", required=True)
+    r.add_argument(
+        "--figures-dir", metavar="DIR", help="also write every figure as DIR/NN-NAME.png"
+    )
     r.set_defaults(func=_report)
 
 
@@ -83,6 +87,7 @@ def _report(args: argparse.Namespace) -> int:
         rejected=args.rejected,
         sheet=args.sheet,
         snakemake_version=args.snakemake_version,
+        figures_dir=args.figures_dir,
     )
     print(f"flycast report: wrote {args.html} and {args.pdf}")
     return 0

@@ -169,6 +169,7 @@ def _cast_figures(recs: Sequence[Mapping[str, Any]], tracks: Sequence[str | Path
                     "paper's green points in Figs. 12-13.",
                     f"Four panels for cast {cast}: rod configurations, tip path, tip x and y "
                     "against time, before shaping in orange and after in blue.",
+                    name=f"cast-{cast}",
                 )
             )
     if not out:
@@ -220,6 +221,7 @@ def _trials_section(
             "±1 standard error. " + _modal_comparison(ok),
             "Two dot plots with error bars: natural frequency in rad/s and damping ratio per "
             "trial, before in orange and after in blue.",
+            name="modal",
         )
     )
     return sec
@@ -313,7 +315,12 @@ def _trajectory_section(trajectories: Sequence[str | Path], cfg: Mapping[str, An
                 "or no cast has 'before' trials)."
             )
         )
-    for path in sorted(Path(p) for p in trajectories):
+    order = cast_order({Path(p).stem.rsplit("_iter", 1)[0] for p in trajectories})
+    paths = sorted(
+        (Path(p) for p in trajectories),
+        key=lambda p: (order.index(p.stem.rsplit("_iter", 1)[0]), p.name),
+    )
+    for path in paths:
         df = pd.read_csv(path)
         t = df["t_s"].to_numpy(np.float64)
         cast = path.stem.rsplit("_iter", 1)[0]
@@ -339,6 +346,7 @@ def _trajectory_section(trajectories: Sequence[str | Path], cfg: Mapping[str, An
                 _trajectory_caption(cast, t, df["theta_w_rad"].to_numpy(np.float64), nominal, t_s),
                 f"Two line plots against time: wrist angle in degrees and wrist velocity in "
                 f"degrees per second, nominal in orange and shaped in blue, for cast {cast}.",
+                name=f"trajectory-{path.stem}",
             )
         )
         if meta:

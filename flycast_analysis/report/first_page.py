@@ -183,9 +183,8 @@ def model_table(records: Sequence[Mapping[str, Any]]) -> Table | None:
 def trajectory_rows(trajectories: Sequence[str | Path]) -> list[tuple[str, ...]]:
     """One row per written trajectory, from its sidecar: file, iteration, checks, model."""
     rows: list[tuple[str, ...]] = []
-    paths = {Path(p).stem.rsplit("_iter", 1)[0]: Path(p) for p in trajectories}
     by_cast = sorted(Path(p) for p in trajectories)
-    order = cast_order(set(paths))
+    order = cast_order({p.stem.rsplit("_iter", 1)[0] for p in by_cast})
     by_cast.sort(key=lambda p: (order.index(p.stem.rsplit("_iter", 1)[0]), p.name))
     for path in by_cast:
         side = path.with_suffix(".json")

@@ -67,7 +67,9 @@ class Table:
 class FigureItem:
     """A figure as PNG bytes, with a caption and the alt text of the HTML image.
 
-    ``width_frac`` is the fraction of the text width the PDF gives it.
+    ``width_frac`` is the fraction of the text width the PDF gives it; ``name``
+    a stable file-name stem (``cast-forward``, ``study-sweep``) for the figure
+    files of ``snakemake --report`` (captions in ``workflow/report/figure.rst``).
     """
 
     title: str
@@ -75,6 +77,7 @@ class FigureItem:
     caption: str = ""
     alt: str = ""
     width_frac: float = 1.0
+    name: str = ""
 
 
 @dataclass(frozen=True)
@@ -115,10 +118,17 @@ def render_png(fig: Figure, dpi: int = FIGURE_DPI) -> bytes:
 
 
 def figure_block(
-    title: str, fig: Figure, caption: str, alt: str = "", width_frac: float = 1.0
+    title: str,
+    fig: Figure,
+    caption: str,
+    alt: str = "",
+    width_frac: float = 1.0,
+    name: str = "",
 ) -> FigureItem:
     """Render ``fig`` once and wrap it as a block (the figure is not kept)."""
-    return FigureItem(title, render_png(fig), caption, alt or f"{title}. {caption}", width_frac)
+    return FigureItem(
+        title, render_png(fig), caption, alt or f"{title}. {caption}", width_frac, name
+    )
 
 
 def fmt(v: Any, digits: int = 4) -> str:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import statistics
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -63,11 +63,21 @@ def register_study_view(name: str, title: str) -> Callable[[Summary], Summary]:
 
 
 def study_blocks(name: str, obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]:
-    """The heading and blocks of one study (its registered view, else the generic one)."""
+    """The heading and blocks of one study (its registered view, else the generic one).
+
+    Each figure block is named ``study-NAME`` (``study-NAME-K`` from the second on).
+    """
     view = STUDY_VIEWS.get(name)
     title = view.title if view else f"Study '{name}'"
     fn = view.summary if view else generic_summary
-    return [Heading(title), *fn(obj, pngs)]
+    blocks: list[Block] = [Heading(title)]
+    k = 0
+    for b in fn(obj, pngs):
+        if isinstance(b, FigureItem) and not b.name:
+            b = replace(b, name=f"study-{name}" + (f"-{k + 1}" if k else ""))
+            k += 1
+        blocks.append(b)
+    return blocks
 
 
 def _png(pngs: Sequence[Path], contains: str = "") -> Path | None:

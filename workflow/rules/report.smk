@@ -1,5 +1,9 @@
 # The summary report: one self-contained HTML file and a PDF with the same
-# content; both are also in `snakemake --report`.
+# content, and every figure of it as a PNG; all are in `snakemake --report`,
+# with the captions of workflow/report/*.rst.
+
+
+report: "../report/workflow.rst"
 
 
 rule report:
@@ -16,13 +20,22 @@ rule report:
     output:
         html=report(
             "reports/summary.html",
+            caption="../report/summary.rst",
             category="Summary",
             labels={"report": "HTML"},
         ),
         pdf=report(
             "reports/summary.pdf",
+            caption="../report/summary.rst",
             category="Summary",
             labels={"report": "PDF"},
+        ),
+        figures=report(
+            directory("reports/figures"),
+            patterns=["{figure}.png"],
+            caption="../report/figure.rst",
+            category="Figures",
+            labels={"figure": "{figure}"},
         ),
     log:
         "logs/report.log",
@@ -39,4 +52,5 @@ rule report:
         " --studies {params.studies} --inputs {input.csvs:q}"
         " --peak-to-peak {input.peak:q} --summary {input.summary:q}"
         " --rejected {input.rejected:q} --snakemake-version {params.smk}"
-        " --html {output.html:q} --pdf {output.pdf:q} > {log:q} 2>&1"
+        " --html {output.html:q} --pdf {output.pdf:q}"
+        " --figures-dir {output.figures:q} > {log:q} 2>&1"
