@@ -10,7 +10,8 @@
 The fabricated results of tests/report_fixtures.py run in seconds; the
 ``slow`` test does the same on the default workflow run (``snakemake --cores 2``
 in a copy of the repo, studies included) and checks that every number of
-the first-page table equals the one in ``results/tables/``.
+the first-page table equals the one in ``results/tables/``, and that
+``snakemake --report`` shows the same figures, each with its caption.
 """
 
 from __future__ import annotations
@@ -180,3 +181,13 @@ class TestDefaultRun:
         n_img = page.count('<img src="data:image/png;base64,')
         assert n_img >= 9  # two casts, ω_n/ζ, two trajectories, five studies
         assert_readable(check_in_browser(ws / "reports" / "summary.html", tmp_path), n_img)
+        # snakemake --report: the same figures, each with its caption from workflow/report/.
+        figures = sorted(p.stem for p in (ws / "reports" / "figures").glob("*.png"))
+        assert len(figures) == n_img
+        out = tmp_path / "snakemake_report.html"
+        snakemake(ws, "--report", str(out))
+        text = html_lib.unescape(out.read_text())
+        for name in figures:
+            assert f"{name}.png" in text, name
+        assert "Fig. 8: peak-to-peak after n_max shapings" in text
+        assert "see summary.html for its caption" not in text  # none fell through

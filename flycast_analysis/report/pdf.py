@@ -248,7 +248,8 @@ def _table(pages: _Pages, table: Table) -> None:
     pages.y += 0.1
 
 
-def _figure(pages: _Pages, item: FigureItem) -> None:
+def _figure_size(item: FigureItem) -> tuple[float, float, float]:
+    """(width, height, height with the caption) of a figure on the page [in]."""
     img = imread(io.BytesIO(item.png), format="png")
     h_px, w_px = img.shape[:2]
     w = TEXT_W * item.width_frac
@@ -257,7 +258,22 @@ def _figure(pages: _Pages, item: FigureItem) -> None:
     if h > max_h:
         w, h = w * max_h / h, max_h
     cap_lines = len(_wrap(f"{item.title}. {item.caption}", TEXT_W, CAPTION_PT))
-    fig = pages.need(h + cap_lines * _line_h(CAPTION_PT) + 0.15)
+    return w, h, h + cap_lines * _line_h(CAPTION_PT) + 0.15
+
+
+def _min_height(block: Block | None) -> float:
+    """The least room a block needs to start on a page [in] (a heading is kept with it)."""
+    if isinstance(block, FigureItem):
+        return _figure_size(block)[2]
+    if isinstance(block, Table):
+        return _line_h(BODY_PT) + 4 * (_line_h(TABLE_PT) + 2 * CELL_PAD)
+    return 3 * _line_h(BODY_PT)
+
+
+def _figure(pages: _Pages, item: FigureItem) -> None:
+    img = imread(io.BytesIO(item.png), format="png")
+    w, h, total = _figure_size(item)
+    fig = pages.need(total)
     x = MARGIN_X + (TEXT_W - w) / 2
     ax = fig.add_axes((x / PAGE_W, 1 - (pages.y + h) / PAGE_H, w / PAGE_W, h / PAGE_H))
     ax.imshow(np.asarray(img), interpolation="none", aspect="auto")
@@ -266,9 +282,9 @@ def _figure(pages: _Pages, item: FigureItem) -> None:
     pages.text(f"{item.title}. {item.caption}", CAPTION_PT, color="0.25", after=0.2)
 
 
-def _block(pages: _Pages, block: Block) -> None:
+def _block(pages: _Pages, block: Block, following: Block | None = None) -> None:
     if isinstance(block, Heading):
-        pages.need(_line_h(11) + 1.6)  # keep a heading with what follows
+        pages.need(_line_h(11) + 0.2 + _min_height(following))  # keep it with what follows
         pages.y += 0.08
         pages.text(block.text, 11, bold=True, color="#0b4f7c", after=0.06)
     elif isinstance(block, Text):
@@ -302,8 +318,8 @@ def layout_pages(content: ReportContent) -> list[Figure]:
             pages.text(content.title, 16, bold=True, after=0.02)
             pages.text(content.subtitle, BODY_PT, color="0.35", after=0.12)
         pages.text(sec.title, 13, bold=True, color=_ACCENT, after=0.1)
-        for block in sec.blocks:
-            _block(pages, block)
+        for k, block in enumerate(sec.blocks):
+            _block(pages, block, sec.blocks[k + 1] if k + 1 < len(sec.blocks) else None)
     return pages.pages
 
 

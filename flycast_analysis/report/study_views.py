@@ -201,13 +201,27 @@ def iterations_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
         pngs,
         "Fig. 7: rod tip paths per shaping iteration",
         "The simulated tip path of the Table 1 lifting cast for each n_max, dashed before the "
-        "RSP, with the two ends of the peak-to-peak marked. As in the paper's Fig. 7 the "
-        "vibration left at n_max = 0 and 1 is largely gone from n_max = 2.",
+        "RSP, with the two ends of the peak-to-peak marked. " + _fig7_comparison(ours),
         "Six panels of rod tip paths in x-y metres, one per number of shaping iterations, "
         "the residual loops shrinking as n_max grows.",
         "fig7",
     )
     return blocks
+
+
+def _fig7_comparison(ours: Sequence[Any]) -> str:
+    """Ours at n_max = 0, 1 and the largest from n_max = 2, against the paper's reading."""
+    vals = [_num(v) for v in ours]
+    if len(vals) < 3 or any(v is None for v in vals[:2]):
+        return (
+            "The paper's Fig. 7 shows the vibration of n_max = 0 and 1 suppressed from n_max = 2."
+        )
+    later = [v for v in vals[2:] if v is not None]
+    tail = f" and at most {max(later):.3f} m from n_max = 2" if later else ""
+    return (
+        f"Ours: {vals[0]:.3f} and {vals[1]:.3f} m at n_max = 0 and 1{tail}; the paper's Fig. 7 "
+        "shows the vibration of n_max = 0 and 1 suppressed from n_max = 2."
+    )
 
 
 # --------------------------------------------------------------- Fig. 8
@@ -311,7 +325,12 @@ def rebound_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]
         f"(solid) n_max = {obj.get('n_max')} shapings, RSP at "
         f"{fixed(_num(obj.get('rsp_time_s')), 3)} s; peak-to-peak "
         f"{fixed(_num(p2p.get('nominal_m')), 3)} → {fixed(_num(p2p.get('shaped_m')), 3)} m. "
-        f"After the RSP {what}; {nominal}, as in the paper's Fig. 10."
+        f"After the RSP {what}; {nominal}"
+        + (
+            ", as in the paper's Fig. 10."
+            if sh.get("rebound") and not obj.get("rebound_nominal")
+            else ", unlike the paper's Fig. 10 (only its shaped handle re-accelerates)."
+        )
     )
     return _figure(
         pngs,
