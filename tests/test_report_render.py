@@ -146,7 +146,7 @@ class TestPdfPages:
 
 def _first_page_cells(page: str) -> list[list[str]]:
     """The rows of the HTML first-page table (data-key at-a-glance), cells unescaped."""
-    m = re.search(r'<table data-key="at-a-glance">(.*?)</table>', page, re.S)
+    m = re.search(r'<table[^>]*data-key="at-a-glance"[^>]*>(.*?)</table>', page, re.S)
     assert m is not None, "no first-page table"
     rows = re.findall(r"<tr>(.*?)</tr>", m.group(1), re.S)
     return [
