@@ -76,6 +76,8 @@ def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
         "caption": block.caption,
         "alt": block.alt or block.title,
         "png_b64": base64.b64encode(block.png).decode("ascii"),
+        # The PDF's share of the text width, as the image's largest width on a wide screen.
+        "max_width_pct": round(100 * min(1.0, max(0.3, block.width_frac))),
     }
 
 

@@ -205,6 +205,7 @@ def iterations_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
         "Six panels of rod tip paths in x-y metres, one per number of shaping iterations, "
         "the residual loops shrinking as n_max grows.",
         "fig7",
+        width=0.85,
     )
     return blocks
 
@@ -339,6 +340,7 @@ def rebound_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]
         "Line plot of the angular velocity in rad/s of upper arm (red), forearm (blue) and "
         "rod handle (green) against time, dashed before and solid after shaping, RSP marked.",
         "fig10",
+        width=0.8,
     )
 
 
@@ -400,6 +402,7 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
         "Line plot of the residual peak-to-peak in metres against the relative error of the "
         "model's natural frequency in percent, one line per shaping method.",
         "",
+        width=0.8,
     )
     if rows:
         blocks.append(
