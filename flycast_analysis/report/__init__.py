@@ -1,9 +1,13 @@
-"""The summary report: tables, figures (matplotlib), a self-contained HTML file and a PDF.
+"""The summary report: one content model rendered as a self-contained HTML file and a PDF.
 
 :func:`write_tables` (``_tables``) gathers the analysis JSONs into the CSV
-tables. :func:`write_report` gathers the content once (``_content``, figures in
-``_figures``) and renders it twice, as HTML (``_html``) and as PDF (``_pdf``),
-so both say the same. ``_study_figures`` draws the simulation studies' figures.
+tables. :func:`build_content` gathers the report's content once (``_content``;
+its blocks are plain data with figures already rendered to PNG, ``_model``;
+the first page in ``_first_page``, the appendix in ``_provenance``), and
+:func:`write_report` renders it as HTML (``_html``) and PDF (``_pdf``) in the
+same order, whichever is written first. Each simulation study is shown through
+its own summary view (``_study_views``); ``_figures`` and ``_study_figures``
+draw the figures.
 """
 
 from __future__ import annotations
@@ -14,9 +18,11 @@ from typing import TYPE_CHECKING, Any
 from .._lazy import attach
 
 if TYPE_CHECKING:
-    from ._content import FigureItem, ReportContent, Table, Text, build_content, table3
+    from ._content import ReportContent, build_content
     from ._figures import modal_values, track_view
-    from ._html import render_html
+    from ._html import render_html, write_html
+    from ._model import FigureItem, Table, Text
+    from ._pdf import layout_pages, write_pdf
     from ._study_figures import (
         fig6_model_comparison,
         fig7_tip_paths,
@@ -26,6 +32,7 @@ if TYPE_CHECKING:
         robustness_sensitivity,
         save_figure,
     )
+    from ._study_views import STUDY_VIEWS, StudyView, register_study_view
     from ._tables import (
         build_tables,
         format_value,
@@ -37,8 +44,10 @@ if TYPE_CHECKING:
 
 
 __all__ = [
+    "STUDY_VIEWS",
     "FigureItem",
     "ReportContent",
+    "StudyView",
     "Table",
     "Text",
     "build_content",
@@ -49,15 +58,19 @@ __all__ = [
     "fig9_terminal_angle",
     "fig10_rebound",
     "format_value",
+    "layout_pages",
     "modal_values",
     "parse_trial_name",
     "read_trials_sheet",
+    "register_study_view",
     "render_html",
     "robustness_sensitivity",
     "save_figure",
-    "table3",
     "track_view",
     "trial_metadata",
+    "write_figures",
+    "write_html",
+    "write_pdf",
     "write_report",
     "write_tables",
 ]
@@ -65,14 +78,41 @@ __all__ = [
 __getattr__, __dir__ = attach(__name__, __file__)
 
 
-def write_report(*, html: str | Path, pdf: str | Path, **kwargs: Any) -> ReportContent:
-    """Build the content (keyword arguments of :func:`build_content`); write HTML and PDF."""
+def write_report(
+    *,
+    html: str | Path,
+    pdf: str | Path,
+    figures_dir: str | Path | None = None,
+    **kwargs: Any,
+) -> ReportContent:
+    """Build the content (keyword arguments of :func:`build_content`); write HTML and PDF.
+
+    With ``figures_dir``, also every figure as ``NN-NAME.png`` (for ``snakemake --report``).
+    """
     from ._content import build_content
     from ._html import write_html
     from ._pdf import write_pdf
 
     content = build_content(**kwargs)
-    # The HTML first: writing the PDF pages adds captions to the figures.
     write_html(content, html)
     write_pdf(content, pdf)
+    if figures_dir is not None:
+        write_figures(content, figures_dir)
     return content
+
+
+def write_figures(content: ReportContent, folder: str | Path) -> list[Path]:
+    """Every figure of the content as ``folder/NN-NAME.png`` in report order, atomically."""
+    from ..io import atomic_path
+    from ._model import FigureItem
+
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    figs = [b for s in content.sections for b in s.blocks if isinstance(b, FigureItem)]
+    for i, fig in enumerate(figs, start=1):
+        path = out / f"{i:02d}-{fig.name or 'figure'}.png"
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(fig.png)
+        paths.append(path)
+    return paths

@@ -1,39 +1,55 @@
 """The self-contained HTML report: one file, inline CSS, figures as base64 PNG data URIs.
 
-No script, no external URL: the file opens offline in any browser.
+No script, no external URL: the file opens offline in any browser. Tables
+are responsive: on a narrow screen (a phone, under 700 px) a narrow table
+stays a grid in a smaller font and a wide one becomes one card of
+``column: value`` lines per row (:func:`fits_phone`), so nothing overflows.
 """
 
 from __future__ import annotations
 
 import base64
-import io
+import os
 from pathlib import Path
 from typing import Any
 
 import jinja2
 
 from ..io import write_text_atomic
-from ._content import FigureItem, ReportContent, Table, Text
-
-#: PNG resolution of the report's own figures [dots per inch].
-PNG_DPI = 90
+from ._model import Block, FigureItem, Heading, Links, ReportContent, Table, Text
 
 
-def figure_png(item: FigureItem, dpi: int = PNG_DPI) -> bytes:
-    """The PNG bytes of a figure block (rendered, or as the study wrote it)."""
-    if item.png is not None:
-        return item.png
-    if item.figure is None:
-        raise ValueError(f"figure {item.title!r} has neither a figure nor a PNG")
-    buf = io.BytesIO()
-    # No Software/date metadata: the same figure gives the same bytes.
-    item.figure.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    return buf.getvalue()
+def _href(path: str, base_dir: Path | None) -> str:
+    """A link to a local file, relative to the HTML file's folder (POSIX separators)."""
+    if base_dir is None:
+        return Path(path).as_posix()
+    return Path(os.path.relpath(Path(path).resolve(), base_dir.resolve())).as_posix()
 
 
-def _block(block: Text | Table | FigureItem) -> dict[str, Any]:
+#: Heuristic: the width a table may need at most to stay a table on a phone [characters]
+#: (a 390 px screen at the phone font, 6.5 px a character, minus the cell padding).
+PHONE_TABLE_CHARS = 44
+
+
+def fits_phone(table: Table) -> bool:
+    """True if the table is narrow enough to stay a grid on a phone; else it becomes cards.
+
+    A heuristic: per column the longer of its header's longest word and its
+    longest cell, plus 2 characters of padding, summed over the columns.
+    """
+    total = 0
+    for j, head in enumerate(table.columns):
+        word = max((len(w) for w in head.split()), default=0)
+        cell = max((len(r[j]) for r in table.rows), default=0)
+        total += max(word, cell) + 2
+    return total <= PHONE_TABLE_CHARS
+
+
+def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
     if isinstance(block, Text):
-        return {"kind": "text", "text": block.text}
+        return {"kind": "text", "text": block.text, "style": block.style}
+    if isinstance(block, Heading):
+        return {"kind": "heading", "text": block.text}
     if isinstance(block, Table):
         return {
             "kind": "table",
@@ -41,26 +57,52 @@ def _block(block: Text | Table | FigureItem) -> dict[str, Any]:
             "columns": block.columns,
             "rows": block.rows,
             "note": block.note,
+            "key": block.key,
+            # On a phone: a grid if it fits, else cards (a key/value table without labels).
+            "phone": "fits"
+            if fits_phone(block)
+            else ("cards pairs" if len(block.columns) == 2 else "cards"),
         }
-    png = base64.b64encode(figure_png(block)).decode("ascii")
-    return {"kind": "figure", "title": block.title, "caption": block.caption, "png_b64": png}
+    if isinstance(block, Links):
+        return {
+            "kind": "links",
+            "title": block.title,
+            "links": [(label, _href(p, base_dir), p) for label, p in block.items],
+        }
+    assert isinstance(block, FigureItem)
+    return {
+        "kind": "figure",
+        "title": block.title,
+        "caption": block.caption,
+        "alt": block.alt or block.title,
+        "png_b64": base64.b64encode(block.png).decode("ascii"),
+        # The PDF's share of the text width, as the image's largest width on a wide screen.
+        "max_width_pct": round(100 * min(1.0, max(0.3, block.width_frac))),
+    }
 
 
-def render_html(content: ReportContent) -> str:
-    """The report as one HTML document (autoescaped)."""
+def render_html(content: ReportContent, base_dir: str | Path | None = None) -> str:
+    """The report as one HTML document (autoescaped); links relative to ``base_dir``."""
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("flycast_analysis.report", "templates"),
         autoescape=True,
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
     )
+    base = Path(base_dir) if base_dir is not None else None
     sections = [
-        {"title": s.title, "blocks": [_block(b) for b in s.blocks]} for s in content.sections
+        {
+            "title": s.title,
+            "key": s.key or f"s{i + 1}",
+            "appendix": s.appendix,
+            "blocks": [_block(b, base) for b in s.blocks],
+        }
+        for i, s in enumerate(content.sections)
     ]
-    ctx = {"title": content.title, "sections": sections}
+    ctx = {"title": content.title, "subtitle": content.subtitle, "sections": sections}
     return env.get_template("summary.html.j2").render(content=ctx)
 
 
 def write_html(content: ReportContent, path: str | Path) -> None:
-    """Write :func:`render_html` to ``path`` atomically."""
-    write_text_atomic(path, render_html(content))
+    """Write :func:`render_html` to ``path`` atomically (links relative to its folder)."""
+    write_text_atomic(path, render_html(content, Path(path).parent))
