@@ -17,6 +17,8 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import os
+import stat
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -65,9 +67,13 @@ def load_config(path: str | Path | None = None) -> dict[str, Any]:
         return cfg
     p = Path(path)
     try:
-        user = yaml.safe_load(p.read_text(encoding="utf-8"))
+        text = _read_config_text(p)
+        _check_yaml_events(text, str(p))
+        user = yaml.safe_load(text)
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read config: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{p}: not UTF-8 text (byte {exc.start + 1})") from None
     except yaml.YAMLError as exc:
         # The context mark is where the open construct started (the line a
         # user needs to look at); the problem mark is where parsing gave up.
@@ -79,6 +85,74 @@ def load_config(path: str | Path | None = None) -> dict[str, Any]:
     if not isinstance(user, Mapping):
         raise ConfigError(f"{p}: the top level must be a mapping of sections, got {user!r:.60}")
     return merge_config(cfg, user, source=str(p))
+
+
+#: Bounds on a config document, checked before it is built (a config has ~200 nodes).
+MAX_CONFIG_BYTES = 1 << 20  # 1 MiB
+MAX_CONFIG_NODES = 20_000
+MAX_CONFIG_DEPTH = 16
+
+
+def _read_config_text(p: Path) -> str:
+    """The text of a config file, refusing a non-regular or too large file before reading it."""
+    st = os.stat(p)
+    if not stat.S_ISREG(st.st_mode):
+        raise ConfigError(f"{p}: not a regular file")
+    with open(p, "rb") as fh:
+        raw = fh.read(MAX_CONFIG_BYTES + 1)
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{p}: config file larger than {MAX_CONFIG_BYTES} bytes")
+    return raw.decode("utf-8")
+
+
+def _check_yaml_events(text: str, where: str) -> None:
+    """Refuse aliases, anchors, tags, deep nesting or too many nodes, before building anything.
+
+    The YAML event stream is read without constructing the document, so an
+    alias bomb ("billion laughs") or a 10^5-deep nesting costs no memory; a
+    config never needs anchors (every key is written out).
+    """
+    depth = nodes = 0
+    for event in yaml.parse(text, Loader=yaml.SafeLoader):
+        mark = event.start_mark
+        at = f"{where}: line {mark.line + 1}, column {mark.column + 1}:"
+        if isinstance(event, yaml.AliasEvent):
+            raise ConfigError(f"{at} YAML aliases (*{event.anchor}) are not allowed in a config")
+        if isinstance(event, yaml.NodeEvent) and event.anchor is not None:
+            raise ConfigError(f"{at} YAML anchors (&{event.anchor}) are not allowed in a config")
+        if isinstance(event, yaml.CollectionStartEvent | yaml.ScalarEvent):
+            nodes += 1
+            if nodes > MAX_CONFIG_NODES:
+                raise ConfigError(f"{at} more than {MAX_CONFIG_NODES} values in a config")
+        if isinstance(event, yaml.CollectionStartEvent):
+            depth += 1
+            if depth > MAX_CONFIG_DEPTH:
+                raise ConfigError(f"{at} nested deeper than {MAX_CONFIG_DEPTH} levels")
+        elif isinstance(event, yaml.CollectionEndEvent):
+            depth -= 1
+
+
+def check_document_size(doc: Any, where: str = "config") -> None:
+    """Refuse a built config with more than the node or depth bound (shared nodes count each time).
+
+    For a document another loader built (Snakemake's ``config``): PyYAML
+    shares the object of an aliased node, so an alias bomb is small in memory
+    but explodes in any walk over it (a hash, a deep copy, a schema check).
+    The walk stops at the bound.
+    """
+    stack: list[tuple[Any, int]] = [(doc, 0)]
+    nodes = 0
+    while stack:
+        node, depth = stack.pop()
+        nodes += 1
+        if nodes > MAX_CONFIG_NODES:
+            raise ConfigError(f"{where}: more than {MAX_CONFIG_NODES} values in the config")
+        if depth > MAX_CONFIG_DEPTH:
+            raise ConfigError(f"{where}: nested deeper than {MAX_CONFIG_DEPTH} levels")
+        if isinstance(node, Mapping):
+            stack.extend((v, depth + 1) for v in node.values())
+        elif isinstance(node, list | tuple):
+            stack.extend((v, depth + 1) for v in node)
 
 
 def merge_config(base: Mapping[str, Any], user: Mapping[str, Any], source: str = "config") -> dict:

@@ -25,7 +25,10 @@ The consumers checked:
 
 A few keys are read as they are by the commands that use them (``shaping.n_max``
 by ``flycast shape``, the study sizes and ranges by ``flycast study``); their
-ranges are checked here (:data:`_COUNT_KEYS`, :func:`_check_studies`).
+ranges are checked here (:data:`_COUNT_KEYS`, :func:`_check_studies`). Every
+size-like key (counts, durations, rates, windows, time steps, list lengths)
+has an upper bound (a lower one for a time step) named in the message
+(:func:`_check_sizes`), so a config cannot ask for a run of hours or GBs.
 """
 
 from __future__ import annotations
@@ -49,6 +52,90 @@ _COUNT_KEYS: dict[str, int] = {
     "studies.terminal_angle_n_max": 0,
     "studies.rebound_n_max": 0,
 }
+
+
+#: Upper bounds of size-like keys (a count, a duration, a rate, a window), with
+#: the reason. Our choices: each is >= 10x the value any study of the paper
+#: needs, and small enough that a run stays within minutes and a few GB
+#: (issue 12: ``sweep_n_gamma: 100000`` took 15 GB in 60 s).
+_UPPER: dict[str, tuple[float, str]] = {
+    "shaping.n_max": (50, "iterations"),
+    "studies.n_max": (50, "iterations"),
+    "studies.sweep_n_max": (20, "iterations per sweep case"),
+    "studies.terminal_angle_n_max": (50, "iterations"),
+    "studies.rebound_n_max": (50, "iterations"),
+    "studies.sweep_n_gamma": (101, "grid points"),
+    "studies.sweep_n_beta": (101, "grid points"),
+    "studies.workers": (64, "processes"),
+    "simulation.duration_s": (60.0, "s"),
+    "analysis.fit_window_s": (60.0, "s"),
+    "analysis.window_s": (60.0, "s"),
+    "analysis.shaping_interval_s": (60.0, "s"),
+    "analysis.arm_stop_smooth_s": (60.0, "s"),
+    "analysis.arm_stop_hold_s": (60.0, "s"),
+    "tracks.max_gap_s": (60.0, "s"),
+    "tracks.lowpass_hz": (10_000.0, "Hz"),
+    "shaping.t_end_s": (60.0, "s"),
+    "shaping.period_multiple": (20.0, "damped periods"),
+    "export.rate_hz": (10_000.0, "Hz"),
+    "limits.controller_rate_hz": (100_000.0, "Hz"),
+    "studies.peak_to_peak_window_s": (60.0, "s"),
+    "studies.fit_window_s": (60.0, "s"),
+    "studies.sysid_rate_hz": (10_000.0, "Hz"),
+}
+#: Lower bounds of time steps [s]: a smaller one is a typo, not a finer grid.
+_LOWER: dict[str, float] = {"simulation.dt_s": 1e-6, "shaping.grid_dt_s": 1e-6}
+#: Most samples a record or a grid may have (duration / step) [count].
+MAX_STEPS = 1_000_000
+#: Most cases of the gamma_in x beta sweep [count] (the default grid: 225).
+MAX_SWEEP_CASES = 2_601
+#: Most entries of a list-valued key [count].
+MAX_LIST = 1_000
+
+
+def _check_sizes(cfg: Config) -> None:
+    """Upper bounds of every size-like key, and the sizes they multiply to."""
+    for key, (hi, unit) in _UPPER.items():
+        v = _get(cfg, key)
+        if v is None:  # optional (null: off)
+            continue
+        if not _is_number(v) or not (math.isfinite(v) and v <= hi):
+            raise ConfigError(f"{key} must be a finite number <= {hi:g} [{unit}], got {v!r}")
+    for key, lo in _LOWER.items():
+        v = _get(cfg, key)
+        if not _is_number(v) or not (math.isfinite(v) and v >= lo):
+            raise ConfigError(f"{key} must be a finite number >= {lo:g} [s], got {v!r}")
+    sim = _section(cfg, "simulation")
+    steps = sim["duration_s"] / sim["dt_s"]
+    if steps > MAX_STEPS:
+        raise ConfigError(
+            f"simulation.duration_s / simulation.dt_s must be <= {MAX_STEPS} steps, got "
+            f"{steps:.3g} ({sim['duration_s']!r} s / {sim['dt_s']!r} s)"
+        )
+    frames = sim["duration_s"] * _get(cfg, "export.rate_hz")
+    if frames > MAX_STEPS:
+        raise ConfigError(
+            f"simulation.duration_s * export.rate_hz must be <= {MAX_STEPS} frames, "
+            f"got {frames:.3g}"
+        )
+    cases = _get(cfg, "studies.sweep_n_gamma") * _get(cfg, "studies.sweep_n_beta")
+    if cases > MAX_SWEEP_CASES:
+        raise ConfigError(
+            f"studies.sweep_n_gamma * studies.sweep_n_beta must be <= {MAX_SWEEP_CASES} cases, "
+            f"got {cases:g}"
+        )
+    for name, cast in _section(cfg, "casts").items():
+        t_end = cast.get("t_end_s") if isinstance(cast, Mapping) else None
+        if _is_number(t_end) and not (math.isfinite(t_end) and t_end <= 60.0):
+            raise ConfigError(
+                f"casts.{name}.t_end_s must be a finite number <= 60 [s], got {t_end!r}"
+            )
+    if len(_section(cfg, "casts")) > 100:
+        raise ConfigError(f"casts must name at most 100 casts, got {len(_section(cfg, 'casts'))}")
+    for key in ("export.gaps", "export.stations", "studies.terminal_angle_scales_deg"):
+        v = _get(cfg, key)
+        if isinstance(v, list) and len(v) > MAX_LIST:
+            raise ConfigError(f"{key} must have at most {MAX_LIST} entries, got {len(v)}")
 
 
 def _section(cfg: Config, name: str) -> Mapping[str, Any]:
@@ -198,6 +285,7 @@ CHECKS: tuple[Callable[[Config], None], ...] = (
     _check_shaping,
     _check_limits,
     _check_counts,
+    _check_sizes,
     _check_studies,
     _check_workflow_casts,
 )
