@@ -3,7 +3,9 @@
 Every subcommand lives in :mod:`flycast_analysis.commands`. A subcommand
 returns an exit code; the project's own errors (:class:`FlycastError`) and
 file-system errors become exit code 1 and a single line on stderr that names
-the file (and line/column or config key) - never a traceback.
+the file (and line/column or config key) - never a traceback. A failure of the
+machine (disk full, I/O error, no memory: :func:`~.errors.is_machine_error`)
+exits 74 instead, so the workflow fails the step rather than reject the input.
 """
 
 from __future__ import annotations
@@ -15,7 +17,12 @@ from collections.abc import Sequence
 
 from . import __version__
 from .commands import COMMAND_MODULES
-from .errors import FlycastError
+from .errors import (
+    EXIT_MACHINE_ERROR,
+    MACHINE_ERROR_MARK,
+    FlycastError,
+    is_machine_error,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -40,9 +47,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FlycastError as exc:
         print(f"flycast {args.command}: error: {exc}", file=sys.stderr)
         return 1
-    except OSError as exc:
-        where = exc.filename if exc.filename is not None else ""
-        print(f"flycast {args.command}: error: {where}: {exc.strerror or exc}", file=sys.stderr)
+    except (OSError, MemoryError) as exc:
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) is not None else ""
+        what = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+        if is_machine_error(exc):
+            # disk full, I/O error, ...: fail the step, never reject the trial
+            print(f"flycast {args.command}: {MACHINE_ERROR_MARK}: {where}{what}", file=sys.stderr)
+            return EXIT_MACHINE_ERROR
+        print(f"flycast {args.command}: error: {where}{what}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"flycast {args.command}: interrupted", file=sys.stderr)

@@ -26,7 +26,7 @@ from typing import Any
 
 import yaml
 
-from .errors import ConfigError
+from .errors import ConfigError, is_machine_error
 
 #: Sections whose entries are user-named (each entry follows the shape of the
 #: first default entry), rather than a fixed set of keys.
@@ -71,6 +71,8 @@ def load_config(path: str | Path | None = None) -> dict[str, Any]:
         _check_yaml_events(text, str(p))
         user = yaml.safe_load(text)
     except OSError as exc:
+        if is_machine_error(exc):
+            raise  # the machine's failure, not the config's
         raise ConfigError(f"{p}: cannot read config: {exc.strerror}") from None
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{p}: not UTF-8 text (byte {exc.start + 1})") from None

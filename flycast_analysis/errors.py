@@ -7,6 +7,8 @@ what was wrong, where (file and line/column, or config key) and the bad value.
 
 from __future__ import annotations
 
+import errno
+
 
 class FlycastError(Exception):
     """Base class of every error this package raises on purpose."""
@@ -46,3 +48,42 @@ class SimulationError(FlycastError, RuntimeError):
 
 class DataQualityWarning(UserWarning):
     """A data-quality problem that does not stop the run; it is also recorded in the result."""
+
+
+#: errno values of a failure of the machine (disk full, quota, I/O error,
+#: read-only or stale file system, no memory, too many open files), not of
+#: the data being read: a step that meets one must fail (so that Snakemake
+#: reruns it once the machine is fixed), never record it as a property of a
+#: trial.
+MACHINE_ERRNOS: frozenset[int] = frozenset(
+    getattr(errno, name)
+    for name in (
+        "ENOSPC",
+        "EDQUOT",
+        "EIO",
+        "EROFS",
+        "ESTALE",
+        "ENOMEM",
+        "ENOBUFS",
+        "EMFILE",
+        "ENFILE",
+        "EFBIG",
+        "ENOLCK",
+        "ETIMEDOUT",
+        "EREMOTEIO",
+    )
+    if hasattr(errno, name)
+)
+#: Exit code of ``flycast`` after a machine error (BSD sysexits EX_IOERR);
+#: 1 is a refused input or config, which the workflow records as a rejection.
+EXIT_MACHINE_ERROR = 74
+#: The words that open the one-line message of a machine error (``flycast
+#: reject`` refuses to record a log that ends with one).
+MACHINE_ERROR_MARK = "machine error (not a data problem)"
+
+
+def is_machine_error(exc: BaseException) -> bool:
+    """True for an error of the machine (:data:`MACHINE_ERRNOS`, MemoryError), not of the data."""
+    if isinstance(exc, MemoryError):
+        return True
+    return isinstance(exc, OSError) and exc.errno in MACHINE_ERRNOS

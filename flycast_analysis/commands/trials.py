@@ -3,17 +3,21 @@
 ``flycast reject`` records a trial that ``flycast analyze`` refused: the
 workflow runs ``flycast analyze ... > LOG 2>&1 || flycast reject --log LOG
 ...``, so one bad take never stops the run, and the tables and the report
-list it with the error line of its log.
+list it with the error line of its log. A log that ends with a machine error
+(disk full, I/O error: :data:`flycast_analysis.errors.MACHINE_ERROR_MARK`) is
+not recorded: ``flycast reject`` then exits 74 and the job fails.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 from ..config import load_config
+from ..errors import EXIT_MACHINE_ERROR, MACHINE_ERROR_MARK
 from ..io.atomic import atomic_path, write_text_atomic
 
 
@@ -90,6 +94,11 @@ def _reject(args: argparse.Namespace) -> int:
     except FileNotFoundError:
         text = ""
     error = last_error_line(text)
+    if MACHINE_ERROR_MARK in error:
+        # the step failed for the machine (disk full, I/O error): not a property of
+        # the trial or study, so nothing is recorded and the job fails (and reruns)
+        print(f"flycast reject: not recorded: {args.log}: {error}", file=sys.stderr)
+        return EXIT_MACHINE_ERROR
     if args.trial is not None:
         record = {"trial": args.trial, "status": "rejected", "error": error}
     else:
