@@ -38,7 +38,7 @@ from .events import (
 )
 from .metrics import WINDOW_S, DeflectionStats, PeakToPeak, deflection_stats, residual_peak_to_peak
 from .sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, _nan_to_none, fit_second_order
-from .tracks import MAX_GAP_S, TrackInfo, extract_track
+from .tracks import MAX_GAP_S, TIP_FALLBACKS, TrackInfo, extract_track
 
 #: Default identification record after the RSP [s]: ~1.8 cycles of the
 #: 1.8 Hz first mode of the Table 1 rod (our choice; 1.5-2 cycles suit NLS).
@@ -169,6 +169,7 @@ def analyze_take(
     max_gap_s: float = MAX_GAP_S,
     lowpass_hz: float | None = None,
     up_axis: str = "Y",
+    tip_fallback: str = "refuse",
     min_bend_deg: float = MIN_BEND_DEG,
     fit_window_s: float = FIT_WINDOW_S,
     method: Method = "nls",
@@ -186,8 +187,10 @@ def analyze_take(
         As returned by :func:`flycast_analysis.io.motive.read_motive_csv`.
     trial : str
         Trial name (recorded in the result).
-    tip_marker, handle_markers, handle_rigid_body, max_gap_s, lowpass_hz, up_axis
-        Passed to :func:`flycast_analysis.tracks.extract_track`.
+    tip_marker, handle_markers, handle_rigid_body, max_gap_s, lowpass_hz, up_axis, tip_fallback
+        Passed to :func:`flycast_analysis.tracks.extract_track`; ``tip_fallback``
+        defaults to ``"refuse"`` here (the config default): a take without a
+        marker named like *tip* and no tip given is refused.
     min_bend_deg : float
         Least maximum bend of a cast [deg].
     fit_window_s : float
@@ -229,7 +232,7 @@ def analyze_take(
         try:
             res = _run(
                 data, meta, src, trial, tip_marker, handle_markers, handle_rigid_body,
-                max_gap_s, lowpass_hz, up_axis, min_bend_deg, fit_window_s, method,
+                max_gap_s, lowpass_hz, up_axis, tip_fallback, min_bend_deg, fit_window_s, method,
                 window_s, shaping_interval_s, arm_stop_threshold_rad_s, arm_stop_smooth_s,
                 arm_stop_hold_s,
             )  # fmt: skip
@@ -264,6 +267,7 @@ def _run(
     max_gap_s: float,
     lowpass_hz: float | None,
     up_axis: str,
+    tip_fallback: str,
     min_bend_deg: float,
     fit_window_s: float,
     method: Method,
@@ -282,6 +286,7 @@ def _run(
         max_gap_s=max_gap_s,
         lowpass_hz=lowpass_hz,
         up_axis=up_axis,
+        tip_fallback=tip_fallback,
     )
     t = track["t"].to_numpy()
     rsp = detect_rod_straight(
@@ -363,6 +368,7 @@ _TRACK_KEYS = (
     "max_gap_s",
     "lowpass_hz",
     "up_axis",
+    "tip_fallback",
 )
 _ANALYSIS_KEYS = (
     "method",
@@ -407,6 +413,9 @@ def analysis_kwargs_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     lp = tr.get("lowpass_hz")
     out["lowpass_hz"] = None if lp is None else require_positive(lp, "tracks.lowpass_hz")
     out["up_axis"] = require_choice(tr.get("up_axis", "Y"), "tracks.up_axis", ("Y", "Z"))
+    out["tip_fallback"] = require_choice(
+        tr.get("tip_fallback", "refuse"), "tracks.tip_fallback", TIP_FALLBACKS
+    )
     out["method"] = require_choice(an.get("method", "nls"), "analysis.method", METHODS)
     for key, default in (
         ("fit_window_s", FIT_WINDOW_S),

@@ -62,8 +62,18 @@ PEAK_TO_PEAK_COLUMNS: tuple[str, ...] = (
     "f_d_hz",
     "zeta",
     "rsp_time_s",
+    "tip_marker",
+    "warnings",
 )
-SUMMARY_COLUMNS: tuple[str, ...] = ("cast", "condition", "n", "mean_m", "sd_m", "reduction_pct")
+SUMMARY_COLUMNS: tuple[str, ...] = (
+    "cast",
+    "condition",
+    "n",
+    "mean_m",
+    "sd_m",
+    "reduction_pct",
+    "warning",
+)
 REJECTED_COLUMNS: tuple[str, ...] = ("trial", "error")
 
 
@@ -309,9 +319,12 @@ def build_tables(
             "f_d_hz": _num(r.get("f_d_hz")),
             "zeta": _num(r.get("zeta")),
             "rsp_time_s": _num(r.get("rsp_time_s")),
+            "tip_marker": str(r.get("tip_marker") or ""),
+            "warnings": "; ".join(str(w) for w in (r.get("warnings") or [])),
         }
         for m, r in accepted
     ]
+    cast_warning = _marker_warnings(accepted)
     groups: dict[tuple[str, str], list[float]] = {}
     for m, r in accepted:
         groups.setdefault((m.cast, m.condition), []).append(_num(r.get("peak_to_peak_m")))
@@ -331,6 +344,7 @@ def build_tables(
                 "mean_m": mean,
                 "sd_m": sd,
                 "reduction_pct": math.nan,
+                "warning": cast_warning.get(cast, ""),
             }
         )
     for row in summary:
@@ -338,6 +352,37 @@ def build_tables(
         if row["condition"] == "after" and math.isfinite(before) and before > 0:
             row["reduction_pct"] = 100.0 * (1.0 - float(row["mean_m"]) / before)
     return peak, summary, rejected
+
+
+def _marker_warnings(accepted: Sequence[tuple[TrialMeta, Mapping[str, Any]]]) -> dict[str, str]:
+    """Per cast, a warning when its trials disagree on the markers or one used a heuristic tip.
+
+    Trials of one cast measured with different tip (or handle) markers do not
+    measure the same thing, so their mean is flagged rather than trusted.
+    """
+    by_cast: dict[str, dict[tuple[str, str], list[str]]] = {}
+    heuristic: dict[str, list[str]] = {}
+    for m, r in accepted:
+        key = (str(r.get("tip_marker") or "?"), str(r.get("handle") or "?"))
+        by_cast.setdefault(m.cast, {}).setdefault(key, []).append(m.trial)
+        if any("chosen by heuristic" in str(w) for w in (r.get("warnings") or [])):
+            heuristic.setdefault(m.cast, []).append(m.trial)
+    out: dict[str, str] = {}
+    for cast, sets in by_cast.items():
+        parts = []
+        if len(sets) > 1:
+            parts.append(
+                "trials disagree on the markers: "
+                + "; ".join(
+                    f"tip {tip}, handle {handle} ({', '.join(sorted(trials))})"
+                    for (tip, handle), trials in sorted(sets.items())
+                )
+            )
+        if cast in heuristic:
+            parts.append(f"tip chosen by heuristic in {', '.join(sorted(heuristic[cast]))}")
+        if parts:
+            out[cast] = " | ".join(parts)
+    return out
 
 
 def _cond_index(condition: str) -> int:

@@ -68,6 +68,8 @@ __all__ = [
 #: Default longest gap filled by interpolation [s] (6 frames at 120 Hz).
 MAX_GAP_S = 0.05
 UP_AXES = {"Y": 1, "Z": 2}
+#: What to do without a given tip and without a marker named like *tip* (tracks_choice._choose).
+TIP_FALLBACKS = ("refuse", "farthest")
 #: Accepted sample rates [Hz] (heuristic: far outside any motion capture).
 RATE_RANGE_HZ = (1e-3, 1e6)
 
@@ -235,6 +237,7 @@ def extract_track(
     max_gap_s: float = MAX_GAP_S,
     lowpass_hz: float | None = None,
     up_axis: str = "Y",
+    tip_fallback: str = "farthest",
 ) -> tuple[pd.DataFrame, TrackInfo]:
     """Express the rod of a Motive take in its casting plane.
 
@@ -257,6 +260,10 @@ def extract_track(
         Zero-phase 4th-order Butterworth cut-off on marker positions [Hz]; None = off.
     up_axis : {"Y", "Z"}
         World up axis (Motive default Y).
+    tip_fallback : {"farthest", "refuse"}
+        No tip given and no marker named like ``*tip*``: take the marker
+        farthest from the others (heuristic; a DataQualityWarning says so), or
+        refuse the take (TrackError naming the markers found).
 
     Returns
     -------
@@ -296,7 +303,21 @@ def extract_track(
                 f"{src}: sample rate {r!r} Hz is outside the plausible range "
                 f"{RATE_RANGE_HZ[0]:g} to {RATE_RANGE_HZ[1]:g} Hz"
             )
-    tip, rod, hm, rb, notes = _choose(data, src, tip_marker, handle_markers, handle_rigid_body)
+    if tip_fallback not in TIP_FALLBACKS:
+        raise TrackError(
+            f"tip_fallback must be one of {', '.join(TIP_FALLBACKS)}, got {tip_fallback!r}"
+        )
+    tip, rod, hm, rb, notes = _choose(
+        data, src, tip_marker, handle_markers, handle_rigid_body, tip_fallback
+    )
+    if any(n.startswith(f"tip = {tip} (heuristic") for n in notes):
+        warnings.warn(
+            f"tip marker {tip} chosen by heuristic (no marker is named like *tip*: the one "
+            "farthest from the others); if the take lost its tip marker this is another rod "
+            "marker and the amplitudes are wrong: give tracks.tip_marker",
+            DataQualityWarning,
+            stacklevel=2,
+        )
     up = UP_AXES[up_axis]
     horiz = [i for i in range(3) if i != up]
 

@@ -47,14 +47,35 @@ def _short(name: str) -> str:
     return name.rsplit(":", 1)[-1].lower()
 
 
+def _no_tip_reason(labeled: Sequence[str]) -> str:
+    """Why a take without a marker named like *tip* is refused, naming what it has."""
+    shown = ", ".join(labeled[:8]) + (f", ... ({len(labeled)} in all)" if len(labeled) > 8 else "")
+    rod_like = [n for n in labeled if "rod" in n.lower() or re.search(r"j\d+$", _short(n))]
+    what = "no rod tip marker" if rod_like else "no rod markers"
+    return (
+        f"{what}: no labeled marker is named like *tip* (found: {shown}); give the tip "
+        "marker (tracks.tip_marker or the trials sheet's tip_marker), or set "
+        "tracks.tip_fallback: farthest to take the marker farthest from the others"
+    )
+
+
 def _choose(
     data: pd.DataFrame,
     src: str,
     tip_marker: str | None,
     handle_markers: Sequence[str] | None,
     handle_rigid_body: str | None,
+    tip_fallback: str = "farthest",
 ) -> tuple[str, list[str], tuple[str, ...], str, list[str]]:
-    """Tip, rod markers, handle markers, handle rigid body, and the explanation."""
+    """Tip, rod markers, handle markers, handle rigid body, and the explanation.
+
+    ``tip_fallback`` says what happens when no tip is given and no labeled
+    marker is named like ``*tip*``: ``"refuse"`` raises :class:`TrackError`
+    naming the markers found (a take that lost its tip marker, or has no rod
+    markers at all); ``"farthest"`` takes the marker farthest on average from
+    the others (a heuristic: on a take without its tip marker it is another
+    rod marker, and the amplitudes are wrong; the note says so).
+    """
     labeled = _labeled(data)
     bodies = _rigid_bodies(data)
     notes: list[str] = []
@@ -76,6 +97,8 @@ def _choose(
         if named:
             tip = named[0]
             notes.append(f"tip = {tip} (automatic: the first labeled marker named like *tip*)")
+        elif tip_fallback == "refuse":
+            raise TrackError(f"{src}: {_no_tip_reason(labeled)}")
         elif len(labeled) >= 2:
             score = {}
             for n in labeled:

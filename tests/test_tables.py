@@ -199,7 +199,7 @@ class TestWriteTables:
         write_tables(paths, sheet=None, peak_to_peak=outs[0], summary=outs[1], rejected=outs[2])
         assert [p.read_bytes() for p in outs] == first
         assert first[0].decode().splitlines()[0] == (
-            "trial,cast,condition,iteration,peak_to_peak_m,f_d_hz,zeta,rsp_time_s"
+            "trial,cast,condition,iteration,peak_to_peak_m,f_d_hz,zeta,rsp_time_s,tip_marker,warnings"
         )
         summ = _read(outs[1])
         assert summ[1]["condition"] == "after"

@@ -109,7 +109,8 @@ class TestExtractTrack:
         t, theta, bend = cast
         names = ("Rod:A", "Rod:B", "Rod:C", "Rod:D")
         pos = make_rod(t, theta, bend, names=names)
-        track, info = extract_track(*make_take(t, pos, shoulder=None))
+        with pytest.warns(DataQualityWarning, match="Rod:D chosen by heuristic"):
+            track, info = extract_track(*make_take(t, pos, shoulder=None))
         assert info.tip_marker == "Rod:D"
         assert info.handle_markers == ("Rod:A", "Rod:B")
         assert "heuristic" in info.choices

@@ -74,8 +74,13 @@ export:
 
 tracks:
   # flycast analyze: from a take to the 2-D rod track (flycast_analysis/tracks.py).
-  tip_marker: null         # tip marker name; null: the marker named *tip*, else the one farthest
-                           #   from the others (heuristic; the track JSON says what was chosen)
+  tip_marker: null         # tip marker name; null: the first marker named like *tip*, else
+                           #   tip_fallback decides (the track JSON says what was chosen)
+  tip_fallback: refuse     # no tip given and no marker named *tip*: refuse the take (reason
+                           #   "no rod tip marker: ... found: ..."), or farthest: the marker
+                           #   farthest from the others (heuristic; a warning in the tables and
+                           #   the report). Our choice: refuse, since a take that lost its tip
+                           #   marker otherwise gives another marker's amplitudes (issue 12)
   handle_markers: null     # [butt, far end] of the rigid handle link (J0, J1); null: automatic
   handle_rigid_body: null  # rigid body whose local +X is the handle axis; exclusive with the above
   max_gap_s: 0.05          # longest gap filled by cubic interpolation [s]: 6 frames at 120 Hz

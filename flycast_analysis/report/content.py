@@ -415,6 +415,15 @@ def build_content(
     )
     t3 = Section("Residual vibration before and after shaping (Table 3 analog)")
     t3.blocks.extend(table3(peak_rows, summ_rows) or [Text("No accepted trial.")])
+    # Warnings of the tables (a cast whose trials disagree on the markers, a tip
+    # chosen by heuristic, data-quality notes), so that no flagged mean goes unseen.
+    flagged = [(r["cast"], r["condition"], r["warning"]) for r in summ_rows if r.get("warning")] + [
+        (r["trial"], "trial", r["warnings"]) for r in peak_rows if r.get("warnings")
+    ]
+    if flagged:
+        t3.blocks.append(
+            Table("Warnings on these results", ("cast or trial", "row", "warning"), tuple(flagged))
+        )
     rej = Section("Rejected trials")
     rej.blocks.append(
         Table(
