@@ -50,6 +50,7 @@ def trial_csv(tmp_path_factory):
 
 class TestAnalyze:
     def test_writes_json(self, trial_csv, tmp_path, capsys):
+        (tmp_path / "res").mkdir()
         out = tmp_path / "res" / "trial01.json"
         track = tmp_path / "trial01.parquet"
         rc = main(["analyze", str(trial_csv), "--json", str(out), "--track-out", str(track)])

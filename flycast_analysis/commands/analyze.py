@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 import warnings
+from pathlib import Path
 from typing import Any
 
 from ..config import load_config
@@ -41,6 +42,10 @@ def run(args: argparse.Namespace) -> int:
     from ..io.atomic import write_text_atomic
     from ..tracks import write_track_parquet
 
+    for flag, out in (("--json", args.json_out), ("--track-out", args.track_out)):
+        # an output goes into an existing folder: a typo must not create directories
+        if out and not Path(out).resolve().parent.is_dir():
+            raise ConfigError(f"{flag} {out}: the folder {Path(out).parent} does not exist")
     kwargs = analysis_kwargs_from_config(load_config(args.config))
     if args.tip_marker:
         kwargs["tip_marker"] = args.tip_marker

@@ -26,7 +26,9 @@ Quirks handled (Notes of :func:`read_motive_csv` give the rules)
 from __future__ import annotations
 
 import math
+import os
 import re
+import stat
 from dataclasses import asdict, dataclass
 from datetime import datetime
 from decimal import Decimal, InvalidOperation
@@ -122,6 +124,32 @@ class MotiveMeta:
         return out
 
 
+#: Largest take read [bytes] (1 GiB; a 10-min take at 360 Hz with 40 markers is ~0.5 GB).
+MAX_TAKE_BYTES = 1 << 30
+
+
+def _read_take_bytes(path: Path) -> bytes:
+    """The bytes of a take: a regular file of at most :data:`MAX_TAKE_BYTES`, read with a bound.
+
+    A device (``/dev/zero``), a FIFO or a directory is refused before any read,
+    and a file that grows while it is read is cut at the bound and refused.
+    """
+    st = os.stat(path)  # before open(): opening a FIFO would block
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "a device, FIFO or socket"
+        raise format_error(str(path), None, f"not a regular file ({kind})")
+    with open(path, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        if st.st_size > MAX_TAKE_BYTES:
+            raise format_error(
+                str(path), None, f"{st.st_size} bytes: larger than {MAX_TAKE_BYTES} bytes"
+            )
+        buf = fh.read(MAX_TAKE_BYTES + 1)
+    if len(buf) > MAX_TAKE_BYTES:
+        raise format_error(str(path), None, f"larger than {MAX_TAKE_BYTES} bytes")
+    return buf
+
+
 def read_motive_csv(
     path: str | Path, *, time_tolerance_s: float = TIME_TOLERANCE_S
 ) -> tuple[pd.DataFrame, MotiveMeta]:
@@ -176,7 +204,7 @@ def read_motive_csv(
       callers decide (the analysis layer raises ``DataQualityWarning``).
     """
     path_s = str(path)
-    buf = Path(path).read_bytes()
+    buf = _read_take_bytes(Path(path))
     if buf.startswith(b"\xef\xbb\xbf"):
         buf = buf[3:]
     head = buf[:65536]
