@@ -417,12 +417,18 @@ def write_tables(
     peak_to_peak: str | Path,
     summary: str | Path,
     rejected: str | Path,
+    refused: Sequence[tuple[str, str]] = (),
 ) -> tuple[int, int]:
-    """Build and write the three tables atomically; return (accepted, rejected) counts."""
+    """Build and write the three tables atomically; return (accepted, rejected) counts.
+
+    ``refused`` lists inputs that are not takes (``(entry, reason)``, e.g. a
+    dangling link in the raw folder): rows of the rejected table too.
+    """
     records = load_analyses(sorted(Path(a) for a in analyses))
     rows = read_trials_sheet(sheet)
     metas = {str(r["trial"]): trial_metadata(str(r["trial"]), rows) for r in records}
     peak, summ, rej = build_tables(records, metas)
+    rej = sorted(rej + [{"trial": e, "error": r} for e, r in refused], key=lambda r: r["trial"])
     write_text_atomic(peak_to_peak, to_csv_text(peak, PEAK_TO_PEAK_COLUMNS))
     write_text_atomic(summary, to_csv_text(summ, SUMMARY_COLUMNS))
     write_text_atomic(rejected, to_csv_text(rej, REJECTED_COLUMNS))

@@ -21,6 +21,14 @@ def register(sub: Any) -> None:
     t.add_argument("--peak-to-peak", required=True, metavar="CSV")
     t.add_argument("--summary", required=True, metavar="CSV")
     t.add_argument("--rejected", required=True, metavar="CSV")
+    t.add_argument(
+        "--refused",
+        nargs=2,
+        action="append",
+        default=[],
+        metavar=("ENTRY", "REASON"),
+        help="an input that is not a take (listed in the rejected table); repeatable",
+    )
     t.set_defaults(func=_tables)
 
     r = sub.add_parser(
@@ -55,6 +63,7 @@ def _tables(args: argparse.Namespace) -> int:
         peak_to_peak=args.peak_to_peak,
         summary=args.summary,
         rejected=args.rejected,
+        refused=[tuple(r) for r in args.refused],
     )
     print(f"flycast tables: {n_ok} accepted, {n_rej} rejected")
     return 0

@@ -155,8 +155,10 @@ def parse_header(buf: bytes, path: str) -> tuple[Header, int]:
                 raise format_error(
                     path,
                     1,
-                    f"not a Motive CSV export with header information (first cell "
-                    f"{shorten(first)}); export with 'Header information' on",
+                    # no content quoted: a file that is not a take may be anything
+                    # (a link to a system file, a private document)
+                    "not a Motive CSV export with header information (the first cell is "
+                    "not 'Format Version'); export with 'Header information' on",
                 )
             metadata_cells = cells
             continue

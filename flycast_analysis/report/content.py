@@ -454,7 +454,10 @@ def build_content(
         Table(
             "Input takes (SHA-256)",
             ("file", "sha256"),
-            tuple((str(p), sha256_file(p)) for p in sorted(map(str, inputs))),
+            tuple(
+                (str(p), sha256_file(p) if Path(p).is_file() else "(not a regular file)")
+                for p in sorted(map(str, inputs))
+            ),
         )
     )
     return ReportContent(
