@@ -28,7 +28,7 @@ import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any
 
 from .errors import ConfigError
@@ -152,7 +152,7 @@ def read_trials_sheet(path: str | Path | None) -> dict[str, dict[str, str]]:
     p = Path(path)
     lines = [
         (no, line)
-        for no, line in enumerate(p.read_text(encoding="utf-8").splitlines(), start=1)
+        for no, line in enumerate(_sheet_text(p).splitlines(), start=1)
         if line.strip() and not line.lstrip().startswith("#")
     ]
     if not lines:
@@ -186,10 +186,19 @@ def read_trials_sheet(path: str | Path | None) -> dict[str, dict[str, str]]:
             )
         if "cast" in row and not TRIAL_NAME_RE.match(row["cast"]):
             raise ConfigError(f"{p}: line {no}, column 'cast': bad cast name {row['cast']!r}")
-        if "iteration" in row and not (row["iteration"].isdigit()):
+        if "iteration" in row and not (
+            _ITERATION_RE.match(row["iteration"]) and int(row["iteration"]) <= MAX_ITERATION
+        ):
+            # ASCII digits only ("²".isdigit() is True) and a bound (a 20-digit
+            # number breaks Snakemake's wildcard matching)
             raise ConfigError(
-                f"{p}: line {no}, column 'iteration': must be an integer >= 0, "
+                f"{p}: line {no}, column 'iteration': must be an integer 0 to {MAX_ITERATION}, "
                 f"got {row['iteration']!r}"
+            )
+        if "trajectory" in row and not _inside_project(row["trajectory"]):
+            raise ConfigError(
+                f"{p}: line {no}, column 'trajectory': must be a relative path inside the "
+                f"project ending in .csv (no '..'), got {row['trajectory']!r}"
             )
         if "handle_markers" in row and len(_split_markers(row["handle_markers"])) != 2:
             raise ConfigError(
@@ -198,6 +207,67 @@ def read_trials_sheet(path: str | Path | None) -> dict[str, dict[str, str]]:
             )
         out[trial] = row
     return out
+
+
+#: Largest shaping iteration a sheet may give.
+MAX_ITERATION = 1000
+_ITERATION_RE = re.compile(r"^[0-9]{1,4}$")
+#: Largest trials sheet read [bytes].
+MAX_SHEET_BYTES = 1 << 20
+
+
+def _sheet_text(p: Path) -> str:
+    """The sheet as UTF-8 text (a BOM dropped), at most MAX_SHEET_BYTES; else one clear error."""
+    with open(p, "rb") as fh:
+        raw = fh.read(MAX_SHEET_BYTES + 1)
+    if len(raw) > MAX_SHEET_BYTES:
+        raise ConfigError(f"{p}: larger than {MAX_SHEET_BYTES} bytes: not a trials sheet")
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        start = exc.start + (3 if raw.startswith(b"\xef\xbb\xbf") else 0)
+        line = raw.count(b"\n", 0, start) + 1
+        col = start - (raw.rfind(b"\n", 0, start) + 1) + 1
+        raise ConfigError(
+            f"{p}: line {line}, column {col}: not UTF-8 text (byte 0x{raw[start]:02x}); "
+            "save the sheet as UTF-8"
+        ) from None
+
+
+def _inside_project(path: str) -> bool:
+    """A relative ``*.csv`` path with no ``..`` part (the workflow reads it as an input)."""
+    pp = PurePosixPath(path.replace("\\", "/"))
+    return (
+        not pp.is_absolute()
+        and not re.match(r"^[A-Za-z]:", path)
+        and ".." not in pp.parts
+        and pp.suffix == ".csv"
+    )
+
+
+def check_trajectories(metas: Mapping[str, TrialMeta], sheet: str | Path | None) -> None:
+    """Refuse "before" trials of one cast and iteration that name different trajectories.
+
+    A shaping step starts from the one trajectory its trials commanded; two
+    (or one and the nominal cast) would be silently resolved by picking one.
+
+    Raises
+    ------
+    ConfigError
+        Naming the sheet, the cast, the iteration and each trajectory with its trials.
+    """
+    groups: dict[tuple[str, int], dict[str, list[str]]] = {}
+    for m in metas.values():
+        if m.condition == "before":
+            given = m.trajectory or "(none: the nominal cast)"
+            groups.setdefault((m.cast, m.iteration), {}).setdefault(given, []).append(m.trial)
+    for (cast, iteration), by_traj in sorted(groups.items()):
+        if len(by_traj) > 1:
+            listed = "; ".join(f"{t} ({', '.join(sorted(v))})" for t, v in sorted(by_traj.items()))
+            raise ConfigError(
+                f"{sheet}: column 'trajectory': the 'before' trials of cast {cast!r}, iteration "
+                f"{iteration} name different trajectories: {listed}; give them one"
+            )
 
 
 def _split_markers(text: str) -> tuple[str, ...]:
