@@ -48,7 +48,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"flycast {args.command}: error: {exc}", file=sys.stderr)
         return 1
     except (OSError, MemoryError) as exc:
-        where = f"{exc.filename}: " if getattr(exc, "filename", None) is not None else ""
+        fname = getattr(exc, "filename", None)
+        where = f"{fname}: " if fname is not None else ""
         what = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
         if is_machine_error(exc):
             # disk full, I/O error, ...: fail the step, never reject the trial

@@ -117,7 +117,7 @@ def _check_yaml_events(text: str, where: str) -> None:
     depth = nodes = 0
     for event in yaml.parse(text, Loader=yaml.SafeLoader):
         mark = event.start_mark
-        at = f"{where}: line {mark.line + 1}, column {mark.column + 1}:"
+        at = f"{where}: line {mark.line + 1}, column {mark.column + 1}:" if mark else f"{where}:"
         if isinstance(event, yaml.AliasEvent):
             raise ConfigError(f"{at} YAML aliases (*{event.anchor}) are not allowed in a config")
         if isinstance(event, yaml.NodeEvent) and event.anchor is not None:

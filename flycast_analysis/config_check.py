@@ -126,7 +126,7 @@ def _check_sizes(cfg: Config) -> None:
         )
     for name, cast in _section(cfg, "casts").items():
         t_end = cast.get("t_end_s") if isinstance(cast, Mapping) else None
-        if _is_number(t_end) and not (math.isfinite(t_end) and t_end <= 60.0):
+        if isinstance(t_end, int | float) and not (math.isfinite(t_end) and t_end <= 60.0):
             raise ConfigError(
                 f"casts.{name}.t_end_s must be a finite number <= 60 [s], got {t_end!r}"
             )
