@@ -201,7 +201,7 @@ class TestWorkflowRefusesBadConfig:
         out = proc.stdout + proc.stderr
         assert proc.returncode != 0
         assert re.search(match, out), out[-2000:]
-        assert "invalid configuration: config/config.yaml: " in out
+        assert "invalid configuration: merged config (config files, then --config): " in out
         assert "Job stats" not in out
         assert not (ws / "results").exists()
         assert not (ws / "logs").exists()

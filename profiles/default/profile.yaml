@@ -6,7 +6,9 @@
 # ever taken as an input (every output is written atomically: a temporary file,
 # then a rename), and Snakemake's directory lock is off (nolock), because a
 # killed run leaves a stale lock that would otherwise need `snakemake --unlock`.
-# The price: do not start two runs in the same folder at the same time.
+# The workflow takes its own lock instead (flycast_analysis/run_lock.py: a flock
+# on .snakemake/flycast-run.lock, released by the kernel when the run ends, even
+# by SIGKILL): a second live run in the same folder stops before any job.
 cores: 2
 rerun-incomplete: true
 nolock: true

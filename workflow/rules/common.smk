@@ -13,11 +13,21 @@ from snakemake.exceptions import WorkflowError
 from snakemake.logging import logger
 
 from flycast_analysis import __version__ as FLYCAST_VERSION
-from flycast_analysis.config import config_hash, load_config
-from flycast_analysis.config_check import check_config
 from flycast_analysis.errors import ConfigError
+from flycast_analysis.run_lock import RunLockedError, acquire_run_lock
+from flycast_analysis.run_config import (
+    RESOLVED_CONFIG,
+    resolve_run_config,
+    sections_hash,
+    write_resolved_config,
+)
+from flycast_analysis.raw_inputs import scan_raw_dir
 from flycast_analysis.synthetic_trials import trial_seed
-from flycast_analysis.tables import read_trials_sheet, trial_metadata
+from flycast_analysis.tables import (
+    check_trajectories,
+    read_trials_sheet,
+    trial_metadata,
+)
 
 
 wildcard_constraints:
@@ -32,19 +42,28 @@ wildcard_constraints:
 WF = config["workflow"]
 SYN = WF["synthetic"]
 
-# The config file every flycast step gets: the one given with --configfile
-# (then it should be a complete config), else config/config.yaml.
-CONFIG_FILE = (list(workflow.overwrite_configfiles) or ["config/config.yaml"])[-1]
-# Package sections checked now (keys, types, then every range), so a bad value
-# stops the run before any job; a clean one-line error naming the dotted key.
+# The configuration of the run: Snakemake's `config` (config/config.yaml, each
+# --configfile in order, then the --config overrides) over the package
+# defaults, checked once now (keys, types, then every range), so a bad value
+# stops the run before any job with a one-line error naming the dotted key.
+# The onstart handler writes it to CONFIG_FILE, which every flycast step reads.
 try:
-    PKG_CONFIG = load_config(CONFIG_FILE)
-    check_config(PKG_CONFIG, source=CONFIG_FILE)
+    PKG_CONFIG = resolve_run_config(
+        config, source="merged config (config files, then --config)"
+    )
 except ConfigError as exc:
     raise WorkflowError(f"invalid configuration: {exc}") from None
-# Reruns: a change of a package section reruns the steps that read the config;
+CONFIG_FILE = RESOLVED_CONFIG
+# Reruns: a change of a package section reruns the steps that read it (each
+# rule's cfg_hash covers the sections its step reads; CONFIG_HASH all of them);
 # a change of the package's code reruns every step (SNAKEMAKE_NOTES section 7).
-CONFIG_HASH = config_hash({k: v for k, v in PKG_CONFIG.items() if k != "workflow"})
+CONFIG_HASH = sections_hash(PKG_CONFIG)
+# make-trial: the rod, arm, cast, simulation and export sections (and the
+# joint limits of a commanded trajectory); analyze: tracks and analysis.
+MAKE_TRIAL_CONFIG_HASH = sections_hash(
+    PKG_CONFIG, ("rod", "arm", "casts", "simulation", "export", "limits")
+)
+ANALYZE_CONFIG_HASH = sections_hash(PKG_CONFIG, ("tracks", "analysis"))
 
 
 def _package_fingerprint():
@@ -61,18 +80,17 @@ def _package_fingerprint():
 PKG_FINGERPRINT = _package_fingerprint()
 SNAKEMAKE_VERSION = _smk.__version__
 
-RAW_TRIALS = sorted(
-    glob_wildcards(os.path.join(WF["raw_dir"], "{trial,[A-Za-z0-9_-]+}.csv")).trial
-)
-# Say which files are not trials, rather than skip them silently.
-_IGNORED = sorted(
-    p.name for p in Path(WF["raw_dir"]).glob("*.csv") if p.stem not in RAW_TRIALS
-)
-if _IGNORED:
-    logger.warning(
-        f"not trials (a trial name uses only letters, digits, _ and -): {', '.join(_IGNORED)}"
-    )
-USE_SYNTHETIC = not RAW_TRIALS and SYN["enabled_when_no_raw"]
+# The raw folder's *.csv entries: trials, and the entries that are not takes
+# (a bad name, a dangling link, a link to a non-CSV file, a directory), which
+# are listed in rejected.csv and the report with the reason, rather than
+# skipped silently or left to fail a step (flycast_analysis.raw_inputs).
+RAW_SCAN = scan_raw_dir(WF["raw_dir"])
+RAW_TRIALS = RAW_SCAN.trials
+for _entry, _reason in RAW_SCAN.refused:
+    logger.warning(f"not a trial: {_reason}")
+# Synthetic trials only for an empty raw folder: one with refused entries only
+# gives tables listing them, never silently the simulator's takes.
+USE_SYNTHETIC = not RAW_TRIALS and not RAW_SCAN.refused and SYN["enabled_when_no_raw"]
 SYN_CONDITIONS = ["before", "after"] if WF["shaping"] else ["before"]
 SYNTHETIC_TRIALS = [
     f"{cast}_{condition}_{k}"
@@ -83,8 +101,15 @@ SYNTHETIC_TRIALS = [
 TRIALS = RAW_TRIALS if RAW_TRIALS else (SYNTHETIC_TRIALS if USE_SYNTHETIC else [])
 
 SHEET_FILE = WF["trials_sheet"]
-SHEET = read_trials_sheet(SHEET_FILE)
+try:
+    SHEET = read_trials_sheet(SHEET_FILE)
+except ConfigError as exc:
+    raise WorkflowError(f"invalid trials sheet: {exc}") from None
 META = {t: trial_metadata(t, SHEET) for t in TRIALS}
+try:
+    check_trajectories(META, SHEET_FILE)
+except ConfigError as exc:
+    raise WorkflowError(f"invalid trials sheet: {exc}") from None
 if RAW_TRIALS and sorted(set(SHEET) - set(RAW_TRIALS)):
     logger.warning(
         f"{SHEET_FILE} lists trials with no file in {WF['raw_dir']}: "
@@ -202,6 +227,11 @@ def sheet_input():
     return [SHEET_FILE] if os.path.isfile(SHEET_FILE) else []
 
 
+def refused_flags():
+    """`--refused ENTRY REASON` per raw entry that is not a take (a params: a change reruns tables)."""
+    return shlex.join([a for e, r in RAW_SCAN.refused for a in ("--refused", e, r)])
+
+
 def sheet_flag():
     return shlex.join(["--sheet", SHEET_FILE]) if os.path.isfile(SHEET_FILE) else ""
 
@@ -223,7 +253,20 @@ def all_targets():
     ]
 
 
-# ---- restart after a kill ----------------------------------------------------
+# ---- one run at a time; restart after a kill ---------------------------------
+
+
+def take_run_lock():
+    """Refuse to start while another run of this folder is alive (flycast_analysis.run_lock).
+
+    The profile turns Snakemake's lock off (nolock: a killed run would leave it
+    stale); this lock is released by the kernel when the holder exits, so a
+    killed run never blocks the next one. Taken before any job or clean-up.
+    """
+    try:
+        acquire_run_lock()
+    except RunLockedError as exc:
+        raise WorkflowError(str(exc)) from None
 
 
 def remove_stale_temporaries():
@@ -232,7 +275,7 @@ def remove_stale_temporaries():
     flycast writes every output to such a temporary file and renames it
     (flycast_analysis.io.atomic), so a SIGKILL can leave one behind; no step
     reads them, and the rerun (rerun-incomplete) writes the outputs anew.
-    Safe because a run owns these folders (the profile's nolock: one run at a time).
+    Safe because a run owns these folders (the run lock: one run at a time).
     """
     stale = [
         p
@@ -250,4 +293,7 @@ def remove_stale_temporaries():
 
 
 onstart:
+    take_run_lock()
     remove_stale_temporaries()
+    if write_resolved_config(PKG_CONFIG, CONFIG_FILE):
+        logger.info(f"wrote the resolved configuration to {CONFIG_FILE}")

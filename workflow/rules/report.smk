@@ -28,6 +28,7 @@ rule report:
         "logs/report.log",
     params:
         config=CONFIG_FILE,
+        cfg_hash=CONFIG_HASH,
         sheet=sheet_flag(),
         studies=shlex.join(STUDIES),
         smk=SNAKEMAKE_VERSION,

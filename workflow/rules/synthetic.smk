@@ -18,7 +18,7 @@ rule make_trial:
         noise=SYN["noise_mm"],
         version=SYN["format_version"],
         units=SYN["units"],
-        cfg_hash=CONFIG_HASH,
+        cfg_hash=MAKE_TRIAL_CONFIG_HASH,
         code=PKG_FINGERPRINT,
     shell:
         "flycast make-trial --config {params.config:q} --cast {wildcards.cast}"
