@@ -147,6 +147,7 @@ def check_analyze_file(raw: bytes) -> None:
 def check_cli(raw: bytes) -> None:
     path = _write(raw)
     out = path.parent / "out" / "take.json"
+    out.parent.mkdir()  # flycast analyze creates no output folder
     err, std = io.StringIO(), io.StringIO()
     try:
         with (
@@ -164,7 +165,7 @@ def check_cli(raw: bytes) -> None:
             assert lines[0].startswith("flycast analyze: error: "), lines
             assert str(path) in lines[0], lines
             assert not out.exists()
-            assert not out.parent.exists() or not any(out.parent.iterdir())
+            assert not any(out.parent.iterdir())
         else:
             assert json.loads(out.read_text())["trial"] == "take"
             assert all(ln.startswith("flycast analyze: warning: ") for ln in lines), lines
