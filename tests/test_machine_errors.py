@@ -13,12 +13,11 @@ import contextlib
 import errno
 import json
 import os
-from pathlib import Path
 
 import pytest
 from test_cli_analyze import sim_like
 
-from flycast_analysis.cli import main
+from flycast_analysis.cli import build_parser, main
 from flycast_analysis.errors import EXIT_MACHINE_ERROR, is_machine_error
 from flycast_analysis.io import atomic
 from flycast_analysis.io.synthetic import export_motive_csv
@@ -34,7 +33,15 @@ def take(tmp_path_factory):
 
 
 def _failing_writes(monkeypatch, code: int) -> None:
-    """Every atomic write fails as a full disk (or another machine error) would."""
+    """Every atomic write fails as a full disk (or another machine error) would.
+
+    The modules that bind ``atomic_path`` by name are imported first, so that
+    none keeps the fake after the test (the CLI imports its commands lazily).
+    """
+    import flycast_analysis.analysis
+    import flycast_analysis.tracks  # noqa: F401
+
+    build_parser()
 
     @contextlib.contextmanager
     def fail(target):
@@ -58,17 +65,15 @@ def test_analyze_write_failure_is_a_machine_error(take, tmp_path, monkeypatch, c
 
 
 def test_analyze_read_failure_is_a_machine_error(take, tmp_path, monkeypatch, capsys):
-    real = Path.read_bytes
+    from flycast_analysis.io import motive
 
-    def eio(self):
-        if self == take:
-            raise OSError(errno.EIO, os.strerror(errno.EIO), str(self))
-        return real(self)
+    def eio(path):
+        raise OSError(errno.EIO, os.strerror(errno.EIO), str(path))
 
-    monkeypatch.setattr(Path, "read_bytes", eio)
+    monkeypatch.setattr(motive, "_read_take_bytes", eio)
     rc = main(["analyze", str(take), "--json", str(tmp_path / "t.json")])
     assert rc == EXIT_MACHINE_ERROR
-    assert "Input/output error" in capsys.readouterr().err
+    assert f"{take}: Input/output error" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

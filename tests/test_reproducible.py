@@ -30,6 +30,7 @@ from pathlib import Path
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+import yaml
 from test_workflow import ENV, REPO, SNAKEMAKE, _copy_repo, snakemake
 
 from flycast_analysis.io.motive import read_motive_csv
@@ -135,6 +136,8 @@ def _parse(path: Path) -> None:
         pd.read_csv(path)
     elif path.suffix in (".png", ".pdf", ".svg", ".html"):
         assert path.stat().st_size > 0
+    elif path.suffix == ".yaml":  # results/config/resolved.yaml
+        assert isinstance(yaml.safe_load(path.read_text(encoding="utf-8")), dict)
     else:
         raise AssertionError(f"unexpected output {path}")
 

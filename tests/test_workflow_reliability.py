@@ -329,7 +329,8 @@ class TestRunLock:
             while f"pid {first.pid} " not in (lock.read_text() if lock.exists() else ""):
                 assert first.poll() is None and time.monotonic() < deadline
                 time.sleep(0.2)
-            second = snakemake(run_ws, check=False)
+            # a second run with work to do (one with nothing to do exits 0 untouched)
+            second = snakemake(run_ws, "--forcerun", "tables", check=False)
             assert second.returncode != 0
             assert f"another workflow run is running in {run_ws}" in _text(second)
             assert f"pid {first.pid}" in _text(second)
