@@ -46,7 +46,7 @@ from ._metrics import (
 from ._signals import RodSignals, detect_rsp, identify_after
 from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, nan_to_none
 from ._sysid_free import fit_free_from_track
-from ._tracks import MAX_GAP_S, TrackInfo, extract_track
+from ._tracks import MAX_GAP_S, TIP_FALLBACKS, TrackInfo, extract_track
 
 #: Default identification record after the RSP [s]: ~1.8 cycles of the
 #: 1.8 Hz first mode of the Table 1 rod (our choice; 1.5-2 cycles suit NLS).
@@ -73,6 +73,9 @@ class AnalysisSettings:
         Zero-phase low-pass of the marker paths [Hz]; None = off.
     up_axis : {"Y", "Z"}
         The capture volume's up axis.
+    tip_fallback : {"refuse", "farthest"}
+        With no marker named like *tip* and none given: refuse the take, or
+        take the marker farthest from the others with a warning.
     method : {"nls", "pencil", "paper"}
         Identification method (:func:`flycast_analysis.analysis.fit_second_order`).
     fit_window_s : float
@@ -94,6 +97,7 @@ class AnalysisSettings:
     max_gap_s: float = MAX_GAP_S
     lowpass_hz: float | None = None
     up_axis: str = "Y"
+    tip_fallback: str = "refuse"
     method: Method = "nls"
     fit_window_s: float = FIT_WINDOW_S
     window_s: float = WINDOW_S
@@ -293,6 +297,7 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
         max_gap_s=s.max_gap_s,
         lowpass_hz=s.lowpass_hz,
         up_axis=s.up_axis,
+        tip_fallback=s.tip_fallback,
     )
     fit_window_s, window_s = s.fit_window_s, s.window_s
     thr = s.arm_stop_threshold_rad_s
@@ -372,6 +377,7 @@ _TRACK_KEYS = (
     "max_gap_s",
     "lowpass_hz",
     "up_axis",
+    "tip_fallback",
 )
 _ANALYSIS_KEYS = (
     "method",
@@ -410,6 +416,9 @@ def _settings_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     lp = tr.get("lowpass_hz")
     out["lowpass_hz"] = None if lp is None else require_positive(lp, "tracks.lowpass_hz")
     out["up_axis"] = require_choice(tr.get("up_axis", "Y"), "tracks.up_axis", ("Y", "Z"))
+    out["tip_fallback"] = require_choice(
+        tr.get("tip_fallback", "refuse"), "tracks.tip_fallback", TIP_FALLBACKS
+    )
     out["method"] = require_choice(an.get("method", "nls"), "analysis.method", METHODS)
     for key, default in (
         ("fit_window_s", FIT_WINDOW_S),

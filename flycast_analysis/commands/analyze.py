@@ -6,6 +6,7 @@ import argparse
 import sys
 import warnings
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 from ..config import load_config
@@ -41,6 +42,10 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis import AnalysisSettings, analyze_file, write_track_parquet
     from ..io import write_text_atomic
 
+    for flag, out in (("--json", args.json_out), ("--track-out", args.track_out)):
+        # an output goes into an existing folder: a typo must not create directories
+        if out and not Path(out).resolve().parent.is_dir():
+            raise ConfigError(f"{flag} {out}: the folder {Path(out).parent} does not exist")
     settings = AnalysisSettings.from_config(load_config(args.config))
     kwargs: dict[str, Any] = {}
     if args.tip_marker:

@@ -5,12 +5,15 @@
 wrong types; :func:`check_config` builds every section's settings once, so an
 out-of-range value is reported before any job runs. The ``require_*`` helpers
 are the shared argument checks of the sections' ``from_config`` builders.
+``_run``: the workflow's run config, resolved once from Snakemake's merged
+``config``, checked once and written to ``results/config/resolved.yaml``.
 """
 
 from __future__ import annotations
 
 from ._check import check_config
 from ._load import (
+    check_document_size,
     config_hash,
     default_config,
     load_config,
@@ -19,9 +22,18 @@ from ._load import (
     require_keys,
     require_positive,
 )
+from ._run import (
+    RESOLVED_CONFIG,
+    resolve_run_config,
+    resolved_text,
+    sections_hash,
+    write_resolved_config,
+)
 
 __all__ = [
+    "RESOLVED_CONFIG",
     "check_config",
+    "check_document_size",
     "config_hash",
     "default_config",
     "load_config",
@@ -29,4 +41,8 @@ __all__ = [
     "require_choice",
     "require_keys",
     "require_positive",
+    "resolve_run_config",
+    "resolved_text",
+    "sections_hash",
+    "write_resolved_config",
 ]

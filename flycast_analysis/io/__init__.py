@@ -10,6 +10,7 @@
   (``_trajectory_checks``): what a trajectory must pass before it is written.
 * :func:`atomic_path`, :func:`atomic_open`, :func:`write_text_atomic`: every
   output is written to a temporary file, then renamed.
+* :func:`acquire_run_lock` (``_run_lock``): the workflow's one-live-run lock.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ if TYPE_CHECKING:
         read_motive_csv,
     )
     from ._motive_header import parse_header
+    from ._run_lock import RUN_LOCK, RunLockedError, acquire_run_lock, release_run_lock
     from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
     from ._synthetic_markers import parse_stations
     from ._trajectory import COLUMNS, read_trajectory_csv, write_trajectory_csv
@@ -45,9 +47,12 @@ __all__ = [
     "COLUMNS",
     "REST_ACCELERATION_DEG_S2",
     "REST_VELOCITY_DEG_S",
+    "RUN_LOCK",
     "ExportInfo",
     "JointLimits",
     "MotiveMeta",
+    "RunLockedError",
+    "acquire_run_lock",
     "atomic_open",
     "atomic_path",
     "check_trajectory",
@@ -62,6 +67,7 @@ __all__ = [
     "parse_stations",
     "read_motive_csv",
     "read_trajectory_csv",
+    "release_run_lock",
     "round_as_written",
     "write_text_atomic",
     "write_trajectory_csv",

@@ -114,7 +114,7 @@ def _trial_table(
             fixed(r.get("rsp_time_s"), 3),
         ]
         for c in flag_cols:
-            cells.append(str(row.get(c) or "none"))
+            cells.append(str(row.get(c) or "no warning"))
         rows.append(tuple(cells))
     return Table(
         "Every accepted trial",

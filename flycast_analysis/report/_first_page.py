@@ -303,9 +303,21 @@ def flagged_rows(
     records: Sequence[Mapping[str, Any]],
     rejected_rows: Sequence[Mapping[str, str]],
     peak_rows: Sequence[Mapping[str, str]],
+    summary_rows: Sequence[Mapping[str, str]] = (),
 ) -> list[tuple[str, str, str]]:
-    """(trial, status, reason) for every rejected trial and every accepted one with a warning."""
+    """(trial, status, reason) for every rejected trial and every accepted one with a warning.
+
+    A cast whose summary row carries a warning (its trials disagree on the
+    markers, or a tip was chosen by heuristic) is listed too, as
+    ``"cast NAME"``, so that no flagged mean goes unseen.
+    """
     out: list[tuple[str, str, str]] = []
+    seen: set[str] = set()
+    for r in summary_rows:
+        w = str(r.get("warning") or "").strip()
+        if w and r["cast"] not in seen:
+            seen.add(r["cast"])
+            out.append((f"cast {r['cast']}", "flagged", w))
     for r in rejected_rows:
         reason = str(r.get("error") or "no message")
         extra = _flag_text(r)
@@ -340,7 +352,7 @@ def first_page_blocks(
     if model is not None:
         blocks.append(model)
     blocks.append(trajectory_table(trajectories))
-    flags = flagged_rows(records, rejected_rows, peak_rows)
+    flags = flagged_rows(records, rejected_rows, peak_rows, summary_rows)
     if flags:
         blocks.append(
             Table(
