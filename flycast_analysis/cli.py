@@ -4,6 +4,11 @@ Every subcommand lives in :mod:`flycast_analysis.commands`. A subcommand
 returns an exit code; the project's own errors (:class:`FlycastError`) and
 file-system errors become exit code 1 and a single line on stderr that names
 the file (and line/column or config key) - never a traceback.
+
+Start-up cost: only the module of the subcommand being run is imported; the
+other subcommands are listed from :data:`~flycast_analysis.commands.COMMANDS`
+(name and help), so ``flycast --help`` imports no scipy, pandas, matplotlib or
+numba, and ``flycast analyze`` none of matplotlib or numba.
 """
 
 from __future__ import annotations
@@ -14,27 +19,52 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
-from .commands import COMMAND_MODULES
+from .commands import COMMANDS
 from .errors import FlycastError
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every registered subcommand."""
+def _chosen_command(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first word not starting with ``-``), if known."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser; with ``argv``, only the chosen subcommand's module is imported.
+
+    Without ``argv`` every subcommand module is imported and registered (the
+    complete parser, for documentation and tests). With ``argv``, the module of
+    the subcommand ``argv`` names registers its subparsers; every other
+    subcommand is a placeholder with its name and help, enough for the top-level
+    ``--help`` listing and for argparse's "invalid choice" message.
+    """
     parser = argparse.ArgumentParser(
         prog="flycast",
         description="Fly-casting rod-tip analysis and trajectory shaping.",
     )
     parser.add_argument("--version", action="version", version=f"flycast {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+    chosen = _chosen_command(argv) if argv is not None else None
+    full = argv is None
+    registered: set[str] = set()
+    for command, (module, help_text) in COMMANDS.items():
+        if module in registered:
+            continue
+        if full or (chosen is not None and COMMANDS[chosen][0] == module):
+            importlib.import_module(module).register(sub)
+            registered.add(module)
+        else:
+            sub.add_parser(command, help=help_text)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flycast`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(words)
+    args = parser.parse_args(words)
     try:
         return int(args.func(args))
     except FlycastError as exc:

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import savgol_filter
 
 from .errors import EventNotFound
+from .filters import savgol_filter_interp
 
 #: Default arm-stop threshold [rad/s]. With two handle markers 0.328 m apart
 #: (J0-J1, Table 1) and 0.1 mm marker noise per axis, the handle angle noise is
@@ -296,7 +296,7 @@ def angular_speed(t: ArrayLike, angle: ArrayLike, *, smooth_s: float) -> NDArray
     win = min(win, tt.size - (1 - tt.size % 2))
     if win < 3:
         return np.where(ok, np.gradient(af, tt), np.nan)
-    w = savgol_filter(af, win, 2, deriv=1, delta=dt, mode="interp")
+    w = savgol_filter_interp(af, win, 2, deriv=1, delta=dt)
     return np.where(ok, w, np.nan)
 
 

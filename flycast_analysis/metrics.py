@@ -31,10 +31,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import find_peaks
 from scipy.spatial import ConvexHull, QhullError
 
 from .errors import DataQualityWarning, TrackError
+from .filters import find_peaks_prominence
 
 #: Default window length [s]: 2 s recorded - 0.8 s cast (our reading of section 6).
 WINDOW_S = 1.2
@@ -317,8 +317,8 @@ def alternating_extrema(y: NDArray[np.float64], prominence_frac: float) -> NDArr
     of the same kind the more extreme one is kept.
     """
     prom = prominence_frac * float(np.ptp(y))
-    i_max, _ = find_peaks(y, prominence=prom)
-    i_min, _ = find_peaks(-y, prominence=prom)
+    i_max = find_peaks_prominence(y, prom)
+    i_min = find_peaks_prominence(-y, prom)
     cand = sorted([(int(i), 1) for i in i_max] + [(int(i), -1) for i in i_min])
     kept: list[tuple[int, int]] = []
     for i, sgn in cand:

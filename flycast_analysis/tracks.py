@@ -34,11 +34,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
-from scipy.signal import butter, sosfiltfilt
 
 from .errors import DataQualityWarning, TrackError
 from .events import wrap_angle
+from .filters import butter_lowpass_sos, sosfiltfilt
 from .io.motive import marker_positions
 from .tracks_choice import _choose, _labeled, _short
 from .tracks_io import (
@@ -191,6 +190,8 @@ def fill_short_gaps(
     edges = np.diff(np.concatenate([[0], miss.astype(np.int8), [0]]))
     starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
     ok = ~miss
+    from scipy.interpolate import CubicSpline  # here: only a take with gaps pays its import
+
     spline = CubicSpline(t[ok], rows[ok], axis=0) if ok.sum() >= 4 else None
     n_long = 0
     for s, e in zip(starts, ends, strict=True):
@@ -208,13 +209,13 @@ def _lowpass(t: NDArray[np.float64], x: NDArray[np.float64], cutoff_hz: float) -
     fs = 1.0 / float(np.median(np.diff(t)))
     if not 0 < cutoff_hz < fs / 2:
         raise TrackError(f"lowpass_hz must be in (0, {fs / 2:g}) Hz, got {cutoff_hz!r}")
-    sos = butter(4, cutoff_hz, fs=fs, output="sos")
+    sos = butter_lowpass_sos(4, cutoff_hz, fs)
     out = x.copy()
     fin = np.all(np.isfinite(x), axis=1)
     edges = np.diff(np.concatenate([[0], fin.astype(np.int8), [0]]))
     for s, e in zip(np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0], strict=True):
         if e - s > 3 * (2 * sos.shape[0] + 1):  # sosfiltfilt's default padlen
-            out[s:e] = sosfiltfilt(sos, x[s:e], axis=0)
+            out[s:e] = sosfiltfilt(sos, x[s:e])
     return out
 
 

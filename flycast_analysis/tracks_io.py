@@ -18,7 +18,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
-from scipy.spatial.transform import Rotation
 
 from .errors import TrackError
 from .io.atomic import atomic_path
@@ -62,6 +61,8 @@ def _rigid_body_axis(
 
     With ``t`` given, implausible values raise :class:`TrackError` (``_check_values``).
     """
+    from scipy.spatial.transform import Rotation  # here: a take without rigid bodies never pays
+
     rot_cols = [
         c for c in data.columns if c[0] == "Rigid Body" and c[1] == name and c[2] == "Rotation"
     ]

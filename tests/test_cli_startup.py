@@ -1,0 +1,90 @@
+"""Start-up cost of the ``flycast`` command: which modules each path imports (not timed).
+
+Each check runs in a fresh interpreter (a subprocess), because this test
+session has long imported everything; the start-up times themselves are
+measured by hand (README, "Start-up"), never asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import subprocess
+import sys
+
+import pytest
+
+from flycast_analysis.cli import build_parser
+from flycast_analysis.commands import COMMAND_MODULES, COMMANDS
+
+HEAVY = ("scipy", "pandas", "matplotlib", "numba", "pyarrow")
+
+
+def _imported_after(code: str, names: tuple[str, ...]) -> list[str]:
+    """Which of ``names`` (top-level packages or dotted modules) a fresh interpreter holds after ``code``."""
+    probe = (
+        f"{code}\nimport json, sys\n"
+        f"print(json.dumps(sorted(n for n in {list(names)!r} if n in sys.modules)))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, check=True
+    ).stdout
+    return list(json.loads(out.strip().splitlines()[-1]))
+
+
+def test_importing_cli_imports_no_heavy_module():
+    assert _imported_after("import flycast_analysis.cli", HEAVY) == []
+
+
+def test_top_level_help_imports_no_heavy_module():
+    code = (
+        "import contextlib, io\nfrom flycast_analysis.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    try:\n        main(['--help'])\n    except SystemExit:\n        pass"
+    )
+    assert _imported_after(code, HEAVY) == []
+
+
+def test_analysis_path_needs_no_numba_matplotlib_or_scipy_signal():
+    """``flycast analyze`` imports the analysis modules only: no simulator, plots or scipy.signal."""
+    code = (
+        "import flycast_analysis.commands.analyze, flycast_analysis.analysis, "
+        "flycast_analysis.io.motive, flycast_analysis.tracks, flycast_analysis.io.atomic"
+    )
+    assert _imported_after(code, ("numba", "matplotlib", "scipy.signal", "scipy.stats")) == []
+
+
+def test_analyze_parser_imports_only_its_module():
+    code = "from flycast_analysis.cli import build_parser\nbuild_parser(['analyze', 'x.csv'])"
+    others = tuple(m for m in COMMAND_MODULES if not m.endswith(".analyze"))
+    assert _imported_after(code, others + ("numba", "matplotlib")) == []
+
+
+def _registered_help(module: str) -> dict[str, str | None]:
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers()
+    importlib.import_module(module).register(sub)
+    return {a.dest: a.help for a in sub._choices_actions}
+
+
+def test_command_table_matches_the_modules():
+    """The name/help table the top-level parser lists agrees with what each module registers."""
+    from_modules = {}
+    for module in COMMAND_MODULES:
+        for name, help_text in _registered_help(module).items():
+            from_modules[name] = (module, help_text)
+    assert from_modules == COMMANDS
+
+
+@pytest.mark.parametrize("command", sorted(COMMANDS))
+def test_lazy_parser_parses_like_the_full_one(command):
+    """``--help`` of a subcommand is the same whether or not the other modules were imported."""
+    full = build_parser()
+    lazy = build_parser([command, "--help"])
+
+    def sub_help(parser: argparse.ArgumentParser) -> str:
+        action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        return action.choices[command].format_help()
+
+    assert sub_help(lazy) == sub_help(full)
