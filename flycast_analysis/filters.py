@@ -110,7 +110,7 @@ def find_peaks_prominence(x: ArrayLike, prominence: float) -> NDArray[np.intp]:
 
 
 def _nearest_higher(x: NDArray[np.float64], idx: NDArray[np.intp]) -> NDArray[np.intp]:
-    """For each index in ``idx`` (increasing), the last earlier index with a larger value, else -1."""
+    """For each index in ``idx`` (increasing): the last earlier index with a larger value, or -1."""
     vals = x.tolist()
     want = set(idx.tolist())
     out: dict[int, int] = {}

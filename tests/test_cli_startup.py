@@ -22,7 +22,7 @@ HEAVY = ("scipy", "pandas", "matplotlib", "numba", "pyarrow")
 
 
 def _imported_after(code: str, names: tuple[str, ...]) -> list[str]:
-    """Which of ``names`` (top-level packages or dotted modules) a fresh interpreter holds after ``code``."""
+    """Which of ``names`` (packages or dotted modules) a fresh interpreter holds after ``code``."""
     probe = (
         f"{code}\nimport json, sys\n"
         f"print(json.dumps(sorted(n for n in {list(names)!r} if n in sys.modules)))"
@@ -47,7 +47,7 @@ def test_top_level_help_imports_no_heavy_module():
 
 
 def test_analysis_path_needs_no_numba_matplotlib_or_scipy_signal():
-    """``flycast analyze`` imports the analysis modules only: no simulator, plots or scipy.signal."""
+    """``flycast analyze`` imports the analysis only: no simulator, plots or scipy.signal."""
     code = (
         "import flycast_analysis.commands.analyze, flycast_analysis.analysis, "
         "flycast_analysis.io.motive, flycast_analysis.tracks, flycast_analysis.io.atomic"
@@ -58,7 +58,7 @@ def test_analysis_path_needs_no_numba_matplotlib_or_scipy_signal():
 def test_analyze_parser_imports_only_its_module():
     code = "from flycast_analysis.cli import build_parser\nbuild_parser(['analyze', 'x.csv'])"
     others = tuple(m for m in COMMAND_MODULES if not m.endswith(".analyze"))
-    assert _imported_after(code, others + ("numba", "matplotlib")) == []
+    assert _imported_after(code, (*others, "numba", "matplotlib")) == []
 
 
 def _registered_help(module: str) -> dict[str, str | None]:
