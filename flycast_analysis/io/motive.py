@@ -241,7 +241,7 @@ def read_motive_csv(
             f"Total Exported Frames is {meta_totals} but the file has {frames.size} rows"
         )
     if layout.keys:
-        columns = pd.MultiIndex.from_tuples(layout.keys, names=list(COLUMN_NAMES))
+        columns = _column_index(layout.keys)
     else:
         columns = pd.MultiIndex(levels=[[]] * 4, codes=[[]] * 4, names=list(COLUMN_NAMES))
     index = pd.Index(t, name="t", dtype=np.float64)
@@ -287,15 +287,54 @@ def marker_positions(data: pd.DataFrame, name: str, type: str = "Marker") -> NDA
         No such marker (the message lists the available ones of that type).
     """
     cols = [(type, name, "Position", axis) for axis in ("X", "Y", "Z")]
-    if data.columns.nlevels != 4 or any(c not in data.columns for c in cols):
+    pos = _column_positions(data, cols)
+    if pos is None:
         available = list_markers(data, type)
         listing = ", ".join(repr(n) for n in available[:30]) or "none"
         more = f" (and {len(available) - 30} more)" if len(available) > 30 else ""
         raise TrackError(f"no {type} named {name!r} in the take; available: {listing}{more}")
-    return data.loc[:, cols].to_numpy(dtype=np.float64, copy=True)
+    return np.array(data.to_numpy(dtype=np.float64, copy=False)[:, pos], dtype=np.float64)
+
+
+def _column_positions(data: pd.DataFrame, keys: list[tuple[str, ...]]) -> list[int] | None:
+    """Positions of the columns ``keys`` in ``data`` (4-level, unique columns), or None if absent.
+
+    Speed: ``data.loc[:, keys]`` on a MultiIndex costs about 5 ms per call (it
+    rebuilds a MultiIndex from the keys), a plain dict of the column tuples a
+    few microseconds; the analysis of a take asks for some 15 markers.
+    """
+    columns = data.columns
+    if columns.nlevels != 4:
+        return None
+    if not columns.is_unique:  # never from read_motive_csv; the general (slow) lookup
+        return None if any(k not in columns for k in keys) else list(columns.get_indexer(keys))
+    where = {key: i for i, key in enumerate(columns)}
+    try:
+        return [where[k] for k in keys]
+    except KeyError:
+        return None
 
 
 # ----------------------------------------------------------------- helpers
+
+
+def _column_index(keys: list[tuple[str, str, str, str]]) -> pd.MultiIndex:
+    """The columns' MultiIndex, equal to ``MultiIndex.from_tuples(keys)`` (sorted levels).
+
+    Speed: ``from_tuples`` factorises each level through a Categorical (about
+    3 ms for a few dozen columns, a fifth of the analysis of a 2 s take);
+    sorted levels and integer codes built here give the same index in 0.3 ms.
+    """
+    levels: list[list[str]] = []
+    codes: list[list[int]] = []
+    for values in zip(*keys, strict=True):
+        uniq = sorted(set(values))
+        where = {v: i for i, v in enumerate(uniq)}
+        levels.append(uniq)
+        codes.append([where[v] for v in values])
+    return pd.MultiIndex(
+        levels=levels, codes=codes, names=list(COLUMN_NAMES), verify_integrity=False
+    )
 
 
 def _check_version(text: str, path: str, warnings: list[str]) -> str:
