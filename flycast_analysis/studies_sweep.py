@@ -4,6 +4,10 @@ Every case shapes the same nominal cast n_max times with one (gamma_in, beta)
 pair and reports the peak-to-peak after the last shaping. The nominal
 simulation (iteration 0) does not depend on gamma_in or beta, so it is run
 once in the parent and handed to the workers.
+
+:func:`sweep_cases` runs any subset of the grid's cells, which is how the
+workflow splits the sweep into scheduler jobs
+(:mod:`flycast_analysis.studies_sweep_chunks`).
 """
 
 from __future__ import annotations
@@ -151,6 +155,47 @@ def sweep_study(
     ConfigError
         An empty axis, gamma_in = 0, or workers < 1.
     """
+    ng, nb = len(gammas), len(betas)
+    p2p: list[list[float | None]] = [[None] * nb for _ in range(ng)]
+    other: list[list[float | None]] = [[None] * nb for _ in range(ng)]
+    fails: list[list[str | None]] = [[None] * nb for _ in range(ng)]
+    nominal_m, cases = sweep_cases(
+        settings, gammas, betas, range(ng * nb), n_max=n_max, workers=workers, progress=progress
+    )
+    for i, j, v, o, f in cases:
+        p2p[i][j], other[i][j], fails[i][j] = v, o, f
+    return SweepResult(
+        [float(g) for g in gammas],
+        [float(b) for b in betas],
+        p2p,
+        other,
+        fails,
+        nominal_m,
+        int(n_max),
+        settings,
+    )
+
+
+#: One case's result: (i, j, peak-to-peak [m], in the other reading [m], failure).
+CaseResult = tuple[int, int, float | None, float | None, str | None]
+
+
+def sweep_cases(
+    settings: StudySettings,
+    gammas: Sequence[float],
+    betas: Sequence[float],
+    cells: Iterable[int],
+    *,
+    n_max: int = 3,
+    workers: int = 2,
+    progress: Progress | None = None,
+) -> tuple[float, list[CaseResult]]:
+    """Run the cases ``cells`` (flat indices ``i * len(betas) + j``) of the grid.
+
+    Returns the unshaped cast's peak-to-peak in the configured reading [m] and
+    the cases' results in the order they finished. Parameters and errors as
+    :func:`sweep_study`.
+    """
     if not gammas or not betas:
         raise ConfigError("sweep: the gamma_in and beta axes must not be empty")
     if any(g == 0 or not math.isfinite(g) for g in gammas):
@@ -174,13 +219,11 @@ def sweep_study(
         fit_start=settings.fit_start,
         fit_window_s=settings.fit_window_s,
     )
-    tasks = [(i, j, float(g), float(b)) for i, g in enumerate(gammas) for j, b in enumerate(betas)]
-    ng, nb = len(gammas), len(betas)
-    p2p: list[list[float | None]] = [[None] * nb for _ in range(ng)]
-    other: list[list[float | None]] = [[None] * nb for _ in range(ng)]
-    fails: list[list[str | None]] = [[None] * nb for _ in range(ng)]
+    nb = len(betas)
+    tasks = [(k // nb, k % nb, float(gammas[k // nb]), float(betas[k % nb])) for k in cells]
     total = len(tasks)
-    results: Iterable[tuple[int, int, float | None, float | None, str | None]]
+    out: list[CaseResult] = []
+    results: Iterable[CaseResult]
     if workers == 1:
         _init_worker(settings, nominal, n_max)
         results = map(_case, tasks)
@@ -191,8 +234,8 @@ def sweep_study(
         pool = ctx.Pool(int(workers), initializer=_init_worker, initargs=(settings, nominal, n_max))
         results = pool.imap_unordered(_case, tasks, chunksize=1)
     try:
-        for done, (i, j, v, o, f) in enumerate(results, start=1):
-            p2p[i][j], other[i][j], fails[i][j] = v, o, f
+        for done, case in enumerate(results, start=1):
+            out.append(case)
             if progress is not None:
                 progress(done, total)
     finally:
@@ -202,13 +245,4 @@ def sweep_study(
             else:
                 pool.close()
             pool.join()
-    return SweepResult(
-        [float(g) for g in gammas],
-        [float(b) for b in betas],
-        p2p,
-        other,
-        fails,
-        nominal.measurement.peak_to_peak_m(settings.reading),
-        int(n_max),
-        settings,
-    )
+    return nominal.measurement.peak_to_peak_m(settings.reading), out

@@ -96,6 +96,7 @@ class TestDryRun:
             "analyze": 12,
             "shape": 2,
             "study": 4,
+            "study_sweep_chunk": 8,
             "study_sweep": 1,
             "tables": 1,
             "report": 1,

@@ -74,6 +74,20 @@ def register(sub: Any) -> None:
     sw.add_argument("--beta-range", type=float, nargs=2, metavar=("LO", "HI"))
     sw.add_argument("--n-max", type=int, help="shapings per case (default studies.sweep_n_max)")
     sw.add_argument("--workers", type=int, help="worker processes (default studies.workers)")
+    split = sw.add_mutually_exclusive_group()
+    split.add_argument(
+        "--chunk",
+        type=int,
+        metavar="K",
+        help="run only chunk K (0-based) of --chunks: its cases to --json, no figures",
+    )
+    split.add_argument(
+        "--gather",
+        nargs="+",
+        metavar="PART.json",
+        help="assemble the sweep from the --chunk JSONs (same config) instead of running it",
+    )
+    sw.add_argument("--chunks", type=int, metavar="N", help="number of chunks (with --chunk)")
     sw.set_defaults(func=run_sweep)
 
     ta = ss.add_parser("terminal-angle", help="Fig. 9: terminal wrist angle after shaping")
@@ -155,6 +169,14 @@ def _figure(build: Callable[[], Any], base: Path) -> list[str]:
     return [str(p) for p in save_figure(build(), base)]
 
 
+def _read_json(path: str) -> Any:
+    """A JSON file's content; a file that is not JSON is a one-line error naming it."""
+    try:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise ConfigError(f"{path}: not JSON ({exc})") from None
+
+
 def _done(out_json: Path, files: list[str]) -> int:
     print(f"{out_json}: written (with {', '.join(Path(f).name for f in files)})")
     return 0
@@ -229,13 +251,37 @@ def run_sweep(args: argparse.Namespace) -> int:
     )
     n_max = int(_studies_cfg(cfg, "sweep_n_max", args.n_max))
     workers = int(_studies_cfg(cfg, "workers", args.workers))
-    step = max(1, len(gammas) * len(betas) // 20)
+    if (args.chunk is None) != (args.chunks is None):
+        raise ConfigError("--chunk K and --chunks N go together")
+    step = max(1, len(gammas) * len(betas) // (20 * (args.chunks or 1)))
 
     def progress(done: int, total: int) -> None:
         if done % step == 0 or done == total:
             print(f"sweep: {done}/{total}", file=sys.stderr, flush=True)
 
-    res = sweep_study(st, gammas, betas, n_max=n_max, workers=workers, progress=progress)
+    if args.chunk is not None:
+        from ..studies_sweep_chunks import sweep_chunk
+
+        part = sweep_chunk(
+            st,
+            gammas,
+            betas,
+            args.chunk,
+            args.chunks,
+            n_max=n_max,
+            workers=workers,
+            progress=progress,
+        )
+        write_json(out_json, part.to_dict())
+        print(f"{out_json}: written (chunk {args.chunk} of {args.chunks}, {len(part.cases)} cases)")
+        return 0
+    if args.gather:
+        from ..studies_sweep_chunks import SweepChunk, gather_sweep
+
+        parts = [(p, SweepChunk.from_dict(_read_json(p), p)) for p in args.gather]
+        res = gather_sweep(parts, st, gammas, betas, n_max)
+    else:
+        res = sweep_study(st, gammas, betas, n_max=n_max, workers=workers, progress=progress)
     stem = out_json.stem
     files = _figure(lambda: fig8_sweep(res), out_dir / f"{stem}_fig8")
     rows: dict[str, list[Any]] = {

@@ -296,7 +296,9 @@ def marker_positions(data: pd.DataFrame, name: str, type: str = "Marker") -> NDA
     return np.array(data.to_numpy(dtype=np.float64, copy=False)[:, pos], dtype=np.float64)
 
 
-def _column_positions(data: pd.DataFrame, keys: list[tuple[str, ...]]) -> list[int] | None:
+def _column_positions(
+    data: pd.DataFrame, keys: list[tuple[str, str, str, str]]
+) -> list[int] | None:
     """Positions of the columns ``keys`` in ``data`` (4-level, unique columns), or None if absent.
 
     Speed: ``data.loc[:, keys]`` on a MultiIndex costs about 5 ms per call (it
@@ -307,8 +309,10 @@ def _column_positions(data: pd.DataFrame, keys: list[tuple[str, ...]]) -> list[i
     if columns.nlevels != 4:
         return None
     if not columns.is_unique:  # never from read_motive_csv; the general (slow) lookup
-        return None if any(k not in columns for k in keys) else list(columns.get_indexer(keys))
-    where = {key: i for i, key in enumerate(columns)}
+        if any(k not in columns for k in keys):
+            return None
+        return [int(i) for i in columns.get_indexer(pd.MultiIndex.from_tuples(keys))]
+    where: dict[Any, int] = {key: i for i, key in enumerate(columns)}
     try:
         return [where[k] for k in keys]
     except KeyError:

@@ -23,21 +23,50 @@ rule study:
         " --out {output.json:q} --out-dir {output.figures:q}"
 
 
-# The gamma_in x beta sweep (Fig. 8) runs its cases in worker processes: it
-# gets the threads, so it never shares the cores with another job.
+# The gamma_in x beta sweep (Fig. 8) in workflow.sweep_chunks jobs of
+# interleaved cells (one core each), so that a scheduler spreads them; a small
+# job gathers them into the sweep's JSON, CSV and figure, number for number
+# those of a one-job sweep (flycast_analysis.studies_sweep_chunks). A chunk
+# that fails is recorded as failed; the gathering then fails and records the
+# sweep as failed, which the report shows.
+SWEEP_CHUNKS = int(WF["sweep_chunks"])
+
+
+rule study_sweep_chunk:
+    output:
+        json="results/studies/sweep_chunks/{chunk}.json",
+    log:
+        "logs/studies/sweep_chunk_{chunk}.log",
+    wildcard_constraints:
+        chunk=r"\d+",
+    params:
+        config=CONFIG_FILE,
+        chunks=SWEEP_CHUNKS,
+        cfg_hash=CONFIG_HASH,
+        code=PKG_FINGERPRINT,
+    shell:
+        "flycast study sweep --config {params.config:q} --workers 1"
+        " --chunk {wildcards.chunk} --chunks {params.chunks}"
+        " --json {output.json:q} > {log:q} 2>&1"
+        " || flycast reject --study sweep --log {log:q} --out {output.json:q}"
+
+
 rule study_sweep:
+    input:
+        parts=expand(
+            "results/studies/sweep_chunks/{chunk}.json", chunk=range(SWEEP_CHUNKS)
+        ),
     output:
         json="results/studies/sweep.json",
         figures=directory("results/studies/sweep"),
     log:
         "logs/studies/sweep.log",
-    threads: 2
     params:
         config=CONFIG_FILE,
         cfg_hash=CONFIG_HASH,
         code=PKG_FINGERPRINT,
     shell:
-        "flycast study sweep --config {params.config:q} --workers {threads}"
+        "flycast study sweep --config {params.config:q} --gather {input.parts:q}"
         " --json {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"
         " || flycast reject --study sweep --log {log:q}"
         " --out {output.json:q} --out-dir {output.figures:q}"

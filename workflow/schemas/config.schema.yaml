@@ -104,6 +104,15 @@ properties:
         items: {type: string, pattern: "^[a-z0-9][a-z0-9-]*$"}
         uniqueItems: true
         default: [fig6, iterations, sweep, terminal-angle, rebound]
+      sweep_chunks:
+        description: >
+          Jobs the gamma_in x beta sweep (Fig. 8) is split into (interleaved
+          cells, one core each; a cluster spreads them). The numbers do not
+          depend on it.
+        type: integer
+        minimum: 1
+        maximum: 10000
+        default: 8
   rod: {type: object, description: "Rod parameters (Table 1); checked by the package."}
   arm: {type: object, description: "Arm geometry; checked by the package."}
   casts: {type: object, description: "Named Gaussian cast presets; checked by the package."}
