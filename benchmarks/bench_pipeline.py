@@ -37,8 +37,8 @@ from flycast_analysis.synthetic_trials import make_trial
 REPO = Path(__file__).resolve().parents[1]
 
 
-def workspace(dest: Path, n: int, distinct: int) -> None:
-    """The project copy with ``n`` takes in data/raw and the studies off."""
+def workspace(dest: Path, n: int, distinct: int, batch: int) -> None:
+    """The project copy with ``n`` takes in data/raw, the studies off, ``batch`` per job."""
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(REPO / "Snakefile", dest / "Snakefile")
     for sub in ("workflow", "config", "profiles"):
@@ -46,6 +46,7 @@ def workspace(dest: Path, n: int, distinct: int) -> None:
     cfg_path = dest / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["workflow"]["studies"] = False
+    cfg["workflow"]["analyze_batch"] = batch
     cfg_path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     raw = dest / "data" / "raw"
     raw.mkdir(parents=True)
@@ -65,12 +66,19 @@ def main() -> int:
     ap.add_argument("--trials", type=int, default=100)
     ap.add_argument("--distinct", type=int, default=8, help="takes simulated (then copied)")
     ap.add_argument("--cores", type=int, default=2)
+    ap.add_argument(
+        "--batch",
+        type=int,
+        default=0,
+        help="workflow.analyze_batch (default: trials / (2 cores); 1 = a job per trial)",
+    )
     ap.add_argument("--keep", help="make the workspace here and keep it")
     args = ap.parse_args()
     tmp = None if args.keep else tempfile.TemporaryDirectory()
     ws = Path(args.keep) if args.keep else Path(tmp.name) / "ws"  # type: ignore[union-attr]
     try:
-        workspace(ws, args.trials, args.distinct)
+        batch = args.batch or max(1, -(-args.trials // (2 * args.cores)))
+        workspace(ws, args.trials, args.distinct, batch)
         env = {
             **os.environ,
             "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
@@ -94,6 +102,7 @@ def main() -> int:
             json.dumps(
                 {
                     "trials": args.trials,
+                    "analyze_batch": batch,
                     "wall_s": round(wall, 2),
                     "s_per_trial": round(wall / args.trials, 3),
                     "cpu_s": round(cpu, 2),

@@ -23,6 +23,7 @@ workflow:
   shaping: true                   # shape the next trajectory per cast (flycast shape)
   studies: true                   # simulation studies (Table 2, Figs. 6-10) in the report
   study_names: [fig6, iterations, sweep, terminal-angle, rebound]
+  analyze_batch: 1                # trials per analysis job (e.g. 25 for hundreds of takes)
   sweep_chunks: 8                 # jobs the Fig. 8 sweep is split into (same numbers for any value)
 
 # Package sections: any subset of flycast_analysis/data/defaults.yaml.

@@ -17,6 +17,7 @@ COMMAND_MODULES = (
     "flycast_analysis.commands.trials",  # make-trial, reject (workflow helpers)
     "flycast_analysis.commands.report",  # tables, report
     "flycast_analysis.commands.config",  # check-config
+    "flycast_analysis.commands.analyze_batch",  # analyze-batch (workflow.analyze_batch)
 )
 
 #: subcommand -> (module, one-line help). The help is repeated here so that the
@@ -56,5 +57,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "check-config": (
         COMMAND_MODULES[8],
         "check a config file (keys, types, ranges) without running anything",
+    ),
+    "analyze-batch": (
+        COMMAND_MODULES[9],
+        "analyse many Motive CSV takes in one process (one JSON and track per trial)",
     ),
 }

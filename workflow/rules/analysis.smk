@@ -2,26 +2,82 @@
 # flycast reject (status "rejected" and the error line of the log), so one bad
 # take never stops the run; the tables and the report list it.
 
+from argparse import Namespace
 
-rule analyze:
-    input:
-        csv=trial_csv,
-    output:
-        json="results/analysis/{trial}.json",
-        track="results/tracks/{trial}.parquet",
-    log:
-        "logs/analyze/{trial}.log",
-    params:
-        config=CONFIG_FILE,
-        flags=analyze_flags,
-        cfg_hash=CONFIG_HASH,
-        code=PKG_FINGERPRINT,
-    shell:
-        "flycast analyze {input.csv:q} --config {params.config:q}"
-        " --trial {wildcards.trial} {params.flags}"
-        " --track-out {output.track:q} --json {output.json:q} > {log:q} 2>&1"
-        " || flycast reject --trial {wildcards.trial} --log {log:q}"
-        " --out {output.json:q} --track-out {output.track:q}"
+# workflow.analyze_batch > 1: the trials are analysed that many per job by
+# flycast analyze-batch (one process: the ~0.8 s start of a flycast analyze is
+# paid once per batch, not per trial), with the same per-trial results, rejected
+# records included. A batch holds trials of one kind (raw, or synthetic of one
+# condition and iteration: an "after" take needs the shaping of the "before"
+# analyses), in name order; adding a trial reruns its batch only if the names
+# after it are unchanged, so 1 (one job per trial) is the default.
+ANALYZE_BATCH = int(WF["analyze_batch"])
+
+
+def analysis_batches(size):
+    """The trials in batches of at most `size`, each of one kind (see above)."""
+    kinds = {}
+    for t in TRIALS:
+        key = (t in RAW_TRIALS, META[t].condition, META[t].iteration)
+        kinds.setdefault(key, []).append(t)
+    return [
+        trials[i : i + size]
+        for key in sorted(kinds)
+        for trials in [sorted(kinds[key])]
+        for i in range(0, len(trials), size)
+    ]
+
+
+def batch_marker_flags(trials):
+    """The batch's per-trial marker names (a param: a changed row reruns its batch)."""
+    return shlex.join([f"{t}:{analyze_flags(Namespace(trial=t))}" for t in trials])
+
+
+if ANALYZE_BATCH == 1:
+
+    rule analyze:
+        input:
+            csv=trial_csv,
+        output:
+            json="results/analysis/{trial}.json",
+            track="results/tracks/{trial}.parquet",
+        log:
+            "logs/analyze/{trial}.log",
+        params:
+            config=CONFIG_FILE,
+            flags=analyze_flags,
+            cfg_hash=CONFIG_HASH,
+            code=PKG_FINGERPRINT,
+        shell:
+            "flycast analyze {input.csv:q} --config {params.config:q}"
+            " --trial {wildcards.trial} {params.flags}"
+            " --track-out {output.track:q} --json {output.json:q} > {log:q} 2>&1"
+            " || flycast reject --trial {wildcards.trial} --log {log:q}"
+            " --out {output.json:q} --track-out {output.track:q}"
+
+else:
+    for _b, _trials in enumerate(analysis_batches(ANALYZE_BATCH)):
+
+        rule:
+            name:
+                f"analyze_batch_{_b}"
+            input:
+                csvs=[_trial_csv(t) for t in _trials],
+            output:
+                json=[f"results/analysis/{t}.json" for t in _trials],
+                track=[f"results/tracks/{t}.parquet" for t in _trials],
+            log:
+                f"logs/analyze/batch_{_b}.log",
+            params:
+                config=CONFIG_FILE,
+                sheet=sheet_flag(),
+                markers=batch_marker_flags(_trials),
+                cfg_hash=CONFIG_HASH,
+                code=PKG_FINGERPRINT,
+            shell:
+                "flycast analyze-batch {input.csvs:q} --config {params.config:q}"
+                " {params.sheet} --out-dir results/analysis --track-dir results/tracks"
+                " > {log:q} 2>&1"
 
 
 rule tables:

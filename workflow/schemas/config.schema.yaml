@@ -104,6 +104,15 @@ properties:
         items: {type: string, pattern: "^[a-z0-9][a-z0-9-]*$"}
         uniqueItems: true
         default: [fig6, iterations, sweep, terminal-angle, rebound]
+      analyze_batch:
+        description: >
+          Trials analysed per job (flycast analyze-batch; 1 = one flycast analyze
+          job per trial). Larger batches pay the start of a flycast process once
+          per batch; a new trial then reruns its batch. The results do not depend on it.
+        type: integer
+        minimum: 1
+        maximum: 100000
+        default: 1
       sweep_chunks:
         description: >
           Jobs the gamma_in x beta sweep (Fig. 8) is split into (interleaved

@@ -1,0 +1,103 @@
+"""``flycast analyze-batch``: many takes in one process, one JSON (and track) per trial.
+
+The start of a ``flycast analyze`` process (Python, numpy, pandas, scipy: about
+0.8 s of CPU time) costs some 40 times the analysis of a 2 s take (about
+17 ms), so a session of hundreds of takes is analysed faster in batches. Each
+trial's result is exactly what ``flycast analyze`` (and, when it refuses the
+take, ``flycast reject``) writes for it: the same JSON and track Parquet, each
+written atomically; a take that fails gets its "rejected" record with the
+error line ``flycast analyze`` would print, and the batch goes on (one bad
+take never spoils the others). Per-trial marker names come from the trials
+sheet, as in the workflow's ``analyze`` rule.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+from ..config import load_config
+from ..errors import DataQualityWarning, FlycastError
+
+
+def register(sub: Any) -> None:
+    """Add the ``analyze-batch`` subparser to ``sub``."""
+    p = sub.add_parser(
+        "analyze-batch",
+        help="analyse many Motive CSV takes in one process (one JSON and track per trial)",
+        description=(
+            "Analyse each TRIAL.csv as `flycast analyze` does (trial name: the file stem) and "
+            "write OUT_DIR/TRIAL.json and TRACK_DIR/TRIAL.parquet; a take that fails gets the "
+            "'rejected' record of `flycast reject` and the others go on. Exit code 0 unless "
+            "an output cannot be written."
+        ),
+    )
+    p.add_argument("takes", nargs="+", metavar="TRIAL.csv", help="Motive CSV exports")
+    p.add_argument("--out-dir", required=True, metavar="DIR", help="folder of the result JSONs")
+    p.add_argument("--track-dir", required=True, metavar="DIR", help="folder of the tracks")
+    p.add_argument("--config", metavar="FILE", help="YAML config over the built-in defaults")
+    p.add_argument("--sheet", metavar="TRIALS.tsv", help="per-trial tip and handle markers")
+    p.set_defaults(func=run)
+
+
+def _error_line(exc: BaseException) -> str:
+    """The line ``flycast analyze`` prints for ``exc`` (see :func:`flycast_analysis.cli.main`)."""
+    if isinstance(exc, OSError) and not isinstance(exc, FlycastError):
+        where = exc.filename if exc.filename is not None else ""
+        return f"flycast analyze: error: {where}: {exc.strerror or exc}"
+    if isinstance(exc, FlycastError):
+        return f"flycast analyze: error: {exc}"
+    return f"flycast analyze: error: {type(exc).__name__}: {exc}"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``flycast analyze-batch``; returns the exit code."""
+    import json
+
+    from ..analysis import analysis_kwargs_from_config, analyze_file
+    from ..io.atomic import write_text_atomic
+    from ..tables import read_trials_sheet, trial_metadata
+    from ..tracks import write_track_parquet
+    from .trials import _write_empty_track
+
+    base = analysis_kwargs_from_config(load_config(args.config))
+    sheet = read_trials_sheet(args.sheet) if args.sheet else {}
+    out_dir, track_dir = Path(args.out_dir), Path(args.track_dir)
+    n_bad = 0
+    for take in args.takes:
+        trial = Path(take).stem
+        json_out, track_out = out_dir / f"{trial}.json", track_dir / f"{trial}.parquet"
+        kwargs = dict(base)
+        meta = trial_metadata(trial, sheet)
+        if meta.tip_marker:
+            kwargs["tip_marker"] = meta.tip_marker
+        if meta.handle_markers:
+            kwargs["handle_markers"], kwargs["handle_rigid_body"] = list(meta.handle_markers), None
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", DataQualityWarning)  # they are in the JSON
+                res = analyze_file(take, trial=trial, **kwargs)
+        except (FlycastError, OSError, ValueError, ArithmeticError) as exc:
+            # a bad take: its "rejected" record, as `flycast analyze || flycast reject`
+            n_bad += 1
+            error = _error_line(exc)
+            print(f"{take}: {error}", file=sys.stderr)
+            record = {"trial": trial, "status": "rejected", "error": error}
+            write_text_atomic(json_out, json.dumps(record, indent=2, sort_keys=True) + "\n")
+            _write_empty_track(track_out, trial)
+            continue
+        for note in res.warnings:
+            print(f"flycast analyze: warning: {take}: {note}", file=sys.stderr)
+        if res.track is not None:
+            write_track_parquet(res.track, res.track_info, track_out)
+        write_text_atomic(json_out, res.to_json())
+        f = res.fit
+        print(
+            f"wrote {json_out}: RSP {res.rsp.t_s:.4f} s, f_d {f.f_d_hz:.4f} Hz, "
+            f"zeta {f.zeta:.4f}, peak-to-peak {res.peak_to_peak.value_m:.4f} m"
+        )
+    print(f"flycast analyze-batch: {len(args.takes) - n_bad} analysed, {n_bad} rejected")
+    return 0
