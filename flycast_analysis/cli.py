@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
@@ -62,6 +63,12 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flycast`` console script."""
+    # One BLAS thread unless the caller says otherwise (Snakemake sets these to
+    # the job's threads): the matrices here are small (a 113 x 58 Hankel SVD),
+    # and OpenBLAS's extra threads only spin, about 0.4 s of CPU time per
+    # `flycast analyze`. Before numpy is imported, so that it takes effect.
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # not OMP: numba's prange
+        os.environ.setdefault(var, "1")
     words = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(words)
     args = parser.parse_args(words)
