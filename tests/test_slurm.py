@@ -151,10 +151,12 @@ def cluster(tmp_path_factory) -> Iterator[dict[str, str]]:
     conf.write_text(_slurm_conf(d, host))
     env = {**os.environ, "SLURM_CONF": str(conf), "PATH": f"{VENV_BIN}{os.pathsep}{_sbin_path()}"}
     linked = False
+    made: list[Path] = []
     started: list[Path] = []
     try:
         if RUN_CONF.exists() or RUN_CONF.is_symlink():
             pytest.fail(f"{RUN_CONF} exists (a SLURM node?): the test will not replace it")
+        made = [p for p in (RUN_CONF.parent, RUN_CONF) if not p.exists()]
         RUN_CONF.mkdir(parents=True)
         (RUN_CONF / "slurm.conf").symlink_to(conf)
         linked = True
@@ -201,7 +203,9 @@ def cluster(tmp_path_factory) -> Iterator[dict[str, str]]:
             _stop(pid_file)
         if linked:
             (RUN_CONF / "slurm.conf").unlink(missing_ok=True)
-            RUN_CONF.rmdir()
+        for p in reversed(made):  # the folders it made (/run/slurm/conf, maybe /run/slurm)
+            if p.is_dir():
+                p.rmdir()
 
 
 def _workspace(dest: Path) -> Path:
