@@ -6,17 +6,23 @@ file-system errors become exit code 1 and a single line on stderr that names
 the file (and line/column or config key) - never a traceback. A failure of the
 machine (disk full, I/O error, no memory: :func:`~.errors.is_machine_error`)
 exits 74 instead, so the workflow fails the step rather than reject the input.
+
+Start-up cost: only the module of the subcommand being run is imported; the
+other subcommands are listed from :data:`~flycast_analysis.commands.COMMANDS`
+(name and help), so ``flycast --help`` imports no scipy, pandas, matplotlib or
+numba, and ``flycast analyze`` none of matplotlib or numba.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 from collections.abc import Sequence
 
 from . import __version__
-from .commands import COMMAND_MODULES
+from .commands import COMMANDS
 from .errors import (
     EXIT_MACHINE_ERROR,
     MACHINE_ERROR_MARK,
@@ -25,23 +31,54 @@ from .errors import (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every registered subcommand."""
+def _chosen_command(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first word not starting with ``-``), if known."""
+    for word in argv:
+        if not word.startswith("-"):
+            return word if word in COMMANDS else None
+    return None
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser; with ``argv``, only the chosen subcommand's module is imported.
+
+    Without ``argv`` every subcommand module is imported and registered (the
+    complete parser, for documentation and tests). With ``argv``, the module of
+    the subcommand ``argv`` names registers its subparsers; every other
+    subcommand is a placeholder with its name and help, enough for the top-level
+    ``--help`` listing and for argparse's "invalid choice" message.
+    """
     parser = argparse.ArgumentParser(
         prog="flycast",
         description="Fly-casting rod-tip analysis and trajectory shaping.",
     )
     parser.add_argument("--version", action="version", version=f"flycast {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+    chosen = _chosen_command(argv) if argv is not None else None
+    full = argv is None
+    registered: set[str] = set()
+    for command, (module, help_text) in COMMANDS.items():
+        if module in registered:
+            continue
+        if full or (chosen is not None and COMMANDS[chosen][0] == module):
+            importlib.import_module(module).register(sub)
+            registered.add(module)
+        else:
+            sub.add_parser(command, help=help_text)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``flycast`` console script."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    # One BLAS thread unless the caller says otherwise (Snakemake sets these to
+    # the job's threads): the matrices here are small (a 113 x 58 Hankel SVD),
+    # and OpenBLAS's extra threads only spin, about 0.4 s of CPU time per
+    # `flycast analyze`. Before numpy is imported, so that it takes effect.
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):  # not OMP: numba's prange
+        os.environ.setdefault(var, "1")
+    words = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(words)
+    args = parser.parse_args(words)
     try:
         return int(args.func(args))
     except FlycastError as exc:

@@ -177,7 +177,7 @@ _FULL_DISK_SHIM = """#!/bin/sh
 if [ "$1" = analyze ]; then
   exec {python} -c '
 import contextlib, errno, os, sys
-from flycast_analysis.io import atomic
+from flycast_analysis.io import _atomic as atomic
 @contextlib.contextmanager
 def full(target):
     raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(target))

@@ -39,6 +39,12 @@ if TYPE_CHECKING:
         detect_rod_straight,
         wrap_angle,
     )
+    from ._filters import (
+        butter_lowpass_sos,
+        find_peaks_prominence,
+        savgol_filter_interp,
+        sosfiltfilt,
+    )
     from ._metrics import (
         WINDOW_S,
         DeflectionStats,
@@ -101,6 +107,7 @@ __all__ = [
     "analyze_file",
     "analyze_take",
     "angular_speed",
+    "butter_lowpass_sos",
     "decay_rate",
     "deflection_stats",
     "detect_arm_stop",
@@ -108,6 +115,7 @@ __all__ = [
     "detect_rsp",
     "extract_track",
     "fill_short_gaps",
+    "find_peaks_prominence",
     "fit_free_decay",
     "fit_free_from_track",
     "fit_free_modes",
@@ -119,7 +127,9 @@ __all__ = [
     "read_track_parquet",
     "residual_peak_to_peak",
     "sanitize_name",
+    "savgol_filter_interp",
     "sim_signals",
+    "sosfiltfilt",
     "tip_lag",
     "wrap_angle",
     "write_track_parquet",

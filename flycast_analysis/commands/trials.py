@@ -107,11 +107,11 @@ def _reject(args: argparse.Namespace) -> int:
         Path(args.out_dir).mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out, json.dumps(record, indent=2, sort_keys=True) + "\n")
     if args.track_out:
-        _write_empty_track(args.track_out, args.trial)
+        write_empty_track(args.track_out, args.trial)
     return 0
 
 
-def _write_empty_track(path: str | Path, trial: str) -> None:
+def write_empty_track(path: str | Path, trial: str) -> None:
     """A zero-row Parquet with ``flycast`` metadata ``{"status": "rejected"}``."""
     import pyarrow as pa
     import pyarrow.parquet as pq

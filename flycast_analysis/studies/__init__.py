@@ -4,7 +4,8 @@
   measure, shape, repeat; every iteration kept as an :class:`IterationRecord`.
 * ``_studies``: :class:`StudySettings` from the config and the studies of
   Table 2 and Figs. 6, 7, 9 and 10.
-* ``_sweep``: the gamma_in x beta sweep of Fig. 8.
+* ``_sweep``: the gamma_in x beta sweep of Fig. 8; ``_sweep_chunks`` runs it in
+  chunks of cells (one Snakemake job each) and gathers them.
 * ``_synthetic_trials``: the synthetic Motive takes of the default workflow.
 """
 
@@ -37,6 +38,7 @@ if TYPE_CHECKING:
         terminal_angle_study,
     )
     from ._sweep import SweepResult, grid_axis, sweep_study
+    from ._sweep_chunks import SweepChunk, chunk_cells, gather_sweep, sweep_chunk
     from ._synthetic_trials import make_trial, perturb_rod, trial_seed
 
 
@@ -50,9 +52,12 @@ __all__ = [
     "ReboundStudy",
     "RobustnessStudy",
     "StudySettings",
+    "SweepChunk",
     "SweepResult",
     "TerminalAngleStudy",
+    "chunk_cells",
     "detect_rebound",
+    "gather_sweep",
     "grid_axis",
     "iterations_study",
     "make_trial",
@@ -65,6 +70,7 @@ __all__ = [
     "shape_iteratively",
     "stiffness_scale_for",
     "study_settings",
+    "sweep_chunk",
     "sweep_study",
     "terminal_angle_study",
     "trial_seed",
