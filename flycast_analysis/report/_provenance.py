@@ -108,7 +108,7 @@ def provenance_section(
             "Resolved configuration (every setting, as every step read it)",
             ("key", "value"),
             settings_rows(cfg),
-            "Units are in the key names; flycast_analysis/data/defaults.yaml documents each key "
+            "Units are in the key names; flycast_analysis/config/defaults.yaml documents each key "
             "with its source.",
             key="settings",
         )
