@@ -21,8 +21,8 @@ workflow:
     format_version: "1.25"        # Motive 3.2 CSV
     units: mm
   shaping: true                   # shape the next trajectory per cast (flycast shape)
-  studies: true                   # simulation studies (Table 2, Figs. 6-10) in the report
-  study_names: [fig6, iterations, sweep, terminal-angle, rebound]
+  studies: true                   # simulation studies (Table 2, Figs. 6-10, robustness) in the report
+  study_names: [fig6, iterations, sweep, terminal-angle, rebound, robustness]
   analyze_batch: 1                # trials per analysis job (e.g. 25 for hundreds of takes)
   sweep_chunks: 8                 # jobs the Fig. 8 sweep is split into (same numbers for any value)
 

@@ -223,20 +223,21 @@ class TestStudyViews:
         png = tmp_path / "robustness_sensitivity.png"
         png.write_bytes(b"\x89PNG fake")
         blocks = study_blocks("robustness", ROBUSTNESS, [png])
-        assert isinstance(blocks[0], Heading) and "ω_n" in blocks[0].text
+        assert isinstance(blocks[0], Heading) and "Robustness" in blocks[0].text
         fig = blocks[1]
         assert isinstance(fig, FigureItem) and fig.png == b"\x89PNG fake"
         assert "from −20 to +20 %" in fig.caption and "kkt keeps ≥ 65 %" in fig.caption
         sens, cost = (b for b in blocks if isinstance(b, Table))
-        assert sens.columns == (
-            "ω_n error [%]",
-            "kkt [m]",
-            "kkt reduction",
-            "zv [m]",
-            "zv reduction",
+        assert sens.columns == ("method", "−20 %", "−10 %", "0 %", "+10 %", "+20 %")
+        assert sens.rows[0] == (
+            "kkt",
+            "65 % less",
+            "82 % less",
+            "87 % less",
+            "83 % less",
+            "68 % less",
         )
-        assert sens.rows[0] == ("−20", "1.200", "−65.0 %", "1.500", "−56.0 %")
-        assert len(sens.rows) == 5
+        assert len(sens.rows) == 2
         assert cost.rows[1] == ("zv", "20.10", "0.601", "0.270", "7.2", "95")
 
     def test_robustness_absent_figure(self):

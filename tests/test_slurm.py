@@ -218,6 +218,8 @@ def _workspace(dest: Path) -> Path:
     cfg_path = dest / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["workflow"]["sweep_chunks"] = 3
+    # the robustness study adds nothing a scheduler test needs (one more job like the others)
+    cfg["workflow"]["study_names"] = ["fig6", "iterations", "sweep", "terminal-angle", "rebound"]
     cfg["studies"] = {
         "n_max": 1,
         "sweep_n_gamma": 3,

@@ -45,7 +45,7 @@ class TestDryRun:
             "make_trial": 12,
             "analyze": 12,
             "shape": 2,
-            "study": 4,
+            "study": 5,
             "study_sweep_chunk": 8,
             "study_sweep": 1,
             "tables": 1,

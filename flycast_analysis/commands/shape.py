@@ -156,6 +156,7 @@ def _num(v: float) -> float | None:
 def _simulated(
     cfg: dict[str, Any],
     st: StudySettings,
+    study_st: StudySettings,
     res: IterativeResult,
     traj: SampledTrajectory,
     k: int,
@@ -165,8 +166,10 @@ def _simulated(
     The file's values as written (``%.9g``) are played back through the
     simulator on the configured rod and measured as ``flycast study
     iterations`` measures (peak-to-peak of the tip over the window from the
-    arm stop); the study reading (``shaping.terminal``) is re-run from the
-    same nominal for comparison.
+    arm stop), with the record and identification ``st`` the file was shaped
+    with; ``flycast study iterations`` itself (``study_st``: the studies'
+    design, terminal, identification and record) is re-run to the same n for
+    comparison, each reduction against its own nominal.
     """
     from ..studies import measure_trajectory
 
@@ -188,10 +191,13 @@ def _simulated(
     nominal = res.records[0].measurement
     p0 = nominal.peak_to_peak_m(st.reading)
     p_file = rec.measurement.peak_to_peak_m(st.reading)
-    study = st.run(k, nominal=res.records[0], on_failure="stop")
-    p_study = study.records[-1].measurement.peak_to_peak_m(st.reading)
+    study = study_st.run(k, on_failure="stop")
+    p0_study = study.records[0].measurement.peak_to_peak_m(study_st.reading)
+    p_study = study.records[-1].measurement.peak_to_peak_m(study_st.reading)
     robot_terminal = cfg["shaping"]["robot_terminal"]
     study_terminal = cfg["shaping"]["terminal"]
+    robot_design = cfg["shaping"].get("robot_design", "paper")
+    study_design = cfg["shaping"].get("design", "paper")
     return {
         "what": (
             "this file as written, played back through the simulator on the configured rod "
@@ -207,15 +213,21 @@ def _simulated(
         "file_arm_stop_time_s": rec.measurement.arm_stop_t_s,
         "file_window_clipped": bool(rec.measurement.p2p_stop.clipped),
         "file_terminal": robot_terminal,
+        "file_design": robot_design,
+        "file_sysid_method": st.sysid_method,
         "studies_terminal": study_terminal,
+        "studies_design": study_design,
+        "studies_sysid_method": study_st.sysid_method,
+        "studies_duration_s": study_st.duration_s,
         "studies_iteration": study.records[-1].n,
         "studies_stopped": study.stopped,
         "studies_peak_to_peak_m": _num(p_study),
-        "studies_reduction": _num(1.0 - p_study / p0),
+        "studies_nominal_peak_to_peak_m": _num(p0_study),
+        "studies_reduction": _num(1.0 - p_study / p0_study),
         "note": (
-            f"this file uses shaping.robot_terminal = {robot_terminal!r}, so it ends at rest; "
-            f"flycast study iterations (Table 2) shapes with shaping.terminal = "
-            f"{study_terminal!r}"
+            f"this file uses shaping.robot_design = {robot_design!r} and shaping.robot_terminal "
+            f"= {robot_terminal!r}, so it ends at rest; flycast study iterations (Table 2) shapes "
+            f"with shaping.design = {study_design!r} and shaping.terminal = {study_terminal!r}"
             + (
                 ", which leaves the wrist moving at beta dv after the last correction (not a "
                 "robot trajectory): the studies' numbers are not this file's"
@@ -253,6 +265,7 @@ def run_shape(args: argparse.Namespace) -> int:
         from ..studies import study_settings
 
         st = study_settings(cfg, cast=args.cast)
+        study_st = st  # what flycast study iterations runs, for the comparison
         if settings.design.design == "robust":
             # the robust iteration reads the residual from the free decay after the
             # arm stop (ILC), so it needs that identification and a long record
@@ -284,7 +297,7 @@ def run_shape(args: argparse.Namespace) -> int:
             "iterations": [r.to_dict() for r in res.records[:-1]],
             "shaping": settings.to_dict(),
             "iteration": k,
-            "simulated": _simulated(cfg, st, res, traj, k),
+            "simulated": _simulated(cfg, st, study_st, res, traj, k),
         }
     else:
         # A trial the analysis refused (`flycast reject`: status "rejected")

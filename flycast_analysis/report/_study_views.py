@@ -344,7 +344,7 @@ def rebound_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]
     )
 
 
-# --------------------------------------------------------------- robustness (issue 9)
+# -------------------------------------------------------------- robustness (issue 11)
 _COST_COLUMNS: tuple[tuple[str, str, int], ...] = (
     ("tip_speed_at_rsp_m_s", "tip speed at RSP [m/s]", 2),
     ("rsp_time_s", "t_RSP [s]", 3),
@@ -354,7 +354,15 @@ _COST_COLUMNS: tuple[tuple[str, str, int], ...] = (
 )
 
 
-@register_study_view("robustness", "Robustness: residual vibration against a wrong ω_n (issue 9)")
+def _less(reduction: Any) -> str:
+    """A reduction [fraction] as "87 % less" (a minus sign would read as the error columns')."""
+    v = _num(reduction)
+    return "not measured" if v is None else f"{100 * v:.0f} % less"
+
+
+@register_study_view(
+    "robustness", "Robustness: residual vibration on rods the model does not match"
+)
 def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]:
     """The sensitivity figure and table of the robustness study.
 
@@ -365,18 +373,25 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
     """
     err = _list(obj, "omega_error_pct")
     methods = _map(obj, "methods")
-    names = sorted(methods)
-    cols = ["ω_n error [%]"]
-    for m in names:
-        cols += [f"{m} [m]", f"{m} reduction"]
+    names = list(methods)  # the study's order: paper, robust, then the classic shapers
+    zeta_scales = _list(obj, "zeta_scale")
+    # one row per method (as an input shaper's sensitivity table): the reduction on
+    # each played rod, first-mode errors first, then the damping scales if present
+    cols = ["method"] + [
+        (f"{e:+.0f} %".replace("-", "−") if _num(e) else "0 %") if _num(e) is not None else str(e)
+        for e in err
+    ]
+    cols += [f"ζ × {z:g}" for z in zeta_scales if _num(z) is not None]
     rows = []
-    for i, e in enumerate(err):
-        cells = [f"{e:+.0f}".replace("-", "−") if _num(e) is not None else str(e)]
-        for m in names:
-            p = _list(methods[m], "peak_to_peak_m")
-            r = _list(methods[m], "reduction")
-            cells.append(fixed(_num(p[i]) if i < len(p) else None, 3))
-            cells.append(pct(_num(r[i]) if i < len(r) else None))
+    for m in names:
+        r = _list(methods[m], "reduction")
+        zr = _list(methods[m], "zeta_reduction")
+        cells = [str(m)] + [_less(r[i] if i < len(r) else None) for i in range(len(err))]
+        cells += [
+            _less(zr[i] if i < len(zr) else None)
+            for i, z in enumerate(zeta_scales)
+            if _num(z) is not None
+        ]
         rows.append(tuple(cells))
     worst = []
     for m in names:
@@ -391,26 +406,28 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
         else ""
     )
     caption = (
-        f"Residual peak-to-peak when the shaping model's ω_n is off by {span}, per method; "
+        f"Reduction of the tip's peak-to-peak when the rod's first mode is off the model's by "
+        f"{span} (every trajectory designed on the nominal rod, played unchanged); "
         f"{'; '.join(worst) or 'no reduction recorded'}. The paper has no robustness study; "
         "it attributes the residual left after n_max ≥ 3 to modelling error (5.2)."
     )
     blocks = _figure(
         pngs,
-        "Robustness: peak-to-peak against the error of ω_n",
+        "Robustness: reduction against the error of the rod's first mode",
         caption,
-        "Line plot of the residual peak-to-peak in metres against the relative error of the "
-        "model's natural frequency in percent, one line per shaping method.",
+        "Line plot of the reduction of the residual peak-to-peak in percent against the "
+        "error of the rod's first mode from the model's in percent, one line per method.",
         "",
         width=0.8,
     )
     if rows:
         blocks.append(
             Table(
-                "Robustness: peak-to-peak and reduction per ω_n error",
+                "Robustness: reduction per first-mode error of the played rod",
                 tuple(cols),
                 tuple(rows),
-                "reduction: against the unshaped cast (1 − shaped / nominal).",
+                "reduction: against each rod's own unshaped cast (1 − shaped / nominal); "
+                "the peak-to-peak values are in the study's JSON.",
                 key="robustness",
             )
         )

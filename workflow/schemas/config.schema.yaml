@@ -95,7 +95,7 @@ properties:
         type: boolean
         default: true
       studies:
-        description: Run the simulation studies (Table 2, Figs. 6-10) and put them in the report.
+        description: Run the simulation studies (Table 2, Figs. 6-10, robustness) and put them in the report.
         type: boolean
         default: true
       study_names:
@@ -103,7 +103,7 @@ properties:
         type: array
         items: {type: string, pattern: "^[a-z0-9][a-z0-9-]*$"}
         uniqueItems: true
-        default: [fig6, iterations, sweep, terminal-angle, rebound]
+        default: [fig6, iterations, sweep, terminal-angle, rebound, robustness]
       analyze_batch:
         description: >
           Trials analysed per job (flycast analyze-batch; 1 = one flycast analyze
