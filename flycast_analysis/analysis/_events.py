@@ -175,35 +175,7 @@ def detect_rod_straight(
     if idx.size < 4:
         raise EventNotFound(f"too few finite bend samples: {idx.size}")
     ts, b = tt[idx], bend_all[idx]
-    # The bend that matters is the *loading* bend: the rod lags behind the
-    # handle's rotation (chord - handle has the opposite sign of the rotation)
-    # and builds up while the handle turns fast. After the RSP the stopping
-    # handle lets the rod counter-flex and ring, often further than it loaded
-    # (a hard stop whips the tip over), in both directions; a maximum over the
-    # whole record would then pick the ringing and put the "RSP" after the arm
-    # has stopped. So the loading phase is anchored at the handle's peak
-    # angular speed (where the rod lags; else at the largest lag inside the
-    # stroke, the samples turning at >= STROKE_SPEED_FRAC of the peak speed;
-    # heuristic), and the maximum is taken from the record start up to the
-    # first straightening after that anchor. A shaped cast's rebound after the
-    # RSP stays well below the peak speed, so it cannot become the anchor.
-    hs = h[idx]
-    speed = np.abs(angular_speed(ts, hs, smooth_s=_STROKE_SMOOTH_S))
-    peak = float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
-    rotation = float(np.unwrap(hs)[-1] - np.unwrap(hs)[0])
-    if peak > 0 and abs(rotation) > min_bend_rad:
-        k_pk = int(np.nanargmax(speed))
-        direction = math.copysign(1.0, float(np.gradient(np.unwrap(hs), ts)[k_pk]))
-        lag = -direction * b
-        k_ref = k_pk
-        if lag[k_pk] <= 0:
-            stroke = np.flatnonzero(speed >= STROKE_SPEED_FRAC * peak)
-            k_ref = int(stroke[np.argmax(lag[stroke])])
-        straight = np.flatnonzero(lag[k_ref:] <= 0)
-        k_end = k_ref + int(straight[0]) if straight.size else ts.size
-        k_max = int(np.argmax(lag[: max(k_end, 1)]))
-    else:  # no net rotation (e.g. a clamped-rod release): fall back to max |bend|
-        k_max = int(np.argmax(np.abs(b)))
+    k_max = _loading_max_index(ts, b, h[idx], min_bend_rad)
     b_max = float(b[k_max])
     if abs(b_max) < min_bend_rad:
         raise EventNotFound(
@@ -220,6 +192,65 @@ def detect_rod_straight(
         )
     k1 = k_max + int(cross[0])  # first sample at or past zero
     k0 = k1 - 1
+    t_rsp = _crossing_time(ts, b, k0, k1)
+    slope = _crossing_slope(ts, b, k0, k1)
+    confidence = _crossing_confidence(ts, b, slope)
+    index = int(np.argmin(np.abs(np.where(np.isfinite(tt), tt, np.inf) - t_rsp)))
+    return RodStraightEvent(
+        t_s=t_rsp,
+        index=index,
+        confidence=confidence,
+        max_bend_t_s=float(ts[k_max]),
+        max_bend_rad=b_max,
+        slope_rad_s=slope,
+    )
+
+
+def _loading_max_index(
+    ts: NDArray[np.float64], b: NDArray[np.float64], hs: NDArray[np.float64], min_bend_rad: float
+) -> int:
+    """Index of the loading bend's maximum in finite samples (time ``ts`` [s], bend ``b`` [rad]).
+
+    ``hs`` is the handle angle at those samples [rad]; with a net handle rotation
+    of at most ``min_bend_rad`` [rad] the maximum is that of |bend| over the record.
+    """
+    # The bend that matters is the *loading* bend: the rod lags behind the
+    # handle's rotation (chord - handle has the opposite sign of the rotation)
+    # and builds up while the handle turns fast. After the RSP the stopping
+    # handle lets the rod counter-flex and ring, often further than it loaded
+    # (a hard stop whips the tip over), in both directions; a maximum over the
+    # whole record would then pick the ringing and put the "RSP" after the arm
+    # has stopped. So the loading phase is anchored at the handle's peak
+    # angular speed (where the rod lags; else at the largest lag inside the
+    # stroke, the samples turning at >= STROKE_SPEED_FRAC of the peak speed;
+    # heuristic), and the maximum is taken from the record start up to the
+    # first straightening after that anchor. A shaped cast's rebound after the
+    # RSP stays well below the peak speed, so it cannot become the anchor.
+    speed = np.abs(angular_speed(ts, hs, smooth_s=_STROKE_SMOOTH_S))
+    peak = float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
+    rotation = float(np.unwrap(hs)[-1] - np.unwrap(hs)[0])
+    if not (peak > 0 and abs(rotation) > min_bend_rad):
+        # no net rotation (e.g. a clamped-rod release): fall back to max |bend|
+        return int(np.argmax(np.abs(b)))
+    k_pk = int(np.nanargmax(speed))
+    direction = math.copysign(1.0, float(np.gradient(np.unwrap(hs), ts)[k_pk]))
+    lag = -direction * b
+    k_ref = k_pk
+    if lag[k_pk] <= 0:
+        stroke = np.flatnonzero(speed >= STROKE_SPEED_FRAC * peak)
+        k_ref = int(stroke[np.argmax(lag[stroke])])
+    straight = np.flatnonzero(lag[k_ref:] <= 0)
+    k_end = k_ref + int(straight[0]) if straight.size else ts.size
+    return int(np.argmax(lag[: max(k_end, 1)]))
+
+
+def _crossing_time(ts: NDArray[np.float64], b: NDArray[np.float64], k0: int, k1: int) -> float:
+    """Zero-crossing time [s] of the bend ``b`` [rad] between samples ``k0`` and ``k1 = k0 + 1``.
+
+    The root of a cubic through the four samples around the sign change, nearest
+    the linear interpolation; the linear interpolation when the bracket is at an
+    end of the record or the cubic has no root in it.
+    """
     t_lin = ts[k0] + (ts[k1] - ts[k0]) * b[k0] / (b[k0] - b[k1]) if b[k0] != b[k1] else ts[k1]
     t_rsp = float(t_lin)
     lo, hi = k0 - 1, k1 + 1
@@ -236,27 +267,31 @@ def detect_rod_straight(
             ]
             if real:
                 t_rsp = float(ts[k0] + min(real, key=lambda r: abs(ts[k0] + r - t_lin)))
+    return t_rsp
+
+
+def _crossing_slope(ts: NDArray[np.float64], b: NDArray[np.float64], k0: int, k1: int) -> float:
+    """Slope of the bend ``b`` [rad] at its zero crossing between ``k0`` and ``k1`` [rad/s]."""
     # slope from a least-squares line over up to 6 samples around the crossing,
     # so that one noisy sample does not fake a steep (confident) crossing
     lo6, hi6 = max(k0 - 2, 0), min(k1 + 3, ts.size)
     line = _polyfit(ts[lo6:hi6] - ts[k0], b[lo6:hi6], 1)
     if line is not None:
-        slope = float(line[0])
-    else:  # the two samples of the bracket (the fit failed on extreme values)
-        slope = float((b[k1] - b[k0]) / (ts[k1] - ts[k0]))
+        return float(line[0])
+    # the two samples of the bracket (the fit failed on extreme values)
+    return float((b[k1] - b[k0]) / (ts[k1] - ts[k0]))
+
+
+def _crossing_confidence(ts: NDArray[np.float64], b: NDArray[np.float64], slope: float) -> float:
+    """Confidence in (0, 1] of the crossing time: exp(-sigma_t / (dt / 2)).
+
+    sigma_t [s] is the bend's noise SD [rad] over ``|slope|`` [rad/s]; dt [s] is
+    the median sample interval of ``ts`` [s].
+    """
     dt = float(np.median(np.diff(ts)))
     sigma_b = _noise_sd(b)
     sigma_t = sigma_b / abs(slope) if slope != 0 else math.inf
-    confidence = float(math.exp(-sigma_t / (0.5 * dt)))
-    index = int(np.argmin(np.abs(np.where(np.isfinite(tt), tt, np.inf) - t_rsp)))
-    return RodStraightEvent(
-        t_s=t_rsp,
-        index=index,
-        confidence=confidence,
-        max_bend_t_s=float(ts[k_max]),
-        max_bend_rad=b_max,
-        slope_rad_s=slope,
-    )
+    return float(math.exp(-sigma_t / (0.5 * dt)))
 
 
 def _polyfit(x: NDArray[np.float64], y: NDArray[np.float64], deg: int) -> NDArray | None:

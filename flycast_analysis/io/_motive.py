@@ -203,28 +203,13 @@ def read_motive_csv(
       callers decide (the analysis layer raises ``DataQualityWarning``).
     """
     path_s = str(path)
-    buf = _read_take_bytes(Path(path))
-    if buf.startswith(b"\xef\xbb\xbf"):
-        buf = buf[3:]
-    head = buf[:65536]
-    if head.count(b"\r") != head.count(b"\r\n"):  # lone CR line ends (old Mac style)
-        buf = buf.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    buf = _normalised_bytes(_read_take_bytes(Path(path)))
     header, offset = parse_header(buf, path_s)
     warnings = list(header.warnings)
     md = dict(header.metadata)
     version = _check_version(md.pop("Format Version", ""), path_s, warnings)
     rate = _positive_rate(md, path_s)
-    units = md.pop("Length Units", None)
-    if units is None:
-        raise format_error(path_s, 1, "no 'Length Units' key in the metadata line")
-    scale = LENGTH_SCALE_TO_M.get(units.strip().lower())
-    if scale is None:
-        raise format_error(
-            path_s,
-            1,
-            f"Length Units {shorten(units)} not understood (expected Meters, Centimeters or "
-            "Millimeters)",
-        )
+    units, scale = _length_units(md, path_s)
     rotation_type = md.pop("Rotation Type", "").strip()
     layout = build_layout(header, rotation_type, scale, path_s)
     used = [0, 1] + [c.index for c in layout.columns]
@@ -239,12 +224,7 @@ def read_motive_csv(
         lambda j: describe(header, j),
     )
     frames = _check_frames(values[:, 0], lines, path_s)
-    with np.errstate(over="ignore", under="ignore"):
-        t = frames / rate
-    if not (np.isfinite(t).all() and np.all(np.diff(t) > 0)):
-        raise format_error(
-            path_s, 1, f"Export Frame Rate {rate!r} Hz gives non-finite or repeated times"
-        )
+    t = _frame_times(frames, rate, path_s)
     time_err = _time_error(values[:, 1], t)
     if time_err > time_tolerance_s:
         warnings.append(
@@ -267,12 +247,7 @@ def read_motive_csv(
         warnings.append(
             f"Total Exported Frames is {meta_totals} but the file has {frames.size} rows"
         )
-    if layout.keys:
-        columns = _column_index(layout.keys)
-    else:
-        columns = pd.MultiIndex(levels=[[]] * 4, codes=[[]] * 4, names=list(COLUMN_NAMES))
-    index = pd.Index(t, name="t", dtype=np.float64)
-    data = pd.DataFrame(data_values, index=index, columns=columns, copy=False)
+    data = _take_frame(data_values, t, layout.keys)
     warnings.extend(meta.pop("_warnings"))
     return data, MotiveMeta(
         **meta,
@@ -282,6 +257,57 @@ def read_motive_csv(
         assets=layout.assets,
         warnings=tuple(warnings),
     )
+
+
+def _normalised_bytes(buf: bytes) -> bytes:
+    """The file's bytes without a UTF-8 BOM, with lone CR line ends turned into LF."""
+    if buf.startswith(b"\xef\xbb\xbf"):
+        buf = buf[3:]
+    head = buf[:65536]
+    if head.count(b"\r") != head.count(b"\r\n"):  # lone CR line ends (old Mac style)
+        buf = buf.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
+    return buf
+
+
+def _length_units(md: dict[str, str], path_s: str) -> tuple[str, float]:
+    """Pop ``Length Units`` from the metadata: the file's text and its scale to metres [m/unit]."""
+    units = md.pop("Length Units", None)
+    if units is None:
+        raise format_error(path_s, 1, "no 'Length Units' key in the metadata line")
+    scale = LENGTH_SCALE_TO_M.get(units.strip().lower())
+    if scale is None:
+        raise format_error(
+            path_s,
+            1,
+            f"Length Units {shorten(units)} not understood (expected Meters, Centimeters or "
+            "Millimeters)",
+        )
+    return units, scale
+
+
+def _frame_times(frames: NDArray[np.int64], rate: float, path_s: str) -> NDArray[np.float64]:
+    """Sample times [s] = Frame / Export Frame Rate ``rate`` [Hz], checked finite and increasing."""
+    with np.errstate(over="ignore", under="ignore"):
+        t = frames / rate
+    if not (np.isfinite(t).all() and np.all(np.diff(t) > 0)):
+        raise format_error(
+            path_s, 1, f"Export Frame Rate {rate!r} Hz gives non-finite or repeated times"
+        )
+    return t
+
+
+def _take_frame(
+    data_values: NDArray[np.float64],
+    t: NDArray[np.float64],
+    keys: list[tuple[str, str, str, str]],
+) -> pd.DataFrame:
+    """The take's table: rows at times ``t`` [s], columns ``(type, name, field, axis)``."""
+    if keys:
+        columns = _column_index(keys)
+    else:
+        columns = pd.MultiIndex(levels=[[]] * 4, codes=[[]] * 4, names=list(COLUMN_NAMES))
+    index = pd.Index(t, name="t", dtype=np.float64)
+    return pd.DataFrame(data_values, index=index, columns=columns, copy=False)
 
 
 def list_markers(data: pd.DataFrame, type: str | None = None) -> list[str]:
