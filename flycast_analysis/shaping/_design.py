@@ -201,6 +201,43 @@ def design_correction(
     x0a = _vector(x0, 2, "x0")
     t, u = _grid(t_rel, u_nom)
     T, N, m = float(t[-1]), t.size, int(design.m)
+    _check_design(model, design, T, N)
+    Phi = bernstein_basis(np.arange(N) / (N - 1), m)
+    Q = _cost_matrix(Phi, design.lambdas)
+    x_b = residual_state(model, x0a, t, u, quadrature=design.quadrature)  # type: ignore[arg-type]
+    Cx, Cv, (tau_c, w_c, P_c) = _state_rows(model, t, Phi, m, design.quadrature)
+    rows, rhs, names = [Cx, Cv], [-x_b[0], -x_b[1]], ["delta", "delta_rate"]
+    w_rows, w_rhs, w_names = _wrist_rows(design, T, m, wrist_rate_at_end)
+    rows, rhs, names = rows + w_rows, rhs + w_rhs, names + w_names
+    if design.design == "robust":
+        from ._robust import robust_rows
+
+        r_rows, r_rhs, r_names = robust_rows(
+            model, x0a, t, u, trapezoid_weights(t), tau_c, w_c, P_c, design.robust_order,
+            None if x0_domega is None else np.asarray(x0_domega, dtype=float),
+        )  # fmt: skip
+        rows, rhs, names = rows + r_rows, rhs + r_rhs, names + r_names
+    C, d = np.vstack(rows), np.asarray(rhs, dtype=float)
+    a, nu, cond = solve_kkt(Q, C, d)
+    return Correction(
+        t_rel=t,
+        u_corr=Phi @ a,
+        coeffs=a,
+        multipliers=nu,
+        x_b=x_b,
+        x_T_pred=x_b + np.array([Cx @ a, Cv @ a]),
+        kkt_condition=cond,
+        constraint_residual=_relative_residual(C, a, d),
+        cost=float(a @ Q @ a),
+        rows=tuple(names),
+        terminal=design.terminal,
+        quadrature=design.quadrature,
+    )
+
+
+def _check_design(model: SecondOrderModel, design: ShapingDesign, T: float, N: int) -> None:
+    """Refuse a design the KKT system cannot solve on an N-point grid over [0, T] (T in [s])."""
+    m = int(design.m)
     n_rows = {"paper": 2, "velocity": 3, "velocity+acceleration": 4}[design.terminal]
     n_rows += 2 * design.robust_order if design.design == "robust" else 0
     if m + 1 < n_rows:
@@ -227,27 +264,53 @@ def design_correction(
             f"({2 * math.pi / model.omega_n_rad_s:.4g} s): lengthen T "
             "(shaping.t_end_s or shaping.period_multiple)"
         )
-    Phi = bernstein_basis(np.arange(N) / (N - 1), m)
-    lam0, lam1, lam2 = design.lambdas
+
+
+def _cost_matrix(Phi: _F64, lambdas: tuple[float, float, float]) -> _F64:
+    """Q of J = a^T Q a = lambda0 |u|^2 + lambda1 |D1 u|^2 + lambda2 |D2 u|^2 on the grid (eq. 22).
+
+    ``Phi`` is the basis sampled on the grid, shape (N, m + 1).
+    """
+    lam0, lam1, lam2 = lambdas
     D1, D2 = np.diff(Phi, 1, axis=0), np.diff(Phi, 2, axis=0)
-    Q = lam0 * Phi.T @ Phi + lam1 * D1.T @ D1 + lam2 * D2.T @ D2
-    x_b = residual_state(model, x0a, t, u, quadrature=design.quadrature)  # type: ignore[arg-type]
-    if design.quadrature == "trapezoid":
+    return lam0 * Phi.T @ Phi + lam1 * D1.T @ D1 + lam2 * D2.T @ D2
+
+
+def _state_rows(
+    model: SecondOrderModel, t: _F64, Phi: _F64, m: int, quadrature: str
+) -> tuple[_F64, _F64, tuple[_F64, _F64, _F64]]:
+    """The paper's rows (eqs. 23-24): the correction's delta(T) [rad] and delta'(T) [rad/s] per a.
+
+    Returns the two rows and the quadrature they use: nodes tau [s], weights [s]
+    and the basis at the nodes (the grid and its trapezoid weights, or
+    Gauss-Legendre nodes on [0, T = t[-1]]).
+    """
+    T = float(t[-1])
+    if quadrature == "trapezoid":
         g, h = kernels(model, t, T)
         w = trapezoid_weights(t)
-        Cx, Cv = (w * g) @ Phi, (w * h) @ Phi
-        tau_c, w_c, P_c = t, w, Phi
-    else:
-        # Heuristic node count: polynomial degree m + 2 times an entire function
-        # of at most ~omega_d T / (2 pi) oscillations; 32 spare nodes put the
-        # Gauss-Legendre error far below round-off.
-        n_gl = m + 3 + math.ceil(model.omega_n_rad_s * T) + 32
-        tau, wq = gauss_legendre(T, n_gl)
-        g, h = kernels(model, tau, T)
-        P = bernstein_basis(tau / T, m)
-        Cx, Cv = (wq * g) @ P, (wq * h) @ P
-        tau_c, w_c, P_c = tau, wq, P
-    rows, rhs, names = [Cx, Cv], [-x_b[0], -x_b[1]], ["delta", "delta_rate"]
+        return (w * g) @ Phi, (w * h) @ Phi, (t, w, Phi)
+    # Heuristic node count: polynomial degree m + 2 times an entire function
+    # of at most ~omega_d T / (2 pi) oscillations; 32 spare nodes put the
+    # Gauss-Legendre error far below round-off.
+    n_gl = m + 3 + math.ceil(model.omega_n_rad_s * T) + 32
+    tau, wq = gauss_legendre(T, n_gl)
+    g, h = kernels(model, tau, T)
+    P = bernstein_basis(tau / T, m)
+    return (wq * g) @ P, (wq * h) @ P, (tau, wq, P)
+
+
+def _wrist_rows(
+    design: ShapingDesign, T: float, m: int, wrist_rate_at_end: float | None
+) -> tuple[list[_F64], list[float], list[str]]:
+    """The terminal wrist rows of ``design.terminal`` (none for "paper"); T in [s].
+
+    "velocity": beta int_0^T u_corr = -theta'_w,nom(t_s + T) [rad/s];
+    "velocity+acceleration" adds u_corr'(T) = 0 [rad/s^3].
+    """
+    rows: list[_F64] = []
+    rhs: list[float] = []
+    names: list[str] = []
     if design.terminal != "paper":
         if wrist_rate_at_end is None or not math.isfinite(wrist_rate_at_end):
             raise ShapingError(
@@ -267,32 +330,14 @@ def design_correction(
         rows.append(slope)
         rhs.append(0.0)
         names.append("u_corr_slope_T")
-    if design.design == "robust":
-        from ._robust import robust_rows
+    return rows, rhs, names
 
-        r_rows, r_rhs, r_names = robust_rows(
-            model, x0a, t, u, trapezoid_weights(t), tau_c, w_c, P_c, design.robust_order,
-            None if x0_domega is None else np.asarray(x0_domega, dtype=float),
-        )  # fmt: skip
-        rows, rhs, names = rows + r_rows, rhs + r_rhs, names + r_names
-    C, d = np.vstack(rows), np.asarray(rhs, dtype=float)
-    a, nu, cond = solve_kkt(Q, C, d)
+
+def _relative_residual(C: _F64, a: _F64, d: _F64) -> float:
+    """Largest |C a - d| per row, relative to max(|d|, |C_row| |a|) [1]."""
     res = np.abs(C @ a - d)
     scale = np.maximum(np.maximum(np.abs(d), np.linalg.norm(C, axis=1) * np.linalg.norm(a)), 1e-300)
-    return Correction(
-        t_rel=t,
-        u_corr=Phi @ a,
-        coeffs=a,
-        multipliers=nu,
-        x_b=x_b,
-        x_T_pred=x_b + np.array([Cx @ a, Cv @ a]),
-        kkt_condition=cond,
-        constraint_residual=float(np.max(res / scale)),
-        cost=float(a @ Q @ a),
-        rows=tuple(names),
-        terminal=design.terminal,
-        quadrature=design.quadrature,
-    )
+    return float(np.max(res / scale))
 
 
 def apply_correction(
