@@ -344,65 +344,22 @@ def _fit(
     max_nan_frac: float,
 ) -> SecondOrderFit:
     """fit_second_order after its argument checks."""
-    if tt.size == 0:
-        raise IdentificationError("empty record: no samples to identify the model from")
-    ok = np.isfinite(tt) & np.isfinite(yy)
-    nan_frac = 1.0 - ok.mean()
-    if nan_frac > max_nan_frac:
-        raise IdentificationError(
-            f"record is NaN-dominated: {nan_frac:.0%} of {tt.size} samples missing "
-            f"(limit {max_nan_frac:.0%})"
-        )
-    tt, yy = tt[ok], yy[ok]
-    if tt.size < n_min_samples:
-        raise IdentificationError(
-            f"record too short: {tt.size} finite samples, need >= {n_min_samples}"
-        )
-    if np.any(np.diff(tt) <= 0):
-        raise IdentificationError("t must be strictly increasing")
-    L2 = float(np.nanmean(chord[ok]))
-    if not (L2 > 0):
-        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
-    L2_se = float(np.nanstd(chord[ok]) / math.sqrt(max(np.isfinite(chord[ok]).sum(), 1)))
+    tt, yy, chord_ok = _finite_record(tt, yy, chord, n_min_samples, max_nan_frac)
+    L2, L2_se = _chord_length(chord_ok)
     dt = float(np.median(np.diff(tt)))
     t_rec = float(tt[-1] - tt[0]) + dt
-    flags: list[str] = []
 
     if method == "free":
         from ._sysid_free import fit_free_decay
 
-        return SecondOrderFit(**fit_free_decay(tt, yy, chord[ok], n_min_samples=n_min_samples))
+        return SecondOrderFit(**fit_free_decay(tt, yy, chord_ok, n_min_samples=n_min_samples))
     if method == "paper":
-        p, n_modes, w_se, z_se = paper_estimate(tt, yy)
-        cov, rmse = _covariance(p, tt, yy, n_modes)
-        # the period/decrement errors replace the Jacobian ones for alpha, omega_d
+        p, n_modes, cov, rmse = _paper_fit(tt, yy)
         al, w = p[4], p[5]
-        zeta = al / math.hypot(al, w)
-        wn = math.hypot(al, w)
-        var_w, var_al = w_se**2, (z_se * wn) ** 2  # approximate: alpha ~ zeta wn
-        cov[5, 5], cov[4, 4] = var_w, var_al
-        cov[4, 5] = cov[5, 4] = 0.0
     else:
-        if tt.size < 3 * 4:
-            raise IdentificationError(f"record too short for the matrix pencil: {tt.size} samples")
-        # Uniform grid for the pencil: interpolate across dropped NaNs (pencil only).
-        grid = tt[0] + dt * np.arange(round((tt[-1] - tt[0]) / dt) + 1)
-        yg = np.interp(grid, tt, yy)
-        modes = pencil_modes(grid, yg, dt, max(4, pencil_order))
-        if not modes:
-            raise IdentificationError(
-                f"no oscillation in the record: the matrix pencil finds no complex pole pair "
-                f"({tt.size} samples, {t_rec:.3f} s)"
-            )
-        first = modes[0]
-        extra = [m for m in modes[1:] if m[2] >= extra_mode_min_rel * first[2]]
-        poles = [(first[0], first[1])] + [(m[0], m[1]) for m in extra[: max_modes - 1]]
-        p = linear_amplitudes(tt, yy, poles)
-        n_modes = len(poles)
-        if method == "nls":
-            p = nls_modes(tt, yy, p, n_modes)
-            p = primary_first(p, tt, n_modes)
-        cov, rmse = _covariance(p, tt, yy, n_modes)
+        p, n_modes, cov, rmse = _pencil_fit(
+            tt, yy, dt, t_rec, method, pencil_order, max_modes, extra_mode_min_rel
+        )
         al, w = float(p[4]), float(p[5])
         if w < 0:
             raise IdentificationError(f"fit diverged: negative omega_d {w!r} rad/s")
@@ -410,34 +367,11 @@ def _fit(
     wn = math.hypot(al, w)
     zeta = al / wn
     cycles = t_rec * w / (2 * math.pi)
-    if cycles < MIN_CYCLES_REFUSE:
-        raise IdentificationError(
-            f"record too short: {cycles:.2f} cycles of the {w / 2 / math.pi:.3g} Hz mode "
-            f"({t_rec:.3f} s), need >= {MIN_CYCLES_REFUSE}"
-        )
-    if not (0.0 <= zeta < 1.0):
-        raise IdentificationError(
-            f"damping ratio out of [0, 1): zeta = {zeta:.4g} (alpha = {al:.4g} 1/s, "
-            f"omega_d = {w:.4g} rad/s)"
-        )
+    _check_mode(cycles, t_rec, zeta, al, w)
     a, b = float(p[2]), float(p[3])
     amp = math.hypot(a, b)
     stderr = _propagate(p, cov, L2, L2_se)
-    if cycles < MIN_CYCLES_FLAG:
-        flags.append(f"short record: {cycles:.2f} cycles (< {MIN_CYCLES_FLAG})")
-    z_rel = stderr["zeta"] / zeta if zeta > 0 else math.inf
-    if not (z_rel <= MAX_REL_STDERR_ZETA):
-        flags.append(f"zeta poorly determined: relative standard error {z_rel:.0%}")
-    if amp > 0 and rmse / amp > MAX_REL_RMSE:
-        flags.append(f"poor fit: rmse {rmse:.3g} m is {rmse / amp:.0%} of the amplitude")
-    trend = abs(float(p[1])) * t_rec
-    if trend > amp:
-        # heuristic: a first mode slower than the record looks like drift, and
-        # a faster (higher) mode is then reported in its place
-        flags.append(
-            f"trend dominates: the fitted drift moves {trend:.3g} m over the record, more "
-            f"than the {amp:.3g} m amplitude (is the record shorter than the first mode?)"
-        )
+    flags = _quality_flags(p, cycles, zeta, stderr["zeta"], rmse, amp, t_rec)
     for msg in flags:
         warnings.warn(f"sysid ({method}): {msg}", DataQualityWarning, stacklevel=3)
     return SecondOrderFit(
@@ -461,6 +395,144 @@ def _fit(
         warnings=tuple(flags),
         n_modes=n_modes,
     )
+
+
+def _finite_record(
+    tt: NDArray[np.float64],
+    yy: NDArray[np.float64],
+    chord: NDArray[np.float64],
+    n_min_samples: int,
+    max_nan_frac: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The finite samples of time [s], tip signal [m] and chord [m], checked long and increasing."""
+    if tt.size == 0:
+        raise IdentificationError("empty record: no samples to identify the model from")
+    ok = np.isfinite(tt) & np.isfinite(yy)
+    nan_frac = 1.0 - ok.mean()
+    if nan_frac > max_nan_frac:
+        raise IdentificationError(
+            f"record is NaN-dominated: {nan_frac:.0%} of {tt.size} samples missing "
+            f"(limit {max_nan_frac:.0%})"
+        )
+    tt, yy = tt[ok], yy[ok]
+    if tt.size < n_min_samples:
+        raise IdentificationError(
+            f"record too short: {tt.size} finite samples, need >= {n_min_samples}"
+        )
+    if np.any(np.diff(tt) <= 0):
+        raise IdentificationError("t must be strictly increasing")
+    return tt, yy, chord[ok]
+
+
+def _chord_length(chord: NDArray[np.float64]) -> tuple[float, float]:
+    """Mean chord length L2 [m] and its standard error [m], refusing L2 <= 0."""
+    L2 = float(np.nanmean(chord))
+    if not (L2 > 0):
+        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
+    L2_se = float(np.nanstd(chord) / math.sqrt(max(np.isfinite(chord).sum(), 1)))
+    return L2, L2_se
+
+
+def _paper_fit(
+    tt: NDArray[np.float64], yy: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], int, NDArray[np.float64], float]:
+    """The paper's estimate: parameters, mode count, covariance, rmse [m].
+
+    The period/decrement standard errors replace the Jacobian ones for alpha
+    [1/s] and omega_d [rad/s] in the covariance.
+    """
+    p, n_modes, w_se, z_se = paper_estimate(tt, yy)
+    cov, rmse = _covariance(p, tt, yy, n_modes)
+    al, w = p[4], p[5]
+    wn = math.hypot(al, w)
+    var_w, var_al = w_se**2, (z_se * wn) ** 2  # approximate: alpha ~ zeta wn
+    cov[5, 5], cov[4, 4] = var_w, var_al
+    cov[4, 5] = cov[5, 4] = 0.0
+    return p, n_modes, cov, rmse
+
+
+def _pencil_fit(
+    tt: NDArray[np.float64],
+    yy: NDArray[np.float64],
+    dt: float,
+    t_rec: float,
+    method: Method,
+    pencil_order: int,
+    max_modes: int,
+    extra_mode_min_rel: float,
+) -> tuple[NDArray[np.float64], int, NDArray[np.float64], float]:
+    """Matrix-pencil poles, linear amplitudes (and NLS refinement for "nls").
+
+    ``dt`` [s] is the pencil's grid step, ``t_rec`` [s] the record length.
+    Returns parameters, mode count, covariance and rmse [m].
+    """
+    if tt.size < 3 * 4:
+        raise IdentificationError(f"record too short for the matrix pencil: {tt.size} samples")
+    # Uniform grid for the pencil: interpolate across dropped NaNs (pencil only).
+    grid = tt[0] + dt * np.arange(round((tt[-1] - tt[0]) / dt) + 1)
+    yg = np.interp(grid, tt, yy)
+    modes = pencil_modes(grid, yg, dt, max(4, pencil_order))
+    if not modes:
+        raise IdentificationError(
+            f"no oscillation in the record: the matrix pencil finds no complex pole pair "
+            f"({tt.size} samples, {t_rec:.3f} s)"
+        )
+    first = modes[0]
+    extra = [m for m in modes[1:] if m[2] >= extra_mode_min_rel * first[2]]
+    poles = [(first[0], first[1])] + [(m[0], m[1]) for m in extra[: max_modes - 1]]
+    p = linear_amplitudes(tt, yy, poles)
+    n_modes = len(poles)
+    if method == "nls":
+        p = nls_modes(tt, yy, p, n_modes)
+        p = primary_first(p, tt, n_modes)
+    cov, rmse = _covariance(p, tt, yy, n_modes)
+    return p, n_modes, cov, rmse
+
+
+def _check_mode(cycles: float, t_rec: float, zeta: float, al: float, w: float) -> None:
+    """Refuse a mode seen for too few cycles over ``t_rec`` [s] or with zeta outside [0, 1).
+
+    ``al`` is the decay rate alpha [1/s], ``w`` the damped frequency omega_d [rad/s].
+    """
+    if cycles < MIN_CYCLES_REFUSE:
+        raise IdentificationError(
+            f"record too short: {cycles:.2f} cycles of the {w / 2 / math.pi:.3g} Hz mode "
+            f"({t_rec:.3f} s), need >= {MIN_CYCLES_REFUSE}"
+        )
+    if not (0.0 <= zeta < 1.0):
+        raise IdentificationError(
+            f"damping ratio out of [0, 1): zeta = {zeta:.4g} (alpha = {al:.4g} 1/s, "
+            f"omega_d = {w:.4g} rad/s)"
+        )
+
+
+def _quality_flags(
+    p: NDArray[np.float64],
+    cycles: float,
+    zeta: float,
+    zeta_se: float,
+    rmse: float,
+    amp: float,
+    t_rec: float,
+) -> list[str]:
+    """Data-quality notes on an accepted fit (rmse and amplitude [m], record length [s])."""
+    flags: list[str] = []
+    if cycles < MIN_CYCLES_FLAG:
+        flags.append(f"short record: {cycles:.2f} cycles (< {MIN_CYCLES_FLAG})")
+    z_rel = zeta_se / zeta if zeta > 0 else math.inf
+    if not (z_rel <= MAX_REL_STDERR_ZETA):
+        flags.append(f"zeta poorly determined: relative standard error {z_rel:.0%}")
+    if amp > 0 and rmse / amp > MAX_REL_RMSE:
+        flags.append(f"poor fit: rmse {rmse:.3g} m is {rmse / amp:.0%} of the amplitude")
+    trend = abs(float(p[1])) * t_rec
+    if trend > amp:
+        # heuristic: a first mode slower than the record looks like drift, and
+        # a faster (higher) mode is then reported in its place
+        flags.append(
+            f"trend dominates: the fitted drift moves {trend:.3g} m over the record, more "
+            f"than the {amp:.3g} m amplitude (is the record shorter than the first mode?)"
+        )
+    return flags
 
 
 def _propagate(
