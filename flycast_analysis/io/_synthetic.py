@@ -211,6 +211,81 @@ def _capture_time(t: _dt.datetime) -> str:
 # ---------------------------------------------------------------- export --
 
 
+def _check_options(
+    format_version: str,
+    interpolation: str,
+    units: str,
+    rate_hz: float,
+    noise_mm: float,
+    seed: int,
+    yaw_deg: float,
+) -> None:
+    """Refuse an export option out of range (ConfigError naming the ``export.*`` key)."""
+    if format_version not in _VERSIONS:
+        raise ConfigError(f"export.format_version must be 1.23 or 1.25, got {format_version!r}")
+    if interpolation not in ("cubic", "linear"):
+        raise ConfigError(f"export.interpolation must be cubic or linear, got {interpolation!r}")
+    if units not in _UNITS:
+        raise ConfigError(f"export.units must be m or mm, got {units!r}")
+    if not (isinstance(rate_hz, int | float) and math.isfinite(rate_hz) and rate_hz > 0):
+        raise ConfigError(f"export.rate_hz must be > 0, got {rate_hz!r}")
+    if not (isinstance(noise_mm, int | float) and math.isfinite(noise_mm) and noise_mm >= 0):
+        raise ConfigError(f"export.noise_mm must be >= 0, got {noise_mm!r}")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ConfigError(f"export.seed must be an integer >= 0, got {seed!r}")
+    if not math.isfinite(yaw_deg):
+        raise ConfigError(f"export.yaw_deg must be finite, got {yaw_deg!r}")
+
+
+def _origin(origin_m: Any, meta: Any) -> tuple[float, float, float]:
+    """The shoulder in the world [m]: ``origin_m``, else above the floor at the arm's height."""
+    try:
+        origin = (
+            (0.0, _shoulder_height(meta), 0.0)
+            if origin_m is None
+            else tuple(float(v) for v in origin_m)
+        )
+    except (TypeError, ValueError):
+        origin = ()
+    if len(origin) != 3 or not all(math.isfinite(v) for v in origin):
+        raise ConfigError(f"export.origin_m must be three finite numbers [m], got {origin_m!r}")
+    return (origin[0], origin[1], origin[2])
+
+
+def _gap_masks(
+    blocks: list[_Block], gaps: Any, time_s: NDArray[np.float64]
+) -> dict[str, NDArray[np.bool_]]:
+    """Per exported asset, the frames an occlusion ``(name, t_start, t_end)`` [s] blanks."""
+    known = [b[1] for b in blocks]
+    gap_mask = {b[1]: np.zeros(time_s.size, dtype=bool) for b in blocks}
+    for g_name, a, b in gaps:
+        if g_name not in known:
+            raise ConfigError(
+                f"gap marker {g_name!r} is not exported (exported: {', '.join(known)})"
+            )
+        gap_mask[g_name] |= (time_s >= a - 1e-9) & (time_s <= b + 1e-9)
+    return gap_mask
+
+
+def _data_lines(
+    blocks: list[_Block],
+    gap_mask: dict[str, NDArray[np.bool_]],
+    frame: NDArray[np.int64],
+    rate_hz: float,
+    format_version: str,
+) -> list[str]:
+    """The data rows: frame, Time [s] and every block's values, blank where occluded."""
+    if format_version == "1.23":
+        # Motive 2.3 (late 1.23) writes Time rounded to milliseconds.
+        time_txt = [f"{math.floor(k * 1000.0 / rate_hz + 0.5) / 1000.0:.6f}" for k in frame]
+    else:
+        time_txt = [f"{v:.6f}" for v in frame / rate_hz]
+    cells = [
+        [("" if gap_mask[b[1]][k] else f"{v:.6f}") for b in blocks for v in b[4][k]] for k in frame
+    ]
+    return [",".join([str(k), time_txt[k], *cells[k]]) for k in frame]
+
+
 def export_motive_csv(
     sim: pd.DataFrame,
     out_path: str | Path,
@@ -322,32 +397,10 @@ def export_motive_csv(
     the rigid body (unverified for 1.25 rigid bodies). Lines end CRLF, as
     Motive's GUI export writes them.
     """
-    if format_version not in _VERSIONS:
-        raise ConfigError(f"export.format_version must be 1.23 or 1.25, got {format_version!r}")
-    if interpolation not in ("cubic", "linear"):
-        raise ConfigError(f"export.interpolation must be cubic or linear, got {interpolation!r}")
-    if units not in _UNITS:
-        raise ConfigError(f"export.units must be m or mm, got {units!r}")
-    if not (isinstance(rate_hz, int | float) and math.isfinite(rate_hz) and rate_hz > 0):
-        raise ConfigError(f"export.rate_hz must be > 0, got {rate_hz!r}")
-    if not (isinstance(noise_mm, int | float) and math.isfinite(noise_mm) and noise_mm >= 0):
-        raise ConfigError(f"export.noise_mm must be >= 0, got {noise_mm!r}")
-    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-        raise ConfigError(f"export.seed must be an integer >= 0, got {seed!r}")
-    if not math.isfinite(yaw_deg):
-        raise ConfigError(f"export.yaw_deg must be finite, got {yaw_deg!r}")
+    _check_options(format_version, interpolation, units, rate_hz, noise_mm, seed, yaw_deg)
     unit_name, scale = _UNITS[units]
     yaw = math.radians(float(yaw_deg))
-    try:
-        origin = (
-            (0.0, _shoulder_height(meta), 0.0)
-            if origin_m is None
-            else tuple(float(v) for v in origin_m)
-        )
-    except (TypeError, ValueError):
-        origin = ()
-    if len(origin) != 3 or not all(math.isfinite(v) for v in origin):
-        raise ConfigError(f"export.origin_m must be three finite numbers [m], got {origin_m!r}")
+    origin = _origin(origin_m, meta)
 
     t_sim = sim_column(sim, "t")
     if t_sim.size < 2 or np.any(np.diff(t_sim) <= 0):
@@ -391,15 +444,8 @@ def export_motive_csv(
     for j, name in enumerate(names):
         blocks.append(("Marker", name, ["Position"] * 3, ["X", "Y", "Z"], pos[:, j] * scale))
 
-    known = [b[1] for b in blocks]
-    gap_mask = {b[1]: np.zeros(n_frames, dtype=bool) for b in blocks}
     time_s = frame / rate_hz  # Motive's Time: from the take start
-    for g_name, a, b in gaps:
-        if g_name not in known:
-            raise ConfigError(
-                f"gap marker {g_name!r} is not exported (exported: {', '.join(known)})"
-            )
-        gap_mask[g_name] |= (time_s >= a - 1e-9) & (time_s <= b + 1e-9)
+    gap_mask = _gap_masks(blocks, gaps, time_s)
 
     lines = _header_lines(
         blocks,
@@ -411,15 +457,7 @@ def export_motive_csv(
         capture_start=capture_start,
         capture_start_frame=capture_start_frame,
     )
-    if format_version == "1.23":
-        # Motive 2.3 (late 1.23) writes Time rounded to milliseconds.
-        time_txt = [f"{math.floor(k * 1000.0 / rate_hz + 0.5) / 1000.0:.6f}" for k in frame]
-    else:
-        time_txt = [f"{v:.6f}" for v in time_s]
-    cells = [
-        [("" if gap_mask[b[1]][k] else f"{v:.6f}") for b in blocks for v in b[4][k]] for k in frame
-    ]
-    lines += [",".join([str(k), time_txt[k], *cells[k]]) for k in frame]
+    lines += _data_lines(blocks, gap_mask, frame, float(rate_hz), format_version)
     out_path = Path(out_path)
     with atomic_open(out_path, "w", newline="") as fh:
         fh.write("\r\n".join(lines) + "\r\n")
