@@ -21,10 +21,11 @@ exponentially damped/undamped sinusoids in noise", IEEE Trans. ASSP 38(5),
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
+from scipy.optimize import leastsq
 
 from ..errors import IdentificationError
 from ._metrics import alternating_extrema
@@ -100,33 +101,65 @@ def pencil_modes(
 
 
 # ------------------------------------------------------------------- model
+def _mode_terms(
+    p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int
+) -> tuple[NDArray[np.float64], ...]:
+    """exp(-alpha_k t), cos(omega_k t), sin(omega_k t) of all modes, each (n_modes, N).
+
+    The same elementwise products as a per-mode loop (so the same values to
+    the bit), evaluated for all modes at once.
+    """
+    # a copy: the terms are cached across calls, and a caller (MINPACK) may
+    # reuse the buffer of p for the next point
+    blk = p[2 : 2 + 4 * n_modes].reshape(n_modes, 4).copy()
+    a, b = blk[:, 0:1], blk[:, 1:2]
+    al, w = blk[:, 2:3], blk[:, 3:4]
+    e = np.exp(-al * t)
+    wt = w * t
+    return a, b, e, np.cos(wt), np.sin(wt)
+
+
+def _model_from_terms(
+    p: NDArray[np.float64], t: NDArray[np.float64], terms: tuple[NDArray[np.float64], ...]
+) -> NDArray[np.float64]:
+    a, b, e, c, s = terms
+    osc = e * (a * c + b * s)
+    out = p[0] + p[1] * t
+    for row in osc:  # summed mode by mode, in the order of the parameter vector
+        out = out + row
+    return out
+
+
+def _jacobian_t_from_terms(
+    p: NDArray[np.float64], t: NDArray[np.float64], terms: tuple[NDArray[np.float64], ...]
+) -> NDArray[np.float64]:
+    """Transposed Jacobian, (p.size, N), rows in the order of p."""
+    a, b, e, c, s = terms
+    n_modes = e.shape[0]
+    JT = np.empty((p.size, t.size))
+    JT[0] = 1.0
+    JT[1] = t
+    blk = JT[2 : 2 + 4 * n_modes].reshape(n_modes, 4, t.size)
+    et = e * t
+    blk[:, 0] = e * c
+    blk[:, 1] = e * s
+    blk[:, 2] = (-t * e) * (a * c + b * s)
+    blk[:, 3] = et * (-a * s + b * c)
+    return JT
+
+
 def modes_model(
     p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int
 ) -> NDArray[np.float64]:
-    out = p[0] + p[1] * t
-    for k in range(n_modes):
-        a, b, al, w = p[2 + 4 * k : 6 + 4 * k]
-        e = np.exp(-al * t)
-        out = out + e * (a * np.cos(w * t) + b * np.sin(w * t))
-    return out
+    """The model y(t) [m] for the parameter vector p at the times t [s]."""
+    return _model_from_terms(p, t, _mode_terms(p, t, n_modes))
 
 
 def modes_jacobian(
     p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int
 ) -> NDArray[np.float64]:
-    J = np.empty((t.size, p.size))
-    J[:, 0] = 1.0
-    J[:, 1] = t
-    for k in range(n_modes):
-        a, b, al, w = p[2 + 4 * k : 6 + 4 * k]
-        e = np.exp(-al * t)
-        c, s = np.cos(w * t), np.sin(w * t)
-        osc = a * c + b * s
-        J[:, 2 + 4 * k] = e * c
-        J[:, 3 + 4 * k] = e * s
-        J[:, 4 + 4 * k] = -t * e * osc
-        J[:, 5 + 4 * k] = e * t * (-a * s + b * c)
-    return J
+    """dy/dp of :func:`modes_model`, (N, p.size)."""
+    return _jacobian_t_from_terms(p, t, _mode_terms(p, t, n_modes)).T
 
 
 def linear_amplitudes(
@@ -149,21 +182,54 @@ def linear_amplitudes(
 def nls_modes(
     t: NDArray[np.float64], y: NDArray[np.float64], p0: NDArray[np.float64], n_modes: int
 ) -> NDArray[np.float64]:
+    """Levenberg-Marquardt fit of the modes model from the start p0.
+
+    MINPACK's ``lmder`` through :func:`scipy.optimize.leastsq`, with the
+    arguments ``least_squares(method="lm", x_scale=...)`` passes it (diag =
+    1 / x_scale, factor 100), without that wrapper's per-call overhead. The
+    exponentials and sinusoids of the last residual are reused by the
+    Jacobian at the same point (lmder asks for the Jacobian at the point it
+    just evaluated).
+    """
     scale = np.maximum(np.abs(p0), 1e-6)
-    res = least_squares(
-        lambda p: modes_model(p, t, n_modes) - y,
-        p0,
-        jac=lambda p: modes_jacobian(p, t, n_modes),
-        x_scale=scale,
-        method="lm",
-        xtol=1e-12,
+    cache: dict[str, Any] = {"p": None, "terms": None}
+
+    def terms(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+        if cache["p"] is None or not np.array_equal(p, cache["p"]):
+            cache["p"] = p.copy()
+            cache["terms"] = _mode_terms(cache["p"], t, n_modes)
+        return cache["terms"]  # type: ignore[no-any-return]
+
+    def fun(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return _model_from_terms(p, t, terms(p)) - y
+
+    def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
+        return _jacobian_t_from_terms(p, t, terms(p))
+
+    if p0.size > t.size:
+        raise IdentificationError(
+            f"nonlinear least squares: {t.size} samples are too few for {p0.size} parameters"
+        )
+    p_start = np.array(p0, dtype=float)
+    if not np.all(np.isfinite(fun(p_start))):
+        # the check (and message) of least_squares, which this replaces
+        raise ValueError("Residuals are not finite in the initial point.")
+    x, *_ = leastsq(
+        fun,
+        p_start,
+        Dfun=jac,
+        full_output=True,
+        col_deriv=True,
         ftol=1e-12,
+        xtol=1e-12,
         gtol=1e-12,
-        max_nfev=2000,
+        maxfev=2000,
+        factor=100.0,
+        diag=1.0 / scale,
     )
-    if not np.all(np.isfinite(res.x)):
+    if not np.all(np.isfinite(x)):
         raise IdentificationError("nonlinear least squares diverged (non-finite parameters)")
-    return np.asarray(res.x, dtype=float)
+    return np.asarray(x, dtype=float)
 
 
 def primary_first(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray:
