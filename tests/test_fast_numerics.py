@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
+from flycast_analysis.analysis import point_set_diameter
 from flycast_analysis.analysis._sysid_methods import (
     linear_amplitudes,
     modes_jacobian,
@@ -82,3 +83,30 @@ def test_nls_equals_least_squares_lm(n_modes):
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12)
     # and it found the generating parameters (noise 1e-3 on amplitude 0.3)
     np.testing.assert_allclose(got[4::4], p_true[4::4], rtol=0.05)
+
+
+def _point_sets():
+    rng = np.random.default_rng(7)
+    u = np.sort(rng.uniform(0, 2 * np.pi, 3000))
+    yield "gaussian", rng.standard_normal((2000, 2))
+    yield "circle", np.column_stack([np.cos(u), np.sin(u)])  # every point on the hull
+    yield "thin ellipse", np.column_stack([3.0 * np.cos(u), 1e-3 * np.sin(u)])
+    yield "square grid", np.stack(np.meshgrid(np.arange(40.0), np.arange(40.0)), -1).reshape(-1, 2)
+    s = np.linspace(0, 1, 2500)  # a tip-like loop: a damped spiral
+    r = np.exp(-2 * s)
+    yield "spiral", np.column_stack([r * np.cos(25 * s), 0.3 * r * np.sin(25 * s)])
+
+
+@pytest.mark.parametrize(("name", "pts"), list(_point_sets()))
+def test_diameter_equals_brute_force(name, pts, monkeypatch):
+    d, i, j = point_set_diameter(pts)
+    # independent: all pairs of all points
+    d2 = np.sum((pts[:, None, :] - pts[None, :, :]) ** 2, axis=-1)
+    ref = float(np.sqrt(d2.max()))
+    assert d == pytest.approx(ref, rel=1e-14), name
+    assert i < j and np.hypot(*(pts[i] - pts[j])) == d
+    # exactly the pair the all-hull-pairs search returns (ties included: circle, grid)
+    from flycast_analysis.analysis import _metrics
+
+    monkeypatch.setattr(_metrics, "_BRUTE_FORCE_HULL", 10**9)
+    assert point_set_diameter(pts) == (d, i, j), name

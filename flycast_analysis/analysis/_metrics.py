@@ -93,6 +93,47 @@ class PeakToPeak:
         }
 
 
+#: Hulls up to this many vertices are searched over all pairs (cheap, and the
+#: reference the antipodal search is tested against).
+_BRUTE_FORCE_HULL = 64
+
+
+def _farthest_hull_pair(q: NDArray[np.float64]) -> tuple[int, int]:
+    """Indices (a, b) of the farthest pair of a convex polygon's vertices (CCW order).
+
+    Notes
+    -----
+    Rotating calipers (Shamos 1978), vectorised: the vertex farthest from the
+    line of edge i is the one where the hull's edge direction passes
+    theta_i + pi, found by a binary search in the edge angles (increasing
+    counterclockwise); edge i's two ends are paired with it and, against
+    round-off in the angles, with its two neighbours on each side. Every
+    diameter pair is antipodal, so it is among these 10 h pairs. The squared
+    distances are the same sums as the all-pairs search's, and ties go to
+    the pair that search would return (the least lower index, then the
+    least upper one), so the two agree exactly.
+    """
+    h = q.shape[0]
+    if h <= _BRUTE_FORCE_HULL:
+        d2 = np.sum((q[:, None, :] - q[None, :, :]) ** 2, axis=-1)
+        a, b = np.unravel_index(int(np.argmax(d2)), d2.shape)
+        return int(a), int(b)
+    e = np.roll(q, -1, axis=0) - q  # edge i runs from vertex i to vertex i + 1
+    th = np.unwrap(np.arctan2(e[:, 1], e[:, 0]))
+    th2 = np.concatenate([th, th + 2 * np.pi])
+    opp = np.searchsorted(th2, th + np.pi) % h
+    ends = np.arange(h)
+    cand = (opp[:, None] + np.arange(-2, 3)[None, :]) % h  # (h, 5)
+    lo_end = np.repeat(ends, 5)
+    a = np.concatenate([lo_end, (lo_end + 1) % h])
+    b = np.concatenate([cand.ravel(), cand.ravel()])
+    d2 = np.sum((q[a] - q[b]) ** 2, axis=-1)
+    top = d2 == d2.max()
+    lo, hi = np.minimum(a[top], b[top]), np.maximum(a[top], b[top])
+    k = np.lexsort((hi, lo))[0]
+    return int(lo[k]), int(hi[k])
+
+
 def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
     """Largest distance between two points of a 2-D set, exactly.
 
@@ -110,8 +151,10 @@ def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
 
     Notes
     -----
-    The farthest pair lies on the convex hull, so all pairs of hull vertices
-    are compared (O(h^2), h the hull size). A degenerate set (fewer than three
+    The farthest pair lies on the convex hull and is an antipodal pair of
+    it, so only the antipodal pairs of the hull vertices are compared
+    (rotating calipers, O(h log h), h the hull size; all pairs for a small
+    hull). A degenerate set (fewer than three
     points, or all collinear) has no 2-D hull: then its two extremes along the
     principal direction are the farthest pair.
     """
@@ -141,8 +184,7 @@ def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
     big = float(np.max(np.abs(q)))
     if big > 1e150:  # scale by a power of two (exact) so that the squares cannot overflow
         q = np.ldexp(q, -int(np.frexp(big)[1]))
-    d2 = np.sum((q[:, None, :] - q[None, :, :]) ** 2, axis=-1)
-    a, b = np.unravel_index(int(np.argmax(d2)), d2.shape)
+    a, b = _farthest_hull_pair(q)
     i, j = int(verts[a]), int(verts[b])
     d = float(np.hypot(*(p[i] - p[j])))  # no overflow of the square for huge coordinates
     return d, min(i, j), max(i, j)
