@@ -125,11 +125,11 @@ def _farthest_hull_pair(q: NDArray[np.float64]) -> tuple[int, int]:
     ends = np.arange(h)
     cand = (opp[:, None] + np.arange(-2, 3)[None, :]) % h  # (h, 5)
     lo_end = np.repeat(ends, 5)
-    a = np.concatenate([lo_end, (lo_end + 1) % h])
-    b = np.concatenate([cand.ravel(), cand.ravel()])
-    d2 = np.sum((q[a] - q[b]) ** 2, axis=-1)
+    ia = np.concatenate([lo_end, (lo_end + 1) % h])
+    ib = np.concatenate([cand.ravel(), cand.ravel()])
+    d2 = np.sum((q[ia] - q[ib]) ** 2, axis=-1)
     top = d2 == d2.max()
-    lo, hi = np.minimum(a[top], b[top]), np.maximum(a[top], b[top])
+    lo, hi = np.minimum(ia[top], ib[top]), np.maximum(ia[top], ib[top])
     k = np.lexsort((hi, lo))[0]
     return int(lo[k]), int(hi[k])
 
