@@ -192,12 +192,13 @@ def nls_modes(
     just evaluated).
     """
     scale = np.maximum(np.abs(p0), 1e-6)
-    cache: dict[str, Any] = {"p": None, "terms": None}
+    cache: dict[str, Any] = {"key": None, "terms": None}
 
     def terms(p: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
-        if cache["p"] is None or not np.array_equal(p, cache["p"]):
-            cache["p"] = p.copy()
-            cache["terms"] = _mode_terms(cache["p"], t, n_modes)
+        key = p.tobytes()  # exact: the same bits, the same point
+        if key != cache["key"]:
+            cache["key"] = key
+            cache["terms"] = _mode_terms(p, t, n_modes)
         return cache["terms"]  # type: ignore[no-any-return]
 
     def fun(p: NDArray[np.float64]) -> NDArray[np.float64]:

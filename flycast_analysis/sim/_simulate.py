@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -248,9 +248,31 @@ def _traj_to_dict(traj: JointTrajectory) -> dict[str, Any]:
     return {"kind": type(traj).__name__, "name": traj.name, "t_end_s": float(traj.t_end_s)}
 
 
+#: Static equilibria already solved, by (rod parameters, handle angle): an
+#: iterative study simulates the same rod from the same initial pose many
+#: times (the shaping changes the cast after t = 0, not its start).
+_EQUILIBRIA: dict[tuple[Any, ...], NDArray[np.float64]] = {}
+
+
+def _equilibrium(rod: RodParams, handle_angle_rad: float) -> NDArray[np.float64]:
+    """:func:`static_equilibrium`, memoised on the exact values of its inputs."""
+    values = (getattr(rod, f.name) for f in fields(rod))
+    key = (
+        *((v.dtype.str, v.shape, v.tobytes()) if isinstance(v, np.ndarray) else v for v in values),
+        float(handle_angle_rad),
+    )
+    hit = _EQUILIBRIA.get(key)
+    if hit is None:
+        hit = np.asarray(static_equilibrium(rod, handle_angle_rad), dtype=np.float64)
+        if len(_EQUILIBRIA) >= 64:  # bounded: a study uses a handful of rods and poses
+            _EQUILIBRIA.clear()
+        _EQUILIBRIA[key] = hit
+    return hit.copy()
+
+
 def _initial_state(rod: RodParams, base: BaseMotion) -> tuple[NDArray, NDArray]:
     """Static equilibrium at the initial handle angle, rotating rigidly at the handle's rate."""
-    theta0 = np.asarray(static_equilibrium(rod, float(base.theta[0])), dtype=np.float64)
+    theta0 = _equilibrium(rod, float(base.theta[0]))
     omega0 = np.full(rod.n_links, float(base.omega[0]))
     return theta0, omega0
 
