@@ -11,11 +11,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
-from flycast_analysis.config import load_config
-from flycast_analysis.studies import grid_axis, study_settings, sweep_study
+# One BLAS thread per process, set before numpy loads: the forked workers
+# inherit it, and 2 workers x 2 BLAS threads would oversubscribe 2 cores.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from flycast_analysis.config import load_config  # noqa: E402 (after the BLAS setting)
+from flycast_analysis.studies import grid_axis, study_settings, sweep_study  # noqa: E402
 
 
 def main() -> int:
