@@ -110,3 +110,17 @@ def test_diameter_equals_brute_force(name, pts, monkeypatch):
 
     monkeypatch.setattr(_metrics, "_BRUTE_FORCE_HULL", 10**9)
     assert point_set_diameter(pts) == (d, i, j), name
+
+
+@pytest.mark.parametrize("n_modes", [1, 2, 3])
+def test_compiled_kernels_bitwise_equal_numpy(n_modes):
+    from flycast_analysis.analysis._sysid_kernels import jacobian_t_kernel, residual_kernel
+    from flycast_analysis.analysis._sysid_methods import _mode_terms
+
+    t, y, p = _record(30 + n_modes, n_modes)
+    p = p * (1 + 0.1 * np.random.default_rng(n_modes).standard_normal(p.size))
+    a, b, e, c, s = _mode_terms(p, t, n_modes)
+    r = residual_kernel(p, t, y, a[:, 0], b[:, 0], e, c, s)
+    JT = jacobian_t_kernel(p.size, t, a[:, 0], b[:, 0], e, c, s)
+    assert np.array_equal(r, modes_model(p, t, n_modes) - y)
+    assert np.array_equal(JT, modes_jacobian(p, t, n_modes).T)

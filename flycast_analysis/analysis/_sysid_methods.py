@@ -189,7 +189,9 @@ def nls_modes(
     1 / x_scale, factor 100), without that wrapper's per-call overhead. The
     exponentials and sinusoids of the last residual are reused by the
     Jacobian at the same point (lmder asks for the Jacobian at the point it
-    just evaluated).
+    just evaluated), and the rest of both is compiled
+    (:mod:`._sysid_kernels`, bitwise the same values as
+    :func:`modes_model` and :func:`modes_jacobian`).
     """
     scale = np.maximum(np.abs(p0), 1e-6)
     cache: dict[str, Any] = {"key": None, "terms": None}
@@ -201,11 +203,18 @@ def nls_modes(
             cache["terms"] = _mode_terms(p, t, n_modes)
         return cache["terms"]  # type: ignore[no-any-return]
 
+    from ._sysid_kernels import jacobian_t_kernel, residual_kernel
+
+    t = np.ascontiguousarray(t, dtype=float)
+    y = np.ascontiguousarray(y, dtype=float)
+
     def fun(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        return _model_from_terms(p, t, terms(p)) - y
+        a, b, e, c, s = terms(p)
+        return residual_kernel(p, t, y, a[:, 0], b[:, 0], e, c, s)  # type: ignore[no-any-return]
 
     def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        return _jacobian_t_from_terms(p, t, terms(p))
+        a, b, e, c, s = terms(p)
+        return jacobian_t_kernel(p.size, t, a[:, 0], b[:, 0], e, c, s)  # type: ignore[no-any-return]
 
     if p0.size > t.size:
         raise IdentificationError(
