@@ -124,3 +124,15 @@ def test_compiled_kernels_bitwise_equal_numpy(n_modes):
     JT = jacobian_t_kernel(p.size, t, a[:, 0], b[:, 0], e, c, s)
     assert np.array_equal(r, modes_model(p, t, n_modes) - y)
     assert np.array_equal(JT, modes_jacobian(p, t, n_modes).T)
+
+
+def test_nls_same_bits_with_and_without_the_kernels(monkeypatch):
+    import sys
+
+    import numba  # noqa: F401 (loaded: nls_modes takes the compiled path)
+
+    t, y, _p = _record(41, 2)
+    p0 = linear_amplitudes(t, y, [(1.0, 9.5), (2.5, 26.0)])
+    compiled = nls_modes(t, y, p0, 2)
+    monkeypatch.delitem(sys.modules, "numba")  # nls_modes now takes the numpy path
+    assert np.array_equal(nls_modes(t, y, p0, 2), compiled)

@@ -21,6 +21,7 @@ exponentially damped/undamped sinusoids in noise", IEEE Trans. ASSP 38(5),
 from __future__ import annotations
 
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -203,18 +204,29 @@ def nls_modes(
             cache["terms"] = _mode_terms(p, t, n_modes)
         return cache["terms"]  # type: ignore[no-any-return]
 
-    from ._sysid_kernels import jacobian_t_kernel, residual_kernel
-
-    t = np.ascontiguousarray(t, dtype=float)
-    y = np.ascontiguousarray(y, dtype=float)
-
     def fun(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        a, b, e, c, s = terms(p)
-        return residual_kernel(p, t, y, a[:, 0], b[:, 0], e, c, s)  # type: ignore[no-any-return]
+        return _model_from_terms(p, t, terms(p)) - y
 
     def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
-        a, b, e, c, s = terms(p)
-        return jacobian_t_kernel(p.size, t, a[:, 0], b[:, 0], e, c, s)  # type: ignore[no-any-return]
+        return _jacobian_t_from_terms(p, t, terms(p))
+
+    if "numba" in sys.modules:
+        # The compiled kernels where numba is loaded already (the simulator's
+        # processes: studies, sweeps); elsewhere (a one-shot `flycast analyze`)
+        # loading numba and the kernels would cost more than it saves. The
+        # values are the same to the bit either way.
+        from ._sysid_kernels import jacobian_t_kernel, residual_kernel
+
+        t = np.ascontiguousarray(t, dtype=float)
+        y = np.ascontiguousarray(y, dtype=float)
+
+        def fun(p: NDArray[np.float64]) -> NDArray[np.float64]:
+            a, b, e, c, s = terms(p)
+            return residual_kernel(p, t, y, a[:, 0], b[:, 0], e, c, s)  # type: ignore[no-any-return]
+
+        def jac(p: NDArray[np.float64]) -> NDArray[np.float64]:
+            a, b, e, c, s = terms(p)
+            return jacobian_t_kernel(p.size, t, a[:, 0], b[:, 0], e, c, s)  # type: ignore[no-any-return]
 
     if p0.size > t.size:
         raise IdentificationError(
