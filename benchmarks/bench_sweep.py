@@ -2,7 +2,7 @@
 
 Runs ``sweep_study`` with the configured grid (default 15 x 15 = 225 cases) at
 n_max = 3 and prints one JSON object: cases, iterations, wall time [s],
-workers, and the best grid point. Target (issue 4): under 120 s on 2 cores.
+workers, and the best grid point. Target (issue 14): <= 8 s on 2 cores.
 
 Usage: python benchmarks/bench_sweep.py [--config FILE] [--workers 2] [--out SWEEP.json]
 """
