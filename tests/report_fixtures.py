@@ -334,3 +334,25 @@ def reject_study(studies: Path, name: str, tmp_path: Path) -> None:
         )
         == 0
     )
+
+
+def assert_rows_equal_summary(rows: Any, summ: Any) -> None:
+    """Every number of the first page's own rows equals results/tables' summary row.
+
+    ``rows``: (cast, source, before, after, reduction) cells; ``summ``:
+    {(cast, condition): row of peak_to_peak_summary.csv}. Cells are rounded
+    to 3 decimals [m] and 0.1 %, hence the tolerances.
+    """
+    import pytest
+
+    from flycast_analysis.report._first_page import parse_mean_sd_cell
+
+    for row in rows:
+        for cond, cell in zip(("before", "after"), row[2:4], strict=True):
+            mean, sd, n = parse_mean_sd_cell(cell)
+            ref = summ[(row[0], cond)]
+            assert n == int(ref["n"])
+            assert mean == pytest.approx(float(ref["mean_m"]), abs=5e-4)
+            assert sd == pytest.approx(float(ref["sd_m"]), abs=5e-4)
+        red = float(row[4].removesuffix(" %"))
+        assert red == pytest.approx(float(summ[(row[0], "after")]["reduction_pct"]), abs=0.05)

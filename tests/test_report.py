@@ -21,7 +21,15 @@ matplotlib.use("Agg")
 
 import pandas as pd
 import pytest
-from report_fixtures import MARKERS, ROBUSTNESS, analysis, fake_track, make_results, reject_study
+from report_fixtures import (
+    MARKERS,
+    ROBUSTNESS,
+    analysis,
+    assert_rows_equal_summary,
+    fake_track,
+    make_results,
+    reject_study,
+)
 
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
@@ -38,7 +46,6 @@ from flycast_analysis.report._first_page import (
     NOT_SIMULATED,
     PAPER_TABLE3,
     at_a_glance_table,
-    parse_mean_sd_cell,
     playback_summary,
 )
 from flycast_analysis.report._model import FigureItem, Heading, Table, Text, is_placeholder
@@ -120,15 +127,7 @@ class TestAtAGlance:
         tab = _table(content, "at-a-glance")
         ours = [r for r in tab.rows if r[1].startswith("this run")]
         assert [r[0] for r in ours] == ["forward", "back"]  # the paper's order
-        for row in ours:
-            for cond, cell in zip(("before", "after"), row[2:4], strict=True):
-                mean, sd, n = parse_mean_sd_cell(cell)
-                ref = summ[(row[0], cond)]
-                assert n == int(ref["n"])
-                assert mean == pytest.approx(float(ref["mean_m"]), abs=5e-4)
-                assert sd == pytest.approx(float(ref["sd_m"]), abs=5e-4)
-            red = float(row[4].removesuffix(" %"))
-            assert red == pytest.approx(float(summ[(row[0], "after")]["reduction_pct"]), abs=0.05)
+        assert_rows_equal_summary(ours, summ)
 
     def test_paper_rows(self, content):
         tab = _table(content, "at-a-glance")

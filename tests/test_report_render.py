@@ -25,10 +25,9 @@ from pathlib import Path
 
 import pytest
 from matplotlib.image import imread
-from report_fixtures import make_results
+from report_fixtures import assert_rows_equal_summary, make_results
 
 from flycast_analysis.report import write_report
-from flycast_analysis.report._first_page import parse_mean_sd_cell
 
 WIDTHS = {"desktop": 1280, "phone": 390}
 MAX_PAGES = 15
@@ -169,15 +168,7 @@ class TestDefaultRun:
             summ = {(r["cast"], r["condition"]): r for r in csv.DictReader(fh)}
         ours = [r for r in _first_page_cells(page) if r[1].startswith("this run")]
         assert {r[0] for r in ours} == {c for c, _ in summ}
-        for row in ours:
-            for cond, cell in zip(("before", "after"), row[2:4], strict=True):
-                mean, sd, n = parse_mean_sd_cell(cell)
-                ref = summ[(row[0], cond)]
-                assert n == int(ref["n"])
-                assert mean == pytest.approx(float(ref["mean_m"]), abs=5e-4)
-                assert sd == pytest.approx(float(ref["sd_m"]), abs=5e-4)
-            red = float(row[4].removesuffix(" %"))
-            assert red == pytest.approx(float(summ[(row[0], "after")]["reduction_pct"]), abs=0.05)
+        assert_rows_equal_summary(ours, summ)
         n_img = page.count('<img src="data:image/png;base64,')
         assert n_img >= 9  # two casts, ω_n/ζ, two trajectories, five studies
         assert_readable(check_in_browser(ws / "reports" / "summary.html", tmp_path), n_img)

@@ -44,7 +44,6 @@ MOTIVE_FORMAT.md section 5); readers should rebuild time from Frame.
 from __future__ import annotations
 
 import datetime as _dt
-import hashlib
 import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
@@ -60,6 +59,7 @@ from scipy.interpolate import CubicSpline
 from ..config import require_choice
 from ..errors import ConfigError, SimulationError
 from ._atomic import atomic_open
+from ._synthetic_header import Block, header_lines
 from ._synthetic_markers import (
     handle_quaternion,
     joints_of,
@@ -88,7 +88,6 @@ _VERSIONS = ("1.23", "1.25")
 DEFAULT_CAPTURE_START = _dt.datetime(2026, 1, 1, 12, 0, 0)
 _DEFAULT_SHOULDER_HEIGHT_M = 1.40
 #: One asset's columns: (Type, Name, component per column, axis per column, values (F, k)).
-_Block = tuple[str, str, list[str], list[str], NDArray[np.float64]]
 _GAP_RE = re.compile(
     r"^(?P<name>[^@]+)@(?P<a>\d*\.?\d+(?:[eE][-+]?\d+)?)-(?P<b>\d*\.?\d+(?:[eE][-+]?\d+)?)$"
 )
@@ -188,12 +187,6 @@ def parse_gaps(text: str | Iterable[str]) -> tuple[tuple[str, float, float], ...
     return tuple(out)
 
 
-def _motive_id(kind: str, name: str, version: str) -> str:
-    """A deterministic, Motive-looking ID: 32 hex digits (1.25: two halves joined by ':')."""
-    h = hashlib.sha256(f"{kind}/{name}".encode()).hexdigest().upper()[:32]
-    return f'"{h[:16]}:{h[16:]}"' if version == "1.25" else f'"{h}"'
-
-
 def _shoulder_height(meta: Mapping[str, Any] | None) -> float:
     arm = (meta or {}).get("arm")
     if isinstance(arm, Mapping):
@@ -201,11 +194,6 @@ def _shoulder_height(meta: Mapping[str, Any] | None) -> float:
             if isinstance(arm.get(key), int | float):
                 return float(arm[key])
     return _DEFAULT_SHOULDER_HEIGHT_M
-
-
-def _capture_time(t: _dt.datetime) -> str:
-    # Motive: "2019-09-18 04.30.02.695 PM" (12-hour clock, ms, AM/PM).
-    return t.strftime("%Y-%m-%d %I.%M.%S.") + f"{t.microsecond // 1000:03d} " + t.strftime("%p")
 
 
 # ---------------------------------------------------------------- export --
@@ -253,7 +241,7 @@ def _origin(origin_m: Any, meta: Any) -> tuple[float, float, float]:
 
 
 def _gap_masks(
-    blocks: list[_Block], gaps: Any, time_s: NDArray[np.float64]
+    blocks: list[Block], gaps: Any, time_s: NDArray[np.float64]
 ) -> dict[str, NDArray[np.bool_]]:
     """Per exported asset, the frames an occlusion ``(name, t_start, t_end)`` [s] blanks."""
     known = [b[1] for b in blocks]
@@ -268,7 +256,7 @@ def _gap_masks(
 
 
 def _data_lines(
-    blocks: list[_Block],
+    blocks: list[Block],
     gap_mask: dict[str, NDArray[np.bool_]],
     frame: NDArray[np.int64],
     rate_hz: float,
@@ -437,7 +425,7 @@ def export_motive_csv(
     pos = np.stack([world(points[k]) for k in names], axis=1)  # (F, M, 3) [m]
     pos = pos + rng.normal(0.0, noise_m, size=pos.shape) if noise_m > 0 else pos
 
-    blocks: list[_Block] = []
+    blocks: list[Block] = []
     if rigid_body_handle:
         theta = resample(sim_column(sim, "handle_angle"))
         blocks.append(_handle_block(joints_of(sim), theta, world, rng, noise_m, yaw, scale))
@@ -447,7 +435,7 @@ def export_motive_csv(
     time_s = frame / rate_hz  # Motive's Time: from the take start
     gap_mask = _gap_masks(blocks, gaps, time_s)
 
-    lines = _header_lines(
+    lines = header_lines(
         blocks,
         format_version=format_version,
         unit_name=unit_name,
@@ -477,7 +465,7 @@ def _handle_block(
     noise_m: float,
     yaw: float,
     scale: float,
-) -> _Block:
+) -> Block:
     """The ``Handle`` rigid body's columns (pose and noise: Notes of export_motive_csv)."""
     quat = handle_quaternion(theta, yaw)
     p0 = world(joints[0])
@@ -492,57 +480,6 @@ def _handle_block(
     axes = ["X", "Y", "Z", "W", "X", "Y", "Z", ""]
     values = np.concatenate([quat, p0 * scale, err], axis=1)
     return ("Rigid Body", HANDLE_RIGID_BODY, fields, axes, values)
-
-
-def _header_lines(
-    blocks: Sequence[_Block],
-    *,
-    format_version: str,
-    unit_name: str,
-    rate_hz: float,
-    n_frames: int,
-    take_name: str | None,
-    capture_start: _dt.datetime,
-    capture_start_frame: int,
-) -> list[str]:
-    """Lines 1 to the ``Frame`` row (MOTIVE_FORMAT sections 2-3)."""
-    name = take_name or capture_start.strftime("Take %Y-%m-%d %I.%M.%S %p")
-    for text, what in ((name, "take name"), *((b[1], "asset name") for b in blocks)):
-        if any(c in text for c in ',"\r\n'):
-            raise ConfigError(f"{what} {text!r} may not contain commas, quotes or line breaks")
-    meta = [
-        ("Format Version", format_version),
-        ("Take Name", name),
-        ("Take Notes", ""),
-        ("Capture Frame Rate", f"{rate_hz:.6f}"),
-        ("Export Frame Rate", f"{rate_hz:.6f}"),
-        ("Capture Start Time", _capture_time(capture_start)),
-        ("Capture Start Frame", str(int(capture_start_frame))),
-        ("Total Frames in Take", str(n_frames)),
-        ("Total Exported Frames", str(n_frames)),
-        ("Rotation Type", "Quaternion"),
-        ("Length Units", unit_name),
-        ("Coordinate Space", "Global"),
-    ]
-
-    def row(a: str, b: str, per_col: Iterable[str]) -> str:
-        return ",".join([a, b, *per_col])
-
-    def each(f: Any) -> list[str]:
-        return [f(b) for b in blocks for _ in b[2]]
-
-    lines = [
-        ",".join(x for kv in meta for x in kv),
-        "",
-        row("", "Type", each(lambda b: b[0])),
-        row("", "Name", each(lambda b: b[1])),
-        row("", "ID", each(lambda b: _motive_id(b[0], b[1], format_version))),
-    ]
-    if format_version == "1.25":
-        lines.append(row("", "Parent", each(lambda b: "")))
-    lines.append(row("", "", [c for b in blocks for c in b[2]]))
-    lines.append(row("Frame", "Time (Seconds)", [c for b in blocks for c in b[3]]))
-    return lines
 
 
 def export_kwargs(
