@@ -12,6 +12,9 @@
   report with a reason; the run completes (items 1, 5, 8, 9, 10).
 * The trials sheet: conflicting trajectories, bad encodings, odd iterations,
   paths outside the project (item 7).
+* A study that fails on its own (exit 1) is recorded as failed and the run
+  completes; a killed one (exit 137) fails its job and is recorded as nothing,
+  so the next run computes it.
 
 The tests of one class share a workspace and run in file order.
 """
@@ -311,6 +314,43 @@ class TestMachineError:
         assert (run_ws / "results/tables/rejected.csv").read_text() == "trial,error\n"
         peak = (run_ws / "results/tables/peak_to_peak.csv").read_text()
         assert "forward_before_1" in peak and "forward_after_1" in peak
+
+
+_STUDY_SHIM = """#!/bin/sh
+# flycast, except that `flycast study` dies the way $STUDY_FATE says
+if [ "$1" = study ]; then
+  case "$STUDY_FATE" in
+    killed) kill -9 $$ ;;
+    error) echo "flycast study: error: no such luck" >&2; exit 1 ;;
+  esac
+fi
+exec {flycast} "$@"
+"""
+
+
+class TestStudyFailure:
+    def test_killed_study_fails_the_job_an_error_is_recorded(self, tmp_path):
+        config = tmp_path / "config.yaml"
+        config.write_text(
+            SMALL.read_text().replace(
+                "  studies: false\n", "  studies: true\n  study_names: [rebound]\n"
+            )
+        )
+        ws = copy_repo(tmp_path / "ws", config)
+        shim = tmp_path / "bin" / "flycast"
+        shim.parent.mkdir()
+        shim.write_text(_STUDY_SHIM.format(flycast=FLYCAST))
+        shim.chmod(0o755)
+        path = f"{shim.parent}{os.pathsep}{ENV['PATH']}"
+        study = ws / "results/studies/rebound.json"
+        proc = snakemake(ws, check=False, env={**ENV, "PATH": path, "STUDY_FATE": "killed"})
+        assert proc.returncode != 0
+        assert not study.exists()  # nothing recorded: the rerun computes it
+        assert "Error in rule study" in _text(proc)
+        snakemake(ws, env={**ENV, "PATH": path, "STUDY_FATE": "error"})
+        record = json.loads(study.read_text())
+        assert record["status"] == "failed" and "no such luck" in record["error"]
+        assert "no such luck" in (ws / "reports/summary.html").read_text()
 
 
 class TestRunLock:

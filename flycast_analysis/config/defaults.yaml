@@ -166,8 +166,10 @@ limits:
     velocity_max_deg_s: 720.0
     acceleration_max_deg_s2: 20000.0
     jerk_max_deg_s3: 1.0e+5
-  wrist:             # wider: the shaped Table 1 cast (3 iterations, both terminal modes) reaches
-                     # ~200 deg, ~775 deg/s and ~25,000 deg/s^2 at the wrist
+  wrist:             # wider: the robot's shaped files (robust design, iterations 1 and 3 of
+                     # `flycast shape --simulate` on the table1/forward/back casts) reach 0..155 deg,
+                     # 449 deg/s and 3,400 deg/s^2 at the wrist (the Table 1 cast's own peaks);
+                     # a lab sets its own arm's limits here
     angle_min_deg: -90.0
     angle_max_deg: 270.0
     velocity_max_deg_s: 1080.0

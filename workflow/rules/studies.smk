@@ -1,7 +1,11 @@
 # The paper's simulation studies (Table 2, Figs. 6-10): one flycast study run
 # each, JSON results plus figures in a folder. A study that fails is recorded
 # (status "failed" and the error line of its log) and shown in the report, so
-# it never stops the trials' report. Switched off by workflow.studies: false.
+# it never stops the trials' report. Only exit code 1 (a study's own error) is
+# recorded: a killed job (137), a machine error (74) or a crash of the
+# recorder fails the job, so that a rerun computes the study instead of
+# keeping a "failed" that says nothing about it. Switched off by
+# workflow.studies: false.
 
 
 rule study:
@@ -19,8 +23,8 @@ rule study:
     shell:
         "flycast study {wildcards.study} --config {params.config:q}"
         " --json {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"
-        " || flycast reject --study {wildcards.study} --log {log:q}"
-        " --out {output.json:q} --out-dir {output.figures:q}"
+        " || {{ test $? -eq 1 && flycast reject --study {wildcards.study} --log {log:q}"
+        " --out {output.json:q} --out-dir {output.figures:q}; }}"
 
 
 # The gamma_in x beta sweep (Fig. 8) in workflow.sweep_chunks jobs of
@@ -48,7 +52,8 @@ rule study_sweep_chunk:
         "flycast study sweep --config {params.config:q} --workers 1"
         " --chunk {wildcards.chunk} --chunks {params.chunks}"
         " --json {output.json:q} > {log:q} 2>&1"
-        " || flycast reject --study sweep --log {log:q} --out {output.json:q}"
+        " || {{ test $? -eq 1 && flycast reject --study sweep --log {log:q}"
+        " --out {output.json:q}; }}"
 
 
 rule study_sweep:
@@ -68,5 +73,5 @@ rule study_sweep:
     shell:
         "flycast study sweep --config {params.config:q} --gather {input.parts:q}"
         " --json {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"
-        " || flycast reject --study sweep --log {log:q}"
-        " --out {output.json:q} --out-dir {output.figures:q}"
+        " || {{ test $? -eq 1 && flycast reject --study sweep --log {log:q}"
+        " --out {output.json:q} --out-dir {output.figures:q}; }}"
