@@ -252,92 +252,109 @@ def run_shape(args: argparse.Namespace) -> int:
             "file would not end at rest; use velocity or velocity+acceleration"
         )
     out = Path(args.out)
-    start = None
     if args.iteration is not None and args.iteration < (0 if args.simulate else 1):
         raise ConfigError(
             f"--iteration must be >= {0 if args.simulate else 1}, got {args.iteration}"
         )
     if args.simulate:
-        if args.trajectory:
-            raise ConfigError(
-                "--trajectory goes with --trial (the commanded trajectory of a trial)"
-            )
-        from ..studies import study_settings
-
-        st = study_settings(cfg, cast=args.cast)
-        study_st = st  # what flycast study iterations runs, for the comparison
-        if settings.design.design == "robust":
-            # the robust iteration reads the residual from the free decay after the
-            # arm stop (ILC), so it needs that identification and a long record
-            from dataclasses import replace
-
-            from ..studies import ROBUST_RECORD_S
-
-            st = replace(
-                st, sysid_method="free", x0_source="measured",
-                duration_s=max(st.duration_s, ROBUST_RECORD_S),
-            )  # fmt: skip
-        k = int(cfg["shaping"]["n_max"]) if args.iteration is None else int(args.iteration)
-        res = st.run(k, shaping=settings)
-        rec = res.records[-1]
-        traj = rec.trajectory
-        if not isinstance(traj, SampledTrajectory):  # k = 0: sample the nominal cast
-            traj = sample_trajectory(traj, dt)
-        side: dict[str, Any] = {
-            "source": {
-                "kind": "simulation",
-                "cast": trajectory_to_dict(st.cast),
-                "sysid_method": st.sysid_method,
-                "x0_source": st.x0_source,
-                "fit_start": st.fit_start,
-            },
-            "identified": [
-                r.measurement.fit.to_dict() if r.measurement.fit else None for r in res.records
-            ],
-            "iterations": [r.to_dict() for r in res.records[:-1]],
-            "shaping": settings.to_dict(),
-            "iteration": k,
-            "simulated": _simulated(cfg, st, study_st, res, traj, k),
-        }
+        traj, side, k, start = _shape_on_simulator(args, cfg, settings, dt)
     else:
-        # A trial the analysis refused (`flycast reject`: status "rejected")
-        # carries no model; the others still make the next trajectory.
-        read = [(p, _read_json(p)) for p in args.trial]
-        accepted = [(p, a) for p, a in read if a.get("status") != "rejected"]
-        if not accepted:
-            raise IdentificationError(
-                f"no accepted trial to shape from (all rejected: {', '.join(args.trial)})"
-            )
-        for p, _ in read:
-            if all(p != q for q, _ in accepted):
-                print(f"flycast shape: skipping rejected trial {p}", file=sys.stderr)
-        analyses = [a for _, a in accepted]
-        commanded, it0 = _commanded(args, cfg)
-        if isinstance(commanded, SampledTrajectory):  # the robot starts where its base did
-            start = (commanded.q[0], commanded.qd[0], commanded.qdd[0])
-        k = it0 + 1 if args.iteration is None else int(args.iteration)
-        traj, side = shape_from_trial(
-            analyses,
-            commanded,
-            settings=settings,
-            labels=[p for p, _ in accepted],
-            name=f"{out.stem}",
-        )
-        side["iteration"] = k
+        traj, side, k, start = _shape_from_trials(args, cfg, settings, out)
     side.update(_provenance(cfg, args))
     write_trajectory_csv(out, traj.t, traj.q, traj.qd, traj.qdd, side, limits, start=start)
+    print(_summary_line(out, traj, k, side))
+    return 0
+
+
+def _shape_on_simulator(
+    args: argparse.Namespace, cfg: dict[str, Any], settings: ShapingSettings, dt: float
+) -> tuple[SampledTrajectory, dict[str, Any], int, None]:
+    """``--simulate``: iterate on the configured rod; the trajectory, sidecar, k, no start."""
+    if args.trajectory:
+        raise ConfigError("--trajectory goes with --trial (the commanded trajectory of a trial)")
+    from ..studies import study_settings
+
+    st = study_settings(cfg, cast=args.cast)
+    study_st = st  # what flycast study iterations runs, for the comparison
+    if settings.design.design == "robust":
+        # the robust iteration reads the residual from the free decay after the
+        # arm stop (ILC), so it needs that identification and a long record
+        from dataclasses import replace
+
+        from ..studies import ROBUST_RECORD_S
+
+        st = replace(
+            st, sysid_method="free", x0_source="measured",
+            duration_s=max(st.duration_s, ROBUST_RECORD_S),
+        )  # fmt: skip
+    k = int(cfg["shaping"]["n_max"]) if args.iteration is None else int(args.iteration)
+    res = st.run(k, shaping=settings)
+    traj = res.records[-1].trajectory
+    if not isinstance(traj, SampledTrajectory):  # k = 0: sample the nominal cast
+        traj = sample_trajectory(traj, dt)
+    side: dict[str, Any] = {
+        "source": {
+            "kind": "simulation",
+            "cast": trajectory_to_dict(st.cast),
+            "sysid_method": st.sysid_method,
+            "x0_source": st.x0_source,
+            "fit_start": st.fit_start,
+        },
+        "identified": [
+            r.measurement.fit.to_dict() if r.measurement.fit else None for r in res.records
+        ],
+        "iterations": [r.to_dict() for r in res.records[:-1]],
+        "shaping": settings.to_dict(),
+        "iteration": k,
+        "simulated": _simulated(cfg, st, study_st, res, traj, k),
+    }
+    return traj, side, k, None
+
+
+def _shape_from_trials(
+    args: argparse.Namespace, cfg: dict[str, Any], settings: ShapingSettings, out: Path
+) -> tuple[SampledTrajectory, dict[str, Any], int, tuple[Any, Any, Any] | None]:
+    """``--trial``: the next trajectory from measured analyses; trajectory, sidecar, k, start."""
+    # A trial the analysis refused (`flycast reject`: status "rejected")
+    # carries no model; the others still make the next trajectory.
+    read = [(p, _read_json(p)) for p in args.trial]
+    accepted = [(p, a) for p, a in read if a.get("status") != "rejected"]
+    if not accepted:
+        raise IdentificationError(
+            f"no accepted trial to shape from (all rejected: {', '.join(args.trial)})"
+        )
+    for p, _ in read:
+        if all(p != q for q, _ in accepted):
+            print(f"flycast shape: skipping rejected trial {p}", file=sys.stderr)
+    commanded, it0 = _commanded(args, cfg)
+    start = None
+    if isinstance(commanded, SampledTrajectory):  # the robot starts where its base did
+        start = (commanded.q[0], commanded.qd[0], commanded.qdd[0])
+    k = it0 + 1 if args.iteration is None else int(args.iteration)
+    traj, side = shape_from_trial(
+        [a for _, a in accepted],
+        commanded,
+        settings=settings,
+        labels=[p for p, _ in accepted],
+        name=f"{out.stem}",
+    )
+    side["iteration"] = k
+    return traj, side, k, start
+
+
+def _summary_line(out: Path, traj: SampledTrajectory, k: int, side: dict[str, Any]) -> str:
+    """The one line ``flycast shape`` prints: rows, duration and the simulated playback."""
     msg = f"{out}: {traj.t.size} rows, {traj.t[-1]:.3f} s, iteration {k}"
     s = side.get("simulated")
     keys = ("nominal_peak_to_peak_m", "file_peak_to_peak_m", "studies_peak_to_peak_m")
-    if s and all(s[k] is not None for k in keys):
+    if s and all(s[key] is not None for key in keys):
         msg += (
             f"; simulated peak-to-peak {s['file_peak_to_peak_m']:.3f} m "
             f"({100 * s['file_reduction']:.0f} % below the nominal "
             f"{s['nominal_peak_to_peak_m']:.3f} m"
             f"; the study reading {s['studies_terminal']!r}: {s['studies_peak_to_peak_m']:.3f} m)"
         )
-    print(msg)
-    return 0
+    return msg
 
 
 def run_check(args: argparse.Namespace) -> int:
