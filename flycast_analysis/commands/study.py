@@ -20,11 +20,14 @@ import math
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..config import load_config
 from ..errors import ConfigError
 from ..io import atomic_open, write_text_atomic
+
+if TYPE_CHECKING:
+    from ..studies import SweepResult
 
 _SHAPING_FLAGS = (
     ("--gamma-in", "gamma_in", float, "input gain gamma_in [1]"),
@@ -237,23 +240,10 @@ def run_fig6(args: argparse.Namespace) -> int:
 def run_sweep(args: argparse.Namespace) -> int:
     """``flycast study sweep``: Fig. 8, with progress on stderr."""
     from ..report import fig8_sweep
-    from ..studies import grid_axis, sweep_study
+    from ..studies import sweep_study
 
     cfg, st, out_json, out_dir = _setup(args)
-    g_lo, g_hi = _studies_cfg(cfg, "sweep_gamma_range", args.gamma_range)
-    b_lo, b_hi = _studies_cfg(cfg, "sweep_beta_range", args.beta_range)
-    gammas = grid_axis(
-        float(g_lo),
-        float(g_hi),
-        _studies_cfg(cfg, "sweep_n_gamma", args.n_gamma),
-        "studies.sweep_n_gamma / --gamma-range",
-    )
-    betas = grid_axis(
-        float(b_lo),
-        float(b_hi),
-        _studies_cfg(cfg, "sweep_n_beta", args.n_beta),
-        "studies.sweep_n_beta / --beta-range",
-    )
+    gammas, betas = _sweep_axes(cfg, args)
     n_max = int(_studies_cfg(cfg, "sweep_n_max", args.n_max))
     workers = int(_studies_cfg(cfg, "workers", args.workers))
     if (args.chunk is None) != (args.chunks is None):
@@ -289,6 +279,35 @@ def run_sweep(args: argparse.Namespace) -> int:
         res = sweep_study(st, gammas, betas, n_max=n_max, workers=workers, progress=progress)
     stem = out_json.stem
     files = _figure(lambda: fig8_sweep(res), out_dir / f"{stem}_fig8")
+    write_csv(out_dir / f"{stem}.csv", _sweep_rows(res))
+    files.append(str(out_dir / f"{stem}.csv"))
+    write_json(out_json, res.to_dict())
+    return _done(out_json, files)
+
+
+def _sweep_axes(cfg: dict[str, Any], args: argparse.Namespace) -> tuple[list[float], list[float]]:
+    """The gamma_in and beta grid axes [1] from the config, the options overriding."""
+    from ..studies import grid_axis
+
+    g_lo, g_hi = _studies_cfg(cfg, "sweep_gamma_range", args.gamma_range)
+    b_lo, b_hi = _studies_cfg(cfg, "sweep_beta_range", args.beta_range)
+    gammas = grid_axis(
+        float(g_lo),
+        float(g_hi),
+        _studies_cfg(cfg, "sweep_n_gamma", args.n_gamma),
+        "studies.sweep_n_gamma / --gamma-range",
+    )
+    betas = grid_axis(
+        float(b_lo),
+        float(b_hi),
+        _studies_cfg(cfg, "sweep_n_beta", args.n_beta),
+        "studies.sweep_n_beta / --beta-range",
+    )
+    return gammas, betas
+
+
+def _sweep_rows(res: SweepResult) -> dict[str, list[Any]]:
+    """The sweep's CSV columns, one row per (gamma_in, beta) cell, failures as text."""
     rows: dict[str, list[Any]] = {
         "gamma_in": [],
         "beta": [],
@@ -303,10 +322,7 @@ def run_sweep(args: argparse.Namespace) -> int:
             rows["peak_to_peak_m"].append(res.peak_to_peak_m[i][j])
             rows["peak_to_peak_other_m"].append(res.peak_to_peak_other_m[i][j])
             rows["failure"].append(res.failures[i][j] or "")
-    write_csv(out_dir / f"{stem}.csv", rows)
-    files.append(str(out_dir / f"{stem}.csv"))
-    write_json(out_json, res.to_dict())
-    return _done(out_json, files)
+    return rows
 
 
 def run_terminal_angle(args: argparse.Namespace) -> int:
