@@ -153,9 +153,10 @@ def test_free_decay_fit_of_noisy_damped_sinusoid() -> None:
     f, z, L2 = 1.78, 0.0115, 2.5
     wn = 2 * math.pi * f / math.sqrt(1 - z * z)
     t = np.arange(0, 1.25, 1 / 120)
-    y = 0.3 + 1.6 * np.exp(-z * wn * t) * np.cos(2 * math.pi * f * t + 0.4)
-    y += 0.2 * np.exp(-0.033 * 40 * t) * np.sin(2 * math.pi * 6.3 * t)  # a second mode
-    y += rng.normal(0, 1e-3, t.size)
+    # the bend angle rings as the damped sinusoids; the tip deflection is L2 sin(bend)
+    d = 0.12 + 0.64 * np.exp(-z * wn * t) * np.cos(2 * math.pi * f * t + 0.4)
+    d += 0.08 * np.exp(-0.033 * 40 * t) * np.sin(2 * math.pi * 6.3 * t)  # a second mode
+    y = L2 * np.sin(d) + rng.normal(0, 1e-3, t.size)
     fit = fit_second_order(t, y, L2, method="free")
     assert fit.method == "free"
     assert fit.f_d_hz == pytest.approx(f, rel=1e-3)
@@ -167,8 +168,8 @@ def test_free_decay_fit_of_noisy_damped_sinusoid() -> None:
 
 def test_free_decay_reports_the_first_mode_when_the_second_is_larger() -> None:
     t = np.arange(0, 1.25, 1 / 120)
-    y = 0.3 * np.exp(-0.12 * t) * np.cos(11.2 * t) + 1.0 * np.exp(-1.3 * t) * np.sin(39.0 * t)
-    fit = fit_second_order(t, y, 2.5, method="free")
+    d = 0.12 * np.exp(-0.12 * t) * np.cos(11.2 * t) + 0.4 * np.exp(-1.3 * t) * np.sin(39.0 * t)
+    fit = fit_second_order(t, 2.5 * np.sin(d), 2.5, method="free")
     assert fit.omega_d_rad_s == pytest.approx(11.2, rel=2e-3)
 
 

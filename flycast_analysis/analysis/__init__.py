@@ -74,7 +74,14 @@ if TYPE_CHECKING:
         tip_lag,
     )
     from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
-    from ._sysid_free import fit_free_decay, fit_free_from_track, fit_free_modes
+    from ._sysid_backbone import BackbonePoint, free_decay_backbone
+    from ._sysid_free import (
+        fit_decay_mode,
+        fit_free_decay,
+        fit_free_from_track,
+        fit_free_modes,
+        free_signal,
+    )
     from ._sysid_methods import matrix_pencil
     from ._tracks import MAX_GAP_S, TrackInfo, extract_track, fill_short_gaps, sanitize_name
     from ._tracks_io import read_track_parquet, write_track_parquet
@@ -92,6 +99,7 @@ __all__ = [
     "WINDOW_S",
     "AnalysisSettings",
     "ArmStopEvent",
+    "BackbonePoint",
     "DeflectionStats",
     "Method",
     "PeakToPeak",
@@ -116,10 +124,13 @@ __all__ = [
     "extract_track",
     "fill_short_gaps",
     "find_peaks_prominence",
+    "fit_decay_mode",
     "fit_free_decay",
     "fit_free_from_track",
     "fit_free_modes",
     "fit_second_order",
+    "free_decay_backbone",
+    "free_signal",
     "identify_after",
     "matrix_pencil",
     "measure_sim",

@@ -66,6 +66,20 @@ MIN_REL_AMPLITUDE = 0.03
 SEPARATION = 0.3
 #: Fewest cycles of the reported mode a free-decay record must hold.
 MIN_CYCLES = 1.0
+#: The fitted coordinate by default (:func:`free_signal`): the chord's bend
+#: angle, not the lag deflection y (which saturates as the bent rod's chord
+#: shortens; module docstring).
+SIGNAL = "bend"
+#: Where the mode is read by default (:func:`tail_start`): the record's tail.
+WINDOW = "tail"
+#: The tail is this fraction of the free decay (heuristic: its later half) ...
+TAIL_FRACTION = 0.5
+#: ... but at least this many damped periods (heuristic: 1.5, so that the
+#: window variants, which drop up to 3/4 period, keep >= MIN_CYCLES).
+TAIL_MIN_CYCLES = 1.5
+#: Flag the decay as amplitude dependent when the tail's zeta differs from the
+#: whole record's by more than this fraction (and two standard errors).
+AMPLITUDE_FLAG_REL = 0.1
 
 
 def _model(p: _F64, t: _F64, n: int) -> _F64:
@@ -91,6 +105,25 @@ def _jac(p: _F64, t: _F64, n: int) -> _F64:
 
 def _rms_amp(block: _F64, t: _F64) -> float:
     return math.hypot(block[0], block[1]) * math.sqrt(float(np.mean(np.exp(-2 * block[2] * t))))
+
+
+def residual_inflation(r: _F64) -> float:
+    """Variance inflation (1 + rho) / (1 - rho) of residuals with lag-1 autocorrelation rho [1].
+
+    The Jacobian covariance assumes white residuals; the residual of a
+    nonlinear ringing fitted by damped sinusoids is mostly model error
+    (harmonics, a slowly drifting frequency), correlated from sample to sample,
+    and then understates the error by sqrt of this factor (the AR(1)
+    effective-sample-size correction; rho clipped to [0, 0.99]). 1 for white
+    noise.
+    """
+    if r.size < 3:
+        return 1.0
+    rc = r - r.mean()
+    den = float(rc @ rc)
+    rho = float(rc[:-1] @ rc[1:]) / den if den > 0 else 0.0
+    rho = min(max(rho, 0.0), 0.99)
+    return (1.0 + rho) / (1.0 - rho)
 
 
 def _fit_once(
@@ -153,7 +186,7 @@ def _fit_once(
     i = min(cands, key=lambda k: blocks[k][3])
     r = _model(p, t, n) - y
     dof = max(t.size - p.size, 1)
-    s2 = float(r @ r) / dof
+    s2 = float(r @ r) / dof * residual_inflation(r)
     J = _jac(p, t, n)
     try:
         cov = s2 * np.linalg.inv(J.T @ J)
@@ -161,6 +194,98 @@ def _fit_once(
         cov = np.full((p.size, p.size), np.nan)
     sl = slice(1 + 4 * i, 5 + 4 * i)
     return p, n, i, np.asarray(cov[sl, sl], dtype=np.float64), math.sqrt(float(np.mean(r**2)))
+
+
+def free_signal(y: Any, chord_length_m: Any, signal: str = "bend") -> tuple[_F64, float]:
+    """The free-decay coordinate delta [rad] of a tip record, and the mean chord L2 [m].
+
+    Parameters
+    ----------
+    y : array_like, shape (N,)
+        Tip lag deflection [m]: the tip's distance from the handle axis, so
+        y = chord sin(bend) with bend the chord's angle from the handle.
+    chord_length_m : float or array_like
+        Handle-to-tip chord [m], per sample or one value.
+    signal : {"bend", "lag"}
+        "bend": delta = arcsin(y / chord), the chord's angle from the handle
+        (exact for any amplitude); "lag": delta = y / L2, the paper's small-angle
+        reading.
+
+    Raises
+    ------
+    IdentificationError
+        An unknown ``signal``, a chord <= 0, or |y| > chord (no angle).
+    """
+    yy = np.asarray(y, dtype=float).ravel()
+    chord = np.broadcast_to(np.asarray(chord_length_m, dtype=float), yy.shape)
+    L2 = float(np.nanmean(chord))
+    if not (L2 > 0 and np.all(chord > 0)):
+        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
+    if signal == "lag":
+        return yy / L2, L2
+    if signal != "bend":
+        raise IdentificationError(f"free-decay signal must be 'bend' or 'lag', got {signal!r}")
+    ratio = yy / chord
+    bad = np.flatnonzero(np.abs(ratio) > 1.0 + 1e-9)
+    if bad.size:
+        k = int(bad[0])
+        raise IdentificationError(
+            f"free decay: tip deflection {yy[k]:.4g} m exceeds the chord {chord[k]:.4g} m "
+            f"at sample {k} (no bend angle)"
+        )
+    return np.arcsin(np.clip(ratio, -1.0, 1.0)), L2
+
+
+def tail_start(t_rec_s: float, period_s: float, window: str = "tail") -> float | None:
+    """Start [s] of the record tail the mode is read from, or None for the whole record.
+
+    "tail": the later part of the record, TAIL_FRACTION of it but at least
+    TAIL_MIN_CYCLES damped periods, where the ringing is smallest (heuristic:
+    the large first swings after the arm stop decay faster, measured in the
+    module docstring). None when ``window`` is "record" or when the tail would
+    start less than half a period after the record start (nothing to compare).
+    """
+    if window == "record":
+        return None
+    if window != "tail":
+        raise IdentificationError(f"free-decay window must be 'tail' or 'record', got {window!r}")
+    length = max(TAIL_MIN_CYCLES * period_s, TAIL_FRACTION * t_rec_s)
+    start = t_rec_s - length
+    return start if start >= 0.5 * period_s else None
+
+
+def _variant_estimates(
+    tt: _F64, d: _F64, w: float, max_modes: int, pencil_order: int, n_min_samples: int
+) -> tuple[list[float], list[float]]:
+    """(zeta, omega_d) of the window variants of a record that starts at tt[0] = 0."""
+    period = 2 * math.pi / w
+    zs, ws = [], []
+    for s0, s1 in WINDOW_VARIANTS[1:]:
+        sel = (tt >= s0 * period) & (tt <= tt[-1] - s1 * period)
+        if sel.sum() < n_min_samples or (tt[sel][-1] - tt[sel][0]) * w < 2 * math.pi * MIN_CYCLES:
+            continue
+        try:
+            pv, _nv, iv, _, _ = _fit_once(tt[sel] - tt[sel][0], d[sel], max_modes, pencil_order)
+        except IdentificationError:
+            continue
+        alv, wv = float(pv[3 + 4 * iv]), float(pv[4 + 4 * iv])
+        if abs(wv - w) > 0.2 * w:  # heuristic: a variant that reports another mode
+            continue
+        zs.append(alv / math.hypot(alv, wv))
+        ws.append(wv)
+    return zs, ws
+
+
+def _cov_stderrs(al: float, w: float, cov4: _F64) -> tuple[float, float, float]:
+    """Delta-method standard errors of (zeta, omega_d, omega_n) from a mode's 4x4 covariance."""
+    wn = math.hypot(al, w)
+    gz = np.array([0, 0, w**2 / wn**3, -al * w / wn**3])
+    gn = np.array([0, 0, al / wn, w / wn])
+    return (
+        math.sqrt(max(float(gz @ cov4 @ gz), 0.0)),
+        math.sqrt(max(float(cov4[3, 3]), 0.0)),
+        math.sqrt(max(float(gn @ cov4 @ gn), 0.0)),
+    )
 
 
 def fit_free_decay(
@@ -171,6 +296,8 @@ def fit_free_decay(
     max_modes: int = 2,
     pencil_order: int = 10,
     n_min_samples: int = 20,
+    signal: str = SIGNAL,
+    window: str = WINDOW,
 ) -> dict[str, Any]:
     """Fit a free-decay record; the fields of a :class:`~flycast_analysis.analysis.SecondOrderFit`.
 
@@ -190,19 +317,29 @@ def fit_free_decay(
         Matrix pencil model order of the seed.
     n_min_samples : int
         Fewest samples accepted.
+    signal : {"bend", "lag"}
+        The fitted coordinate (:func:`free_signal`): the chord's bend angle
+        (default) or the paper's y / L2.
+    window : {"tail", "record"}
+        Read the mode from the record's tail (:func:`tail_start`; default) or
+        from the whole record (the reading before issue 11's item 1 was met).
 
     Returns
     -------
     dict
-        Keyword arguments of ``SecondOrderFit`` (method "free"); delta0 and
-        delta_dot0 refer to the record start (callers that know the RSP
-        replace them with the state at the RSP).
+        Keyword arguments of ``SecondOrderFit`` (method "free"). zeta and
+        omega_d are the tail's; offset, amplitude, phase, delta0, delta_dot0
+        and the rmse are the whole record's, at its start, in metres at the
+        mean chord (L2 x rad); callers that know the RSP replace delta0 and
+        delta_dot0 with the state at the RSP. ``stderr`` adds
+        ``zeta_amplitude_dependence`` (|zeta of the tail - zeta of the whole
+        record|, in the zeta error) and ``tail_start_s``.
 
     Raises
     ------
     IdentificationError
         Too few samples, no oscillation, less than one cycle of the reported
-        mode, or a zeta clearly below 0 or >= 1.
+        mode, |y| > chord, or a zeta clearly below 0 or >= 1.
     """
     tt = np.asarray(t, dtype=float).ravel()
     yy = np.asarray(y, dtype=float).ravel()
@@ -215,41 +352,54 @@ def fit_free_decay(
     if np.any(np.diff(tt) <= 0):
         raise IdentificationError("free decay: t must be strictly increasing")
     tt = tt - tt[0]
-    L2 = float(np.nanmean(np.broadcast_to(np.asarray(chord_length_m, dtype=float), tt.shape)))
-    if not (L2 > 0):
-        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
-    p, n, i, cov4, rmse = _fit_once(tt, yy, max_modes, pencil_order)
-    a, b, al, w = (float(v) for v in p[1 + 4 * i : 5 + 4 * i])
+    d, L2 = free_signal(yy, chord_length_m, signal)
+    p, n, i, cov4, rmse = _fit_once(tt, d, max_modes, pencil_order)
+    a, b, al_rec, w_rec = (float(v) for v in p[1 + 4 * i : 5 + 4 * i])
+    zeta_rec = al_rec / math.hypot(al_rec, w_rec)
+    flags: list[str] = []
+    s_tail = tail_start(float(tt[-1]), 2 * math.pi / w_rec, window)
+    al, w = al_rec, w_rec
+    if s_tail is not None:
+        sel = tt >= s_tail
+        try:
+            pt, _nt, it, cov_t, _ = _fit_once(tt[sel] - tt[sel][0], d[sel], max_modes, pencil_order)
+        except IdentificationError as exc:
+            flags.append(f"tail from {s_tail:.3f} s not fitted ({exc}): whole record used")
+            s_tail = None
+        else:
+            if abs(float(pt[4 + 4 * it]) - w_rec) > 0.2 * w_rec:
+                flags.append(f"tail from {s_tail:.3f} s reports another mode: whole record used")
+                s_tail = None
+            else:
+                al, w = float(pt[3 + 4 * it]), float(pt[4 + 4 * it])
+                cov4 = cov_t
+    t0 = 0.0 if s_tail is None else s_tail
+    sel = tt >= t0
     wn = math.hypot(al, w)
     zeta = al / wn
-    # window sensitivity: refit on shifted / shortened records
-    period = 2 * math.pi / w
-    zs, ws = [zeta], [w]
-    for s0, s1 in WINDOW_VARIANTS[1:]:
-        sel = (tt >= s0 * period) & (tt <= tt[-1] - s1 * period)
-        if sel.sum() < n_min_samples or (tt[sel][-1] - tt[sel][0]) * w < 2 * math.pi * MIN_CYCLES:
-            continue
-        try:
-            pv, _nv, iv, _, _ = _fit_once(tt[sel] - tt[sel][0], yy[sel], max_modes, pencil_order)
-        except IdentificationError:
-            continue
-        alv, wv = float(pv[3 + 4 * iv]), float(pv[4 + 4 * iv])
-        if abs(wv - w) > 0.2 * w:  # heuristic: a variant that reports another mode
-            continue
-        zs.append(alv / math.hypot(alv, wv))
-        ws.append(wv)
-    # delta-method SEs of zeta and omega_d from the Jacobian covariance
-    gz = np.array([0, 0, w**2 / wn**3, -al * w / wn**3])
-    gn = np.array([0, 0, al / wn, w / wn])
-    se_z_cov = math.sqrt(max(float(gz @ cov4 @ gz), 0.0))
-    se_w_cov = math.sqrt(max(float(cov4[3, 3]), 0.0))
-    se_n_cov = math.sqrt(max(float(gn @ cov4 @ gn), 0.0))
+    zs, ws = _variant_estimates(tt[sel] - t0, d[sel], w, max_modes, pencil_order, n_min_samples)
+    zs, ws = [zeta, *zs], [w, *ws]
+    se_z_cov, se_w_cov, se_n_cov = _cov_stderrs(al, w, cov4)
     spread_z = 0.5 * (max(zs) - min(zs))
     spread_w = 0.5 * (max(ws) - min(ws))
-    se_z = math.hypot(se_z_cov, spread_z)
-    se_w = math.hypot(se_w_cov, spread_w)
-    se_n = math.hypot(se_n_cov, spread_w)
-    flags: list[str] = []
+    # amplitude dependence: how far the estimate moved when the larger first
+    # swings were dropped; it may move as much again below the tail's amplitude
+    # (heuristic bound), so the whole change enters the error
+    dep_z = abs(zeta - zeta_rec) if s_tail is not None else 0.0
+    dep_w = abs(w - w_rec) if s_tail is not None else 0.0
+    se_z = math.sqrt(se_z_cov**2 + spread_z**2 + dep_z**2)
+    se_w = math.sqrt(se_w_cov**2 + spread_w**2 + dep_w**2)
+    se_n = math.sqrt(se_n_cov**2 + spread_w**2 + dep_w**2)
+    if window == "tail" and s_tail is None and not flags:
+        flags.append(
+            f"free decay of {tt[-1]:.3f} s too short to check the amplitude dependence "
+            f"of the decay (tail >= {TAIL_MIN_CYCLES} periods): zeta read over the whole record"
+        )
+    if dep_z > max(2 * se_z_cov, AMPLITUDE_FLAG_REL * zeta):
+        flags.append(
+            f"decay depends on the amplitude: zeta {zeta_rec:.4f} over the whole record, "
+            f"{zeta:.4f} over its tail from {t0:.3f} s (reported, error includes the difference)"
+        )
     if zeta < 0:
         if zeta > -2 * se_z:
             flags.append(f"zeta {zeta:.3g} < 0 within 2 standard errors ({se_z:.2g}): set to 0")
@@ -262,12 +412,12 @@ def fit_free_decay(
             )
     if not zeta < 1:
         raise IdentificationError(f"damping ratio out of [0, 1): zeta = {zeta:.4g}")
-    cycles = (tt[-1] + (tt[1] - tt[0])) * w / (2 * math.pi)
+    cycles = (tt[-1] - t0 + (tt[1] - tt[0])) * w / (2 * math.pi)
     if len(zs) < 3:
         flags.append(f"only {len(zs)} of {len(WINDOW_VARIANTS)} window variants could be fitted")
     amp = math.hypot(a, b)
     if amp > 0 and rmse / amp > 0.1:
-        flags.append(f"poor fit: rmse {rmse:.3g} m is {rmse / amp:.0%} of the amplitude")
+        flags.append(f"poor fit: rmse {rmse * L2:.3g} m is {rmse / amp:.0%} of the amplitude")
     for msg in flags:
         warnings.warn(f"sysid (free): {msg}", DataQualityWarning, stacklevel=3)
     two_pi = 2 * math.pi
@@ -282,6 +432,10 @@ def fit_free_decay(
         "delta_dot0": math.nan,
         "zeta_window_spread": spread_z,
         "f_d_hz_window_spread": spread_w / two_pi,
+        "zeta_amplitude_dependence": dep_z,
+        "f_d_hz_amplitude_dependence": dep_w / two_pi,
+        "zeta_whole_record": zeta_rec,
+        "tail_start_s": t0,
     }
     return {
         "omega_d_rad_s": w,
@@ -290,13 +444,13 @@ def fit_free_decay(
         "omega_n_rad_s": wn,
         "f_n_hz": wn / two_pi,
         "L2_m": L2,
-        "delta0": a / L2,
-        "delta_dot0": (-al * a + w * b) / L2,
-        "offset_m": float(p[0]),
+        "delta0": a,
+        "delta_dot0": -al_rec * a + w_rec * b,
+        "offset_m": L2 * math.sin(float(p[0])) if signal == "bend" else L2 * float(p[0]),
         "drift_m_s": 0.0,
-        "amplitude_m": amp,
+        "amplitude_m": L2 * amp,
         "phase_rad": math.atan2(-b, a),
-        "fit_rmse_m": rmse,
+        "fit_rmse_m": L2 * rmse,
         "n_samples": int(tt.size),
         "cycles": cycles,
         "method": "free",
@@ -371,3 +525,30 @@ def fit_free_modes(
     p, n, _, _, _ = _fit_once(tt - tt[0], yy, max_modes, pencil_order)
     blocks = [tuple(float(v) for v in p[1 + 4 * k : 5 + 4 * k]) for k in range(n)]
     return sorted(((b[2], b[3], b[0], b[1]) for b in blocks), key=lambda m: m[1])
+
+
+def fit_decay_mode(
+    t: Any, d: Any, *, max_modes: int = 2, pencil_order: int = 10
+) -> tuple[float, float, float, float]:
+    """The reported mode of one free-decay fit (no window variants, no tail).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Time [s] from the record start, uniform, strictly increasing.
+    d : array_like, shape (N,)
+        The fitted coordinate (e.g. :func:`free_signal`'s bend angle [rad]).
+    max_modes, pencil_order : int
+        As in :func:`fit_free_decay`.
+
+    Returns
+    -------
+    tuple of 4 floats
+        (alpha [1/s], omega_d [rad/s], amplitude at the record start [unit of
+        d], Jacobian standard error of zeta [-]).
+    """
+    tt = np.asarray(t, dtype=float).ravel()
+    dd = np.asarray(d, dtype=float).ravel()
+    p, _n, i, cov4, _ = _fit_once(tt - tt[0], dd, max_modes, pencil_order)
+    a, b, al, w = (float(v) for v in p[1 + 4 * i : 5 + 4 * i])
+    return al, w, math.hypot(a, b), _cov_stderrs(al, w, cov4)[0]
