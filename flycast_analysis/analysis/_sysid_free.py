@@ -126,6 +126,64 @@ def residual_inflation(r: _F64) -> float:
     return (1.0 + rho) / (1.0 - rho)
 
 
+def _add_separated(
+    poles: list[tuple[float, float]], seeds: list[tuple[float, float]], max_modes: int
+) -> list[tuple[float, float]]:
+    """Append to ``poles`` the seeds (alpha, omega) separated from it; return the unused ones.
+
+    Heuristic: a pencil pole within SEPARATION of the frequency of a larger one
+    is not another mode of this chain (its modes are >= 3x apart) but the
+    amplitude-dependent (nonlinear) distortion of that mode; fitting it as a
+    second sinusoid beats against the first and biases its decay.
+    """
+    rest = []
+    for k, (al, w) in enumerate(seeds):
+        if len(poles) == max_modes:
+            rest.extend(seeds[k:])
+            break
+        if all(abs(w - w2) > SEPARATION * w2 for _, w2 in poles):
+            poles.append((al, w))
+    return rest
+
+
+def _collapsed_pair(p: _F64, n: int) -> tuple[int, int] | None:
+    """Two fitted modes closer in frequency than SEPARATION, or None."""
+    ws = [float(p[4 + 4 * k]) for k in range(n)]
+    for j in range(n):
+        for k in range(j + 1, n):
+            if abs(ws[j] - ws[k]) <= SEPARATION * max(ws[j], ws[k]):
+                return j, k
+    return None
+
+
+def _lm_fit(t: _F64, y: _F64, poles: list[tuple[float, float]]) -> _F64:
+    """Levenberg-Marquardt fit of offset + damped sinusoids seeded at ``poles`` (alpha, omega)."""
+    cols = [np.ones_like(t)]
+    for al, w in poles:
+        e = np.exp(-al * t)
+        cols += [e * np.cos(w * t), e * np.sin(w * t)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)
+    p0 = [coef[0]]
+    for k, (al, w) in enumerate(poles):
+        p0 += [coef[1 + 2 * k], coef[2 + 2 * k], al, w]
+    n = len(poles)
+    # a wandering step may overflow exp(-alpha t): non-finite, refused below
+    with np.errstate(over="ignore", invalid="ignore"):
+        res = least_squares(
+            lambda p: _model(p, t, n) - y,
+            np.asarray(p0, dtype=float),
+            jac=lambda p: _jac(p, t, n),
+            method="lm",
+            xtol=1e-12,
+            ftol=1e-12,
+            max_nfev=2000,
+        )
+    p = np.asarray(res.x, dtype=float)
+    if not np.all(np.isfinite(p)):
+        raise IdentificationError("free-decay fit diverged (non-finite parameters)")
+    return p
+
+
 def _fit_once(
     t: _F64, y: _F64, max_modes: int, pencil_order: int
 ) -> tuple[_F64, int, int, _F64, float]:
@@ -137,37 +195,23 @@ def _fit_once(
             f"no oscillation in the free decay: the matrix pencil finds no complex pole pair "
             f"({t.size} samples, {t[-1] - t[0]:.3f} s)"
         )
-    # Heuristic: a pencil pole within 30 % of the frequency of a larger one is
-    # not another mode of this chain (its modes are >= 3x apart) but the
-    # amplitude-dependent (nonlinear) distortion of that mode; fitting it as a
-    # second sinusoid beats against the first and biases its decay.
+    seeds = [(float(al), float(w)) for al, w, _ in modes]
     poles: list[tuple[float, float]] = []
-    for al, w, _ in modes:
-        if all(abs(w - w2) > SEPARATION * w2 for _, w2 in poles):
-            poles.append((al, w))
-        if len(poles) == max_modes:
+    rest = _add_separated(poles, seeds, max_modes)
+    p = _lm_fit(t, y, poles)
+    # the same heuristic after the fit: the optimiser can pull a far seed onto
+    # the first mode's frequency, where it absorbs the (non-exponential)
+    # envelope of a nonlinear decay; drop the smaller of such a pair, seed the
+    # next separated pencil pole instead (if any) and refit
+    for _ in range(len(seeds)):
+        pair = _collapsed_pair(p, len(poles))
+        if pair is None:
             break
-    cols = [np.ones_like(t)]
-    for al, w in poles:
-        e = np.exp(-al * t)
-        cols += [e * np.cos(w * t), e * np.sin(w * t)]
-    coef, *_ = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)
-    p0 = [coef[0]]
-    for k, (al, w) in enumerate(poles):
-        p0 += [coef[1 + 2 * k], coef[2 + 2 * k], al, w]
+        amps_fit = [_rms_amp(p[1 + 4 * k : 5 + 4 * k], t) for k in pair]
+        poles.pop(pair[int(np.argmin(amps_fit))])
+        rest = _add_separated(poles, rest, max_modes)
+        p = _lm_fit(t, y, poles)
     n = len(poles)
-    res = least_squares(
-        lambda p: _model(p, t, n) - y,
-        np.asarray(p0, dtype=float),
-        jac=lambda p: _jac(p, t, n),
-        method="lm",
-        xtol=1e-12,
-        ftol=1e-12,
-        max_nfev=2000,
-    )
-    p = np.asarray(res.x, dtype=float)
-    if not np.all(np.isfinite(p)):
-        raise IdentificationError("free-decay fit diverged (non-finite parameters)")
     blocks = [p[1 + 4 * k : 5 + 4 * k] for k in range(n)]
     amps = [_rms_amp(b, t) for b in blocks]
     big = max(amps)
@@ -333,7 +377,9 @@ def fit_free_decay(
         mean chord (L2 x rad); callers that know the RSP replace delta0 and
         delta_dot0 with the state at the RSP. ``stderr`` adds
         ``zeta_amplitude_dependence`` (|zeta of the tail - zeta of the whole
-        record|, in the zeta error) and ``tail_start_s``.
+        record|, in the zeta error), ``zeta_whole_record``, ``tail_start_s``
+        [s] and ``tail_amplitude_rad`` (the first mode's amplitude at the
+        centre of the window read [rad]: the amplitude the zeta belongs to).
 
     Raises
     ------
@@ -359,6 +405,8 @@ def fit_free_decay(
     flags: list[str] = []
     s_tail = tail_start(float(tt[-1]), 2 * math.pi / w_rec, window)
     al, w = al_rec, w_rec
+    half = 0.5 * float(tt[-1])
+    amp_mid = math.hypot(a, b) * math.exp(-al_rec * half)
     if s_tail is not None:
         sel = tt >= s_tail
         try:
@@ -373,6 +421,8 @@ def fit_free_decay(
             else:
                 al, w = float(pt[3 + 4 * it]), float(pt[4 + 4 * it])
                 cov4 = cov_t
+                half = 0.5 * float(tt[-1] - s_tail)
+                amp_mid = math.hypot(pt[1 + 4 * it], pt[2 + 4 * it]) * math.exp(-al * half)
     t0 = 0.0 if s_tail is None else s_tail
     sel = tt >= t0
     wn = math.hypot(al, w)
@@ -436,6 +486,7 @@ def fit_free_decay(
         "f_d_hz_amplitude_dependence": dep_w / two_pi,
         "zeta_whole_record": zeta_rec,
         "tail_start_s": t0,
+        "tail_amplitude_rad": amp_mid,
     }
     return {
         "omega_d_rad_s": w,
