@@ -3,32 +3,53 @@
 Once the arm holds still the tip record is the free vibration of the rod, so
 a sum of damped sinusoids about a constant static deflection,
 
-    y(t) = c0 + sum_k exp(-alpha_k t) (a_k cos(omega_k t) + b_k sin(omega_k t)),
+    delta(t) = c0 + sum_k exp(-alpha_k t) (a_k cos(omega_k t) + b_k sin(omega_k t)),
 
 describes it without the drift term and without the forced response that
 biases the paper's window from the RSP (there the decelerating arm is read as
 damping). Differences from :func:`flycast_analysis.analysis.fit_second_order`'s ``"nls"``:
 
+* the fitted coordinate is the chord's bend angle, delta = arcsin(y / chord)
+  (:func:`free_signal`), not the lag deflection y = chord sin(delta). A bent
+  rod's chord shortens (2.66 m straight, 1.40 m at the nominal cast's 74 deg),
+  so y saturates and is not even monotonic in the ringing amplitude: in a 4 s
+  record of the nominal cast the y peaks *grow* from 1.43 to 1.49 m between
+  1.5 and 2.1 s while the bend amplitude falls from 46 to 42 deg. A fit of y
+  then reads too little damping (nominal cast, 2 s export: zeta 0.005, with a
+  4.5 Hz, zeta 0.40 "second mode" of 1.4 m absorbing the early decay; even the
+  section 6.1 casts at 25-30 deg read 0.0093-0.0095 against the linear 0.0112);
+* the mode is read from the record's *tail* (:func:`tail_start`: its later
+  half, at least TAIL_MIN_CYCLES periods), where the ringing is smallest,
+  and the change from the whole record's estimate enters the error
+  (``zeta_amplitude_dependence``): the rod's large first swings after the arm
+  stop lose energy faster (nonlinear coupling into the second mode, which
+  dissipates 12 times faster; the whole rod's energy decays at an equivalent
+  zeta of 0.06, 0.056, 0.038, 0.023, 0.014 over the first five half periods
+  of the nominal cast, then 0.012-0.016). The estimate belongs to the tail's
+  amplitude (``tail_amplitude_rad``); the backbone zeta(A), f_d(A) of a whole
+  record is :func:`~flycast_analysis.analysis.free_decay_backbone`;
 * no drift c1 t (the arm is at rest, the static deflection is constant; a
   drift term trades off against the decay over 2 cycles);
 * the reported mode is the *lowest-frequency* pair with an RMS amplitude of at
-  least ``min_rel_amplitude`` of the largest, not the largest one: after a good
+  least MIN_REL_AMPLITUDE of the largest, not the largest one: after a good
   shaping the second mode (~6 Hz here) can be the larger, and the shaping
-  model is the first mode's;
+  model is the first mode's; two fitted modes closer than SEPARATION are one
+  mode and its distortion (the smaller is dropped and the fit repeated);
 * the uncertainty covers the window choice: the fit is repeated on records
-  that start later (``start_shifts_s``) and end a quarter period earlier, and
-  half the spread of those estimates is added in quadrature to the Jacobian
-  standard error (:data:`WINDOW_VARIANTS`);
+  that start later and end a quarter period earlier, and half the spread of
+  those estimates is added in quadrature to the Jacobian standard error
+  (:data:`WINDOW_VARIANTS`), whose residual variance is inflated for the
+  residual's autocorrelation (:func:`residual_inflation`);
 * zeta is kept in [0, 1): an estimate below 0 by less than two standard
   errors (an undamped-looking short record) is clipped to 0 and flagged, a
   clearly negative one is refused.
 
-Measured limit (Table 1 rod, Table 1 cast, the simulator): the nominal cast
-rings at ±50 deg of chord angle after the arm stop, where the chain is not
-linear; over the 1.25 s left of a 2 s record its free decay corresponds to
-zeta = 0.02-0.03, while the same rod and cast scaled to 20 % amplitude gives
-0.0110-0.0115 (linear first mode 0.0109-0.0112). See the module's tests and
-the README.
+Measured (exports of the Table 1 rod, README "Beyond the paper"): nominal
+cast, 4 s record, zeta 0.0126 +- 0.0052 at 35 deg (linear first mode 0.0112,
+half-swing decrements of the simulated bend in the tail 0.012-0.014); 2 s
+record, 0.019 +- 0.024 at 43 deg, the measured limit: its 1.25 s of free
+decay never leave the large-amplitude regime. The section 6.1 casts and the
+cast at 20-50 % amplitude give 0.0100-0.0113 on either record length.
 """
 
 from __future__ import annotations
