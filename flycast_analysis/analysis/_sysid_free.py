@@ -22,10 +22,11 @@ damping). Differences from :func:`flycast_analysis.analysis.fit_second_order`'s 
   half, at least TAIL_MIN_CYCLES periods), where the ringing is smallest,
   and the change from the whole record's estimate enters the error
   (``zeta_amplitude_dependence``): the rod's large first swings after the arm
-  stop lose energy faster (nonlinear coupling into the second mode, which
-  dissipates 12 times faster; the whole rod's energy decays at an equivalent
-  zeta of 0.06, 0.056, 0.038, 0.023, 0.014 over the first five half periods
-  of the nominal cast, then 0.012-0.016). The estimate belongs to the tail's
+  stop lose energy faster (nonlinear coupling into the second mode, whose
+  decay rate zeta_2 omega_2 is 10 times the first's; the whole rod's energy
+  decays at an equivalent zeta of 0.060, 0.056, 0.038, 0.023, 0.014 over
+  one-period windows starting every half period from the nominal cast's arm
+  stop, then 0.012-0.016). The estimate belongs to the tail's
   amplitude (``tail_amplitude_rad``); the backbone zeta(A), f_d(A) of a whole
   record is :func:`~flycast_analysis.analysis.free_decay_backbone`;
 * no drift c1 t (the arm is at rest, the static deflection is constant; a
