@@ -342,6 +342,32 @@ def _variant_estimates(
     return zs, ws
 
 
+def _tail_mode(
+    tt: _F64,
+    d: _F64,
+    s_tail: float,
+    w_rec: float,
+    max_modes: int,
+    pencil_order: int,
+    flags: list[str],
+) -> tuple[float, float, _F64, float] | None:
+    """(alpha [1/s], omega_d [rad/s], 4x4 covariance, amplitude at the centre [rad]) of the
+    tail from ``s_tail`` [s]; None (and a flag) when it cannot be fitted or reports another
+    mode than the whole record's ``w_rec`` [rad/s]."""
+    sel = tt >= s_tail
+    try:
+        pt, _nt, it, cov_t, _ = _fit_once(tt[sel] - tt[sel][0], d[sel], max_modes, pencil_order)
+    except IdentificationError as exc:
+        flags.append(f"tail from {s_tail:.3f} s not fitted ({exc}): whole record used")
+        return None
+    a, b, al, w = (float(v) for v in pt[1 + 4 * it : 5 + 4 * it])
+    if abs(w - w_rec) > 0.2 * w_rec:  # heuristic, as for the window variants
+        flags.append(f"tail from {s_tail:.3f} s reports another mode: whole record used")
+        return None
+    half = 0.5 * float(tt[-1] - s_tail)
+    return al, w, cov_t, math.hypot(a, b) * math.exp(-al * half)
+
+
 def _cov_stderrs(al: float, w: float, cov4: _F64) -> tuple[float, float, float]:
     """Delta-method standard errors of (zeta, omega_d, omega_n) from a mode's 4x4 covariance."""
     wn = math.hypot(al, w)
@@ -394,10 +420,10 @@ def fit_free_decay(
     -------
     dict
         Keyword arguments of ``SecondOrderFit`` (method "free"). zeta and
-        omega_d are the tail's; offset, amplitude, phase, delta0, delta_dot0
-        and the rmse are the whole record's, at its start, in metres at the
-        mean chord (L2 x rad); callers that know the RSP replace delta0 and
-        delta_dot0 with the state at the RSP. ``stderr`` adds
+        omega_d are the tail's; offset, amplitude, phase, rmse (in metres at
+        the mean chord, L2 x rad), delta0 [rad] and delta_dot0 [rad/s] are the
+        whole record's, at its start; callers that know the RSP replace
+        delta0 and delta_dot0 with the state at the RSP. ``stderr`` adds
         ``zeta_amplitude_dependence`` (|zeta of the tail - zeta of the whole
         record|, in the zeta error), ``zeta_whole_record``, ``tail_start_s``
         [s] and ``tail_amplitude_rad`` (the first mode's amplitude at the
@@ -426,25 +452,14 @@ def fit_free_decay(
     zeta_rec = al_rec / math.hypot(al_rec, w_rec)
     flags: list[str] = []
     s_tail = tail_start(float(tt[-1]), 2 * math.pi / w_rec, window)
+    amp_mid = math.hypot(a, b) * math.exp(-al_rec * 0.5 * float(tt[-1]))
     al, w = al_rec, w_rec
-    half = 0.5 * float(tt[-1])
-    amp_mid = math.hypot(a, b) * math.exp(-al_rec * half)
     if s_tail is not None:
-        sel = tt >= s_tail
-        try:
-            pt, _nt, it, cov_t, _ = _fit_once(tt[sel] - tt[sel][0], d[sel], max_modes, pencil_order)
-        except IdentificationError as exc:
-            flags.append(f"tail from {s_tail:.3f} s not fitted ({exc}): whole record used")
+        tail = _tail_mode(tt, d, s_tail, w_rec, max_modes, pencil_order, flags)
+        if tail is None:
             s_tail = None
         else:
-            if abs(float(pt[4 + 4 * it]) - w_rec) > 0.2 * w_rec:
-                flags.append(f"tail from {s_tail:.3f} s reports another mode: whole record used")
-                s_tail = None
-            else:
-                al, w = float(pt[3 + 4 * it]), float(pt[4 + 4 * it])
-                cov4 = cov_t
-                half = 0.5 * float(tt[-1] - s_tail)
-                amp_mid = math.hypot(pt[1 + 4 * it], pt[2 + 4 * it]) * math.exp(-al * half)
+            al, w, cov4, amp_mid = tail
     t0 = 0.0 if s_tail is None else s_tail
     sel = tt >= t0
     wn = math.hypot(al, w)
