@@ -3,32 +3,54 @@
 Once the arm holds still the tip record is the free vibration of the rod, so
 a sum of damped sinusoids about a constant static deflection,
 
-    y(t) = c0 + sum_k exp(-alpha_k t) (a_k cos(omega_k t) + b_k sin(omega_k t)),
+    delta(t) = c0 + sum_k exp(-alpha_k t) (a_k cos(omega_k t) + b_k sin(omega_k t)),
 
 describes it without the drift term and without the forced response that
 biases the paper's window from the RSP (there the decelerating arm is read as
 damping). Differences from :func:`flycast_analysis.analysis.fit_second_order`'s ``"nls"``:
 
+* the fitted coordinate is the chord's bend angle, delta = arcsin(y / chord)
+  (:func:`free_signal`), not the lag deflection y = chord sin(delta). A bent
+  rod's chord shortens (2.66 m straight, 1.40 m at the nominal cast's 74 deg),
+  so y saturates and is not even monotonic in the ringing amplitude: in a 4 s
+  record of the nominal cast the y peaks *grow* from 1.43 to 1.49 m between
+  1.5 and 2.1 s while the bend amplitude falls from 46 to 42 deg. A fit of y
+  then reads too little damping (nominal cast, 2 s export: zeta 0.005, with a
+  4.5 Hz, zeta 0.40 "second mode" of 1.4 m absorbing the early decay; even the
+  section 6.1 casts at 25-30 deg read 0.0093-0.0095 against the linear 0.0112);
+* the mode is read from the record's *tail* (:func:`tail_start`: its later
+  half, at least TAIL_MIN_CYCLES periods), where the ringing is smallest,
+  and the change from the whole record's estimate enters the error
+  (``zeta_amplitude_dependence``): the rod's large first swings after the arm
+  stop lose energy faster (nonlinear coupling into the second mode, whose
+  decay rate zeta_2 omega_2 is 10 times the first's; the whole rod's energy
+  decays at an equivalent zeta of 0.060, 0.056, 0.038, 0.023, 0.014 over
+  one-period windows starting every half period from the nominal cast's arm
+  stop, then 0.012-0.016). The estimate belongs to the tail's
+  amplitude (``tail_amplitude_rad``); the backbone zeta(A), f_d(A) of a whole
+  record is :func:`~flycast_analysis.analysis.free_decay_backbone`;
 * no drift c1 t (the arm is at rest, the static deflection is constant; a
   drift term trades off against the decay over 2 cycles);
 * the reported mode is the *lowest-frequency* pair with an RMS amplitude of at
-  least ``min_rel_amplitude`` of the largest, not the largest one: after a good
+  least MIN_REL_AMPLITUDE of the largest, not the largest one: after a good
   shaping the second mode (~6 Hz here) can be the larger, and the shaping
-  model is the first mode's;
+  model is the first mode's; two fitted modes closer than SEPARATION are one
+  mode and its distortion (the smaller is dropped and the fit repeated);
 * the uncertainty covers the window choice: the fit is repeated on records
-  that start later (``start_shifts_s``) and end a quarter period earlier, and
-  half the spread of those estimates is added in quadrature to the Jacobian
-  standard error (:data:`WINDOW_VARIANTS`);
+  that start later and end a quarter period earlier, and half the spread of
+  those estimates is added in quadrature to the Jacobian standard error
+  (:data:`WINDOW_VARIANTS`), whose residual variance is inflated for the
+  residual's autocorrelation (:func:`residual_inflation`);
 * zeta is kept in [0, 1): an estimate below 0 by less than two standard
   errors (an undamped-looking short record) is clipped to 0 and flagged, a
   clearly negative one is refused.
 
-Measured limit (Table 1 rod, Table 1 cast, the simulator): the nominal cast
-rings at ±50 deg of chord angle after the arm stop, where the chain is not
-linear; over the 1.25 s left of a 2 s record its free decay corresponds to
-zeta = 0.02-0.03, while the same rod and cast scaled to 20 % amplitude gives
-0.0110-0.0115 (linear first mode 0.0109-0.0112). See the module's tests and
-the README.
+Measured (exports of the Table 1 rod, README "Beyond the paper"): nominal
+cast, 4 s record, zeta 0.0126 +- 0.0052 at 35 deg (linear first mode 0.0112,
+half-swing decrements of the simulated bend in the tail 0.012-0.014); 2 s
+record, 0.019 +- 0.024 at 43 deg, the measured limit: its 1.25 s of free
+decay never leave the large-amplitude regime. The section 6.1 casts and the
+cast at 20-50 % amplitude give 0.0100-0.0113 on either record length.
 """
 
 from __future__ import annotations
@@ -66,6 +88,20 @@ MIN_REL_AMPLITUDE = 0.03
 SEPARATION = 0.3
 #: Fewest cycles of the reported mode a free-decay record must hold.
 MIN_CYCLES = 1.0
+#: The fitted coordinate by default (:func:`free_signal`): the chord's bend
+#: angle, not the lag deflection y (which saturates as the bent rod's chord
+#: shortens; module docstring).
+SIGNAL = "bend"
+#: Where the mode is read by default (:func:`tail_start`): the record's tail.
+WINDOW = "tail"
+#: The tail is this fraction of the free decay (heuristic: its later half) ...
+TAIL_FRACTION = 0.5
+#: ... but at least this many damped periods (heuristic: 1.5, so that the
+#: window variants, which drop up to 3/4 period, keep >= MIN_CYCLES).
+TAIL_MIN_CYCLES = 1.5
+#: Flag the decay as amplitude dependent when the tail's zeta differs from the
+#: whole record's by more than this fraction (and two standard errors).
+AMPLITUDE_FLAG_REL = 0.1
 
 
 def _model(p: _F64, t: _F64, n: int) -> _F64:
@@ -93,6 +129,83 @@ def _rms_amp(block: _F64, t: _F64) -> float:
     return math.hypot(block[0], block[1]) * math.sqrt(float(np.mean(np.exp(-2 * block[2] * t))))
 
 
+def residual_inflation(r: _F64) -> float:
+    """Variance inflation (1 + rho) / (1 - rho) of residuals with lag-1 autocorrelation rho [1].
+
+    The Jacobian covariance assumes white residuals; the residual of a
+    nonlinear ringing fitted by damped sinusoids is mostly model error
+    (harmonics, a slowly drifting frequency), correlated from sample to sample,
+    and then understates the error by sqrt of this factor (the AR(1)
+    effective-sample-size correction; rho clipped to [0, 0.99]). 1 for white
+    noise.
+    """
+    if r.size < 3:
+        return 1.0
+    rc = r - r.mean()
+    den = float(rc @ rc)
+    rho = float(rc[:-1] @ rc[1:]) / den if den > 0 else 0.0
+    rho = min(max(rho, 0.0), 0.99)
+    return (1.0 + rho) / (1.0 - rho)
+
+
+def _add_separated(
+    poles: list[tuple[float, float]], seeds: list[tuple[float, float]], max_modes: int
+) -> list[tuple[float, float]]:
+    """Append to ``poles`` the seeds (alpha, omega) separated from it; return the unused ones.
+
+    Heuristic: a pencil pole within SEPARATION of the frequency of a larger one
+    is not another mode of this chain (its modes are >= 3x apart) but the
+    amplitude-dependent (nonlinear) distortion of that mode; fitting it as a
+    second sinusoid beats against the first and biases its decay.
+    """
+    rest = []
+    for k, (al, w) in enumerate(seeds):
+        if len(poles) == max_modes:
+            rest.extend(seeds[k:])
+            break
+        if all(abs(w - w2) > SEPARATION * w2 for _, w2 in poles):
+            poles.append((al, w))
+    return rest
+
+
+def _collapsed_pair(p: _F64, n: int) -> tuple[int, int] | None:
+    """Two fitted modes closer in frequency than SEPARATION, or None."""
+    ws = [float(p[4 + 4 * k]) for k in range(n)]
+    for j in range(n):
+        for k in range(j + 1, n):
+            if abs(ws[j] - ws[k]) <= SEPARATION * max(ws[j], ws[k]):
+                return j, k
+    return None
+
+
+def _lm_fit(t: _F64, y: _F64, poles: list[tuple[float, float]]) -> _F64:
+    """Levenberg-Marquardt fit of offset + damped sinusoids seeded at ``poles`` (alpha, omega)."""
+    cols = [np.ones_like(t)]
+    for al, w in poles:
+        e = np.exp(-al * t)
+        cols += [e * np.cos(w * t), e * np.sin(w * t)]
+    coef, *_ = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)
+    p0 = [coef[0]]
+    for k, (al, w) in enumerate(poles):
+        p0 += [coef[1 + 2 * k], coef[2 + 2 * k], al, w]
+    n = len(poles)
+    # a wandering step may overflow exp(-alpha t): non-finite, refused below
+    with np.errstate(over="ignore", invalid="ignore"):
+        res = least_squares(
+            lambda p: _model(p, t, n) - y,
+            np.asarray(p0, dtype=float),
+            jac=lambda p: _jac(p, t, n),
+            method="lm",
+            xtol=1e-12,
+            ftol=1e-12,
+            max_nfev=2000,
+        )
+    p = np.asarray(res.x, dtype=float)
+    if not np.all(np.isfinite(p)):
+        raise IdentificationError("free-decay fit diverged (non-finite parameters)")
+    return p
+
+
 def _fit_once(
     t: _F64, y: _F64, max_modes: int, pencil_order: int
 ) -> tuple[_F64, int, int, _F64, float]:
@@ -104,37 +217,23 @@ def _fit_once(
             f"no oscillation in the free decay: the matrix pencil finds no complex pole pair "
             f"({t.size} samples, {t[-1] - t[0]:.3f} s)"
         )
-    # Heuristic: a pencil pole within 30 % of the frequency of a larger one is
-    # not another mode of this chain (its modes are >= 3x apart) but the
-    # amplitude-dependent (nonlinear) distortion of that mode; fitting it as a
-    # second sinusoid beats against the first and biases its decay.
+    seeds = [(float(al), float(w)) for al, w, _ in modes]
     poles: list[tuple[float, float]] = []
-    for al, w, _ in modes:
-        if all(abs(w - w2) > SEPARATION * w2 for _, w2 in poles):
-            poles.append((al, w))
-        if len(poles) == max_modes:
+    rest = _add_separated(poles, seeds, max_modes)
+    p = _lm_fit(t, y, poles)
+    # the same heuristic after the fit: the optimiser can pull a far seed onto
+    # the first mode's frequency, where it absorbs the (non-exponential)
+    # envelope of a nonlinear decay; drop the smaller of such a pair, seed the
+    # next separated pencil pole instead (if any) and refit
+    for _ in range(len(seeds)):
+        pair = _collapsed_pair(p, len(poles))
+        if pair is None:
             break
-    cols = [np.ones_like(t)]
-    for al, w in poles:
-        e = np.exp(-al * t)
-        cols += [e * np.cos(w * t), e * np.sin(w * t)]
-    coef, *_ = np.linalg.lstsq(np.column_stack(cols), y, rcond=None)
-    p0 = [coef[0]]
-    for k, (al, w) in enumerate(poles):
-        p0 += [coef[1 + 2 * k], coef[2 + 2 * k], al, w]
+        amps_fit = [_rms_amp(p[1 + 4 * k : 5 + 4 * k], t) for k in pair]
+        poles.pop(pair[int(np.argmin(amps_fit))])
+        rest = _add_separated(poles, rest, max_modes)
+        p = _lm_fit(t, y, poles)
     n = len(poles)
-    res = least_squares(
-        lambda p: _model(p, t, n) - y,
-        np.asarray(p0, dtype=float),
-        jac=lambda p: _jac(p, t, n),
-        method="lm",
-        xtol=1e-12,
-        ftol=1e-12,
-        max_nfev=2000,
-    )
-    p = np.asarray(res.x, dtype=float)
-    if not np.all(np.isfinite(p)):
-        raise IdentificationError("free-decay fit diverged (non-finite parameters)")
     blocks = [p[1 + 4 * k : 5 + 4 * k] for k in range(n)]
     amps = [_rms_amp(b, t) for b in blocks]
     big = max(amps)
@@ -153,7 +252,7 @@ def _fit_once(
     i = min(cands, key=lambda k: blocks[k][3])
     r = _model(p, t, n) - y
     dof = max(t.size - p.size, 1)
-    s2 = float(r @ r) / dof
+    s2 = float(r @ r) / dof * residual_inflation(r)
     J = _jac(p, t, n)
     try:
         cov = s2 * np.linalg.inv(J.T @ J)
@@ -161,6 +260,124 @@ def _fit_once(
         cov = np.full((p.size, p.size), np.nan)
     sl = slice(1 + 4 * i, 5 + 4 * i)
     return p, n, i, np.asarray(cov[sl, sl], dtype=np.float64), math.sqrt(float(np.mean(r**2)))
+
+
+def free_signal(y: Any, chord_length_m: Any, signal: str = "bend") -> tuple[_F64, float]:
+    """The free-decay coordinate delta [rad] of a tip record, and the mean chord L2 [m].
+
+    Parameters
+    ----------
+    y : array_like, shape (N,)
+        Tip lag deflection [m]: the tip's distance from the handle axis, so
+        y = chord sin(bend) with bend the chord's angle from the handle.
+    chord_length_m : float or array_like
+        Handle-to-tip chord [m], per sample or one value.
+    signal : {"bend", "lag"}
+        "bend": delta = arcsin(y / chord), the chord's angle from the handle
+        (exact for any amplitude); "lag": delta = y / L2, the paper's small-angle
+        reading.
+
+    Raises
+    ------
+    IdentificationError
+        An unknown ``signal``, a chord <= 0, or |y| > chord (no angle).
+    """
+    yy = np.asarray(y, dtype=float).ravel()
+    chord = np.broadcast_to(np.asarray(chord_length_m, dtype=float), yy.shape)
+    L2 = float(np.nanmean(chord))
+    if not (L2 > 0 and np.all(chord > 0)):
+        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
+    if signal == "lag":
+        return yy / L2, L2
+    if signal != "bend":
+        raise IdentificationError(f"free-decay signal must be 'bend' or 'lag', got {signal!r}")
+    ratio = yy / chord
+    bad = np.flatnonzero(np.abs(ratio) > 1.0 + 1e-9)
+    if bad.size:
+        k = int(bad[0])
+        raise IdentificationError(
+            f"free decay: tip deflection {yy[k]:.4g} m exceeds the chord {chord[k]:.4g} m "
+            f"at sample {k} (no bend angle)"
+        )
+    return np.arcsin(np.clip(ratio, -1.0, 1.0)), L2
+
+
+def tail_start(t_rec_s: float, period_s: float, window: str = "tail") -> float | None:
+    """Start [s] of the record tail the mode is read from, or None for the whole record.
+
+    "tail": the later part of the record, TAIL_FRACTION of it but at least
+    TAIL_MIN_CYCLES damped periods, where the ringing is smallest (heuristic:
+    the large first swings after the arm stop decay faster, measured in the
+    module docstring). None when ``window`` is "record" or when the tail would
+    start less than half a period after the record start (nothing to compare).
+    """
+    if window == "record":
+        return None
+    if window != "tail":
+        raise IdentificationError(f"free-decay window must be 'tail' or 'record', got {window!r}")
+    length = max(TAIL_MIN_CYCLES * period_s, TAIL_FRACTION * t_rec_s)
+    start = t_rec_s - length
+    return start if start >= 0.5 * period_s else None
+
+
+def _variant_estimates(
+    tt: _F64, d: _F64, w: float, max_modes: int, pencil_order: int, n_min_samples: int
+) -> tuple[list[float], list[float]]:
+    """(zeta, omega_d) of the window variants of a record that starts at tt[0] = 0."""
+    period = 2 * math.pi / w
+    zs, ws = [], []
+    for s0, s1 in WINDOW_VARIANTS[1:]:
+        sel = (tt >= s0 * period) & (tt <= tt[-1] - s1 * period)
+        if sel.sum() < n_min_samples or (tt[sel][-1] - tt[sel][0]) * w < 2 * math.pi * MIN_CYCLES:
+            continue
+        try:
+            pv, _nv, iv, _, _ = _fit_once(tt[sel] - tt[sel][0], d[sel], max_modes, pencil_order)
+        except IdentificationError:
+            continue
+        alv, wv = float(pv[3 + 4 * iv]), float(pv[4 + 4 * iv])
+        if abs(wv - w) > 0.2 * w:  # heuristic: a variant that reports another mode
+            continue
+        zs.append(alv / math.hypot(alv, wv))
+        ws.append(wv)
+    return zs, ws
+
+
+def _tail_mode(
+    tt: _F64,
+    d: _F64,
+    s_tail: float,
+    w_rec: float,
+    max_modes: int,
+    pencil_order: int,
+    flags: list[str],
+) -> tuple[float, float, _F64, float] | None:
+    """(alpha [1/s], omega_d [rad/s], 4x4 covariance, amplitude at the centre [rad]) of the
+    tail from ``s_tail`` [s]; None (and a flag) when it cannot be fitted or reports another
+    mode than the whole record's ``w_rec`` [rad/s]."""
+    sel = tt >= s_tail
+    try:
+        pt, _nt, it, cov_t, _ = _fit_once(tt[sel] - tt[sel][0], d[sel], max_modes, pencil_order)
+    except IdentificationError as exc:
+        flags.append(f"tail from {s_tail:.3f} s not fitted ({exc}): whole record used")
+        return None
+    a, b, al, w = (float(v) for v in pt[1 + 4 * it : 5 + 4 * it])
+    if abs(w - w_rec) > 0.2 * w_rec:  # heuristic, as for the window variants
+        flags.append(f"tail from {s_tail:.3f} s reports another mode: whole record used")
+        return None
+    half = 0.5 * float(tt[-1] - s_tail)
+    return al, w, cov_t, math.hypot(a, b) * math.exp(-al * half)
+
+
+def _cov_stderrs(al: float, w: float, cov4: _F64) -> tuple[float, float, float]:
+    """Delta-method standard errors of (zeta, omega_d, omega_n) from a mode's 4x4 covariance."""
+    wn = math.hypot(al, w)
+    gz = np.array([0, 0, w**2 / wn**3, -al * w / wn**3])
+    gn = np.array([0, 0, al / wn, w / wn])
+    return (
+        math.sqrt(max(float(gz @ cov4 @ gz), 0.0)),
+        math.sqrt(max(float(cov4[3, 3]), 0.0)),
+        math.sqrt(max(float(gn @ cov4 @ gn), 0.0)),
+    )
 
 
 def fit_free_decay(
@@ -171,6 +388,8 @@ def fit_free_decay(
     max_modes: int = 2,
     pencil_order: int = 10,
     n_min_samples: int = 20,
+    signal: str = SIGNAL,
+    window: str = WINDOW,
 ) -> dict[str, Any]:
     """Fit a free-decay record; the fields of a :class:`~flycast_analysis.analysis.SecondOrderFit`.
 
@@ -190,19 +409,31 @@ def fit_free_decay(
         Matrix pencil model order of the seed.
     n_min_samples : int
         Fewest samples accepted.
+    signal : {"bend", "lag"}
+        The fitted coordinate (:func:`free_signal`): the chord's bend angle
+        (default) or the paper's y / L2.
+    window : {"tail", "record"}
+        Read the mode from the record's tail (:func:`tail_start`; default) or
+        from the whole record (the reading before issue 11's item 1 was met).
 
     Returns
     -------
     dict
-        Keyword arguments of ``SecondOrderFit`` (method "free"); delta0 and
-        delta_dot0 refer to the record start (callers that know the RSP
-        replace them with the state at the RSP).
+        Keyword arguments of ``SecondOrderFit`` (method "free"). zeta and
+        omega_d are the tail's; offset, amplitude, phase, rmse (in metres at
+        the mean chord, L2 x rad), delta0 [rad] and delta_dot0 [rad/s] are the
+        whole record's, at its start; callers that know the RSP replace
+        delta0 and delta_dot0 with the state at the RSP. ``stderr`` adds
+        ``zeta_amplitude_dependence`` (|zeta of the tail - zeta of the whole
+        record|, in the zeta error), ``zeta_whole_record``, ``tail_start_s``
+        [s] and ``tail_amplitude_rad`` (the first mode's amplitude at the
+        centre of the window read [rad]: the amplitude the zeta belongs to).
 
     Raises
     ------
     IdentificationError
         Too few samples, no oscillation, less than one cycle of the reported
-        mode, or a zeta clearly below 0 or >= 1.
+        mode, |y| > chord, or a zeta clearly below 0 or >= 1.
     """
     tt = np.asarray(t, dtype=float).ravel()
     yy = np.asarray(y, dtype=float).ravel()
@@ -215,41 +446,47 @@ def fit_free_decay(
     if np.any(np.diff(tt) <= 0):
         raise IdentificationError("free decay: t must be strictly increasing")
     tt = tt - tt[0]
-    L2 = float(np.nanmean(np.broadcast_to(np.asarray(chord_length_m, dtype=float), tt.shape)))
-    if not (L2 > 0):
-        raise IdentificationError(f"chord length must be > 0, got mean {L2!r} m")
-    p, n, i, cov4, rmse = _fit_once(tt, yy, max_modes, pencil_order)
-    a, b, al, w = (float(v) for v in p[1 + 4 * i : 5 + 4 * i])
+    d, L2 = free_signal(yy, chord_length_m, signal)
+    p, n, i, cov4, rmse = _fit_once(tt, d, max_modes, pencil_order)
+    a, b, al_rec, w_rec = (float(v) for v in p[1 + 4 * i : 5 + 4 * i])
+    zeta_rec = al_rec / math.hypot(al_rec, w_rec)
+    flags: list[str] = []
+    s_tail = tail_start(float(tt[-1]), 2 * math.pi / w_rec, window)
+    amp_mid = math.hypot(a, b) * math.exp(-al_rec * 0.5 * float(tt[-1]))
+    al, w = al_rec, w_rec
+    if s_tail is not None:
+        tail = _tail_mode(tt, d, s_tail, w_rec, max_modes, pencil_order, flags)
+        if tail is None:
+            s_tail = None
+        else:
+            al, w, cov4, amp_mid = tail
+    t0 = 0.0 if s_tail is None else s_tail
+    sel = tt >= t0
     wn = math.hypot(al, w)
     zeta = al / wn
-    # window sensitivity: refit on shifted / shortened records
-    period = 2 * math.pi / w
-    zs, ws = [zeta], [w]
-    for s0, s1 in WINDOW_VARIANTS[1:]:
-        sel = (tt >= s0 * period) & (tt <= tt[-1] - s1 * period)
-        if sel.sum() < n_min_samples or (tt[sel][-1] - tt[sel][0]) * w < 2 * math.pi * MIN_CYCLES:
-            continue
-        try:
-            pv, _nv, iv, _, _ = _fit_once(tt[sel] - tt[sel][0], yy[sel], max_modes, pencil_order)
-        except IdentificationError:
-            continue
-        alv, wv = float(pv[3 + 4 * iv]), float(pv[4 + 4 * iv])
-        if abs(wv - w) > 0.2 * w:  # heuristic: a variant that reports another mode
-            continue
-        zs.append(alv / math.hypot(alv, wv))
-        ws.append(wv)
-    # delta-method SEs of zeta and omega_d from the Jacobian covariance
-    gz = np.array([0, 0, w**2 / wn**3, -al * w / wn**3])
-    gn = np.array([0, 0, al / wn, w / wn])
-    se_z_cov = math.sqrt(max(float(gz @ cov4 @ gz), 0.0))
-    se_w_cov = math.sqrt(max(float(cov4[3, 3]), 0.0))
-    se_n_cov = math.sqrt(max(float(gn @ cov4 @ gn), 0.0))
+    zs, ws = _variant_estimates(tt[sel] - t0, d[sel], w, max_modes, pencil_order, n_min_samples)
+    zs, ws = [zeta, *zs], [w, *ws]
+    se_z_cov, se_w_cov, se_n_cov = _cov_stderrs(al, w, cov4)
     spread_z = 0.5 * (max(zs) - min(zs))
     spread_w = 0.5 * (max(ws) - min(ws))
-    se_z = math.hypot(se_z_cov, spread_z)
-    se_w = math.hypot(se_w_cov, spread_w)
-    se_n = math.hypot(se_n_cov, spread_w)
-    flags: list[str] = []
+    # amplitude dependence: how far the estimate moved when the larger first
+    # swings were dropped; it may move as much again below the tail's amplitude
+    # (heuristic bound), so the whole change enters the error
+    dep_z = abs(zeta - zeta_rec) if s_tail is not None else 0.0
+    dep_w = abs(w - w_rec) if s_tail is not None else 0.0
+    se_z = math.sqrt(se_z_cov**2 + spread_z**2 + dep_z**2)
+    se_w = math.sqrt(se_w_cov**2 + spread_w**2 + dep_w**2)
+    se_n = math.sqrt(se_n_cov**2 + spread_w**2 + dep_w**2)
+    if window == "tail" and s_tail is None and not flags:
+        flags.append(
+            f"free decay of {tt[-1]:.3f} s too short to check the amplitude dependence "
+            f"of the decay (tail >= {TAIL_MIN_CYCLES} periods): zeta read over the whole record"
+        )
+    if dep_z > max(2 * se_z_cov, AMPLITUDE_FLAG_REL * zeta):
+        flags.append(
+            f"decay depends on the amplitude: zeta {zeta_rec:.4f} over the whole record, "
+            f"{zeta:.4f} over its tail from {t0:.3f} s (reported, error includes the difference)"
+        )
     if zeta < 0:
         if zeta > -2 * se_z:
             flags.append(f"zeta {zeta:.3g} < 0 within 2 standard errors ({se_z:.2g}): set to 0")
@@ -262,12 +499,12 @@ def fit_free_decay(
             )
     if not zeta < 1:
         raise IdentificationError(f"damping ratio out of [0, 1): zeta = {zeta:.4g}")
-    cycles = (tt[-1] + (tt[1] - tt[0])) * w / (2 * math.pi)
+    cycles = (tt[-1] - t0 + (tt[1] - tt[0])) * w / (2 * math.pi)
     if len(zs) < 3:
         flags.append(f"only {len(zs)} of {len(WINDOW_VARIANTS)} window variants could be fitted")
     amp = math.hypot(a, b)
     if amp > 0 and rmse / amp > 0.1:
-        flags.append(f"poor fit: rmse {rmse:.3g} m is {rmse / amp:.0%} of the amplitude")
+        flags.append(f"poor fit: rmse {rmse * L2:.3g} m is {rmse / amp:.0%} of the amplitude")
     for msg in flags:
         warnings.warn(f"sysid (free): {msg}", DataQualityWarning, stacklevel=3)
     two_pi = 2 * math.pi
@@ -282,6 +519,11 @@ def fit_free_decay(
         "delta_dot0": math.nan,
         "zeta_window_spread": spread_z,
         "f_d_hz_window_spread": spread_w / two_pi,
+        "zeta_amplitude_dependence": dep_z,
+        "f_d_hz_amplitude_dependence": dep_w / two_pi,
+        "zeta_whole_record": zeta_rec,
+        "tail_start_s": t0,
+        "tail_amplitude_rad": amp_mid,
     }
     return {
         "omega_d_rad_s": w,
@@ -290,13 +532,13 @@ def fit_free_decay(
         "omega_n_rad_s": wn,
         "f_n_hz": wn / two_pi,
         "L2_m": L2,
-        "delta0": a / L2,
-        "delta_dot0": (-al * a + w * b) / L2,
-        "offset_m": float(p[0]),
+        "delta0": a,
+        "delta_dot0": -al_rec * a + w_rec * b,
+        "offset_m": L2 * math.sin(float(p[0])) if signal == "bend" else L2 * float(p[0]),
         "drift_m_s": 0.0,
-        "amplitude_m": amp,
+        "amplitude_m": L2 * amp,
         "phase_rad": math.atan2(-b, a),
-        "fit_rmse_m": rmse,
+        "fit_rmse_m": L2 * rmse,
         "n_samples": int(tt.size),
         "cycles": cycles,
         "method": "free",
@@ -371,3 +613,30 @@ def fit_free_modes(
     p, n, _, _, _ = _fit_once(tt - tt[0], yy, max_modes, pencil_order)
     blocks = [tuple(float(v) for v in p[1 + 4 * k : 5 + 4 * k]) for k in range(n)]
     return sorted(((b[2], b[3], b[0], b[1]) for b in blocks), key=lambda m: m[1])
+
+
+def fit_decay_mode(
+    t: Any, d: Any, *, max_modes: int = 2, pencil_order: int = 10
+) -> tuple[float, float, float, float]:
+    """The reported mode of one free-decay fit (no window variants, no tail).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Time [s] from the record start, uniform, strictly increasing.
+    d : array_like, shape (N,)
+        The fitted coordinate (e.g. :func:`free_signal`'s bend angle [rad]).
+    max_modes, pencil_order : int
+        As in :func:`fit_free_decay`.
+
+    Returns
+    -------
+    tuple of 4 floats
+        (alpha [1/s], omega_d [rad/s], amplitude at the record start [unit of
+        d], Jacobian standard error of zeta [-]).
+    """
+    tt = np.asarray(t, dtype=float).ravel()
+    dd = np.asarray(d, dtype=float).ravel()
+    p, _n, i, cov4, _ = _fit_once(tt - tt[0], dd, max_modes, pencil_order)
+    a, b, al, w = (float(v) for v in p[1 + 4 * i : 5 + 4 * i])
+    return al, w, math.hypot(a, b), _cov_stderrs(al, w, cov4)[0]
