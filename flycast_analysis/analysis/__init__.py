@@ -76,7 +76,14 @@ if TYPE_CHECKING:
     from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
     from ._sysid_free import fit_free_decay, fit_free_from_track, fit_free_modes
     from ._sysid_methods import matrix_pencil
-    from ._tracks import MAX_GAP_S, TrackInfo, extract_track, fill_short_gaps, sanitize_name
+    from ._tracks import (
+        MAX_GAP_S,
+        TrackInfo,
+        extract_track,
+        fill_short_gaps,
+        sanitize_name,
+        track_columns,
+    )
     from ._tracks_io import read_track_parquet, write_track_parquet
 
 
@@ -131,6 +138,7 @@ __all__ = [
     "sim_signals",
     "sosfiltfilt",
     "tip_lag",
+    "track_columns",
     "wrap_angle",
     "write_track_parquet",
 ]

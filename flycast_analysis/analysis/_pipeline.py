@@ -23,9 +23,10 @@ import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
+import numpy as np
+from numpy.typing import NDArray
 
 from ..config import require_choice, require_positive
 from ..errors import ConfigError, DataQualityWarning, FlycastError, IdentificationError
@@ -45,8 +46,10 @@ from ._metrics import (
 )
 from ._signals import RodSignals, detect_rsp, identify_after
 from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, nan_to_none
-from ._sysid_free import fit_free_from_track
-from ._tracks import MAX_GAP_S, TIP_FALLBACKS, TrackInfo, extract_track
+from ._tracks import MAX_GAP_S, TIP_FALLBACKS, TrackInfo, track_columns
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: Default identification record after the RSP [s]: ~1.8 cycles of the
 #: 1.8 Hz first mode of the Table 1 rod (our choice; 1.5-2 cycles suit NLS).
@@ -155,8 +158,10 @@ class TrialAnalysis:
         Frame rate [Hz].
     warnings : tuple of str
         Data-quality notes (reader, track, sysid, metrics).
-    track : pandas.DataFrame
-        The 2-D track (not serialised by :meth:`to_dict`).
+    track : dict of str to ndarray
+        The 2-D track: the columns of :func:`flycast_analysis.analysis.extract_track`'s
+        DataFrame, in its order (``pandas.DataFrame(track)`` is that DataFrame; not
+        serialised by :meth:`to_dict`).
     """
 
     trial: str
@@ -174,7 +179,7 @@ class TrialAnalysis:
     n_frames: int
     rate_hz: float
     warnings: tuple[str, ...] = ()
-    track: pd.DataFrame | None = field(default=None, repr=False, compare=False)
+    track: dict[str, NDArray[Any]] | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able summary with stable keys (NaN becomes None)."""
@@ -228,7 +233,7 @@ class TrialAnalysis:
 
 
 def analyze_take(
-    data: pd.DataFrame,
+    data: pd.DataFrame | Any,
     meta: Any = None,
     *,
     trial: str,
@@ -239,7 +244,8 @@ def analyze_take(
     Parameters
     ----------
     data, meta
-        As returned by :func:`flycast_analysis.io.read_motive_csv`.
+        As returned by :func:`flycast_analysis.io.read_motive_csv` (or
+        :func:`flycast_analysis.io.read_motive_take`: the same analysis, no pandas).
     trial : str
         Trial name (recorded in the result).
     settings : AnalysisSettings, optional
@@ -287,8 +293,8 @@ def analyze_take(
     return replace(res, warnings=tuple(notes))
 
 
-def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSettings) -> TrialAnalysis:
-    track, info = extract_track(
+def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> TrialAnalysis:
+    track, info = track_columns(
         data,
         meta,
         tip_marker=s.tip_marker,
@@ -323,7 +329,9 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
     )
     if s.method == "free":
         # the free decay from the arm stop to the record end; fit_window_s is that length
-        fit = fit_free_from_track(track, rsp.t_s, stop.t_s, stop.method)
+        from ._sysid_free import fit_free_from_track  # here: only "free" imports scipy.optimize
+
+        fit = fit_free_from_track(_FrameLike(track), rsp.t_s, stop.t_s, stop.method)
         t_fit_end = rsp.t_s + (float(t[-1]) - stop.t_s)
     else:
         fit = identify_after(sig, rsp.t_s, t_fit_end, s.method)
@@ -360,13 +368,36 @@ def _run(data: pd.DataFrame, meta: Any, src: str, trial: str, s: AnalysisSetting
     )
 
 
+class _Column:
+    """One track column read like a pandas Series (``to_numpy``)."""
+
+    def __init__(self, values: NDArray[Any]) -> None:
+        self._values = values
+
+    def to_numpy(self, dtype: Any = None) -> NDArray[Any]:
+        return np.asarray(self._values, dtype=dtype)
+
+
+class _FrameLike:
+    """The track columns read like a DataFrame (``track[name].to_numpy()``), without pandas."""
+
+    def __init__(self, columns: Mapping[str, NDArray[Any]]) -> None:
+        self._columns = columns
+
+    def __getitem__(self, name: str) -> _Column:
+        return _Column(self._columns[name])
+
+
 def analyze_file(
     path: str | Path, *, trial: str | None = None, settings: AnalysisSettings | None = None
 ) -> TrialAnalysis:
-    """Read a Motive CSV and analyse it (:func:`analyze_take`); trial defaults to the file stem."""
-    from ..io import read_motive_csv
+    """Read a Motive CSV and analyse it (:func:`analyze_take`); trial defaults to the file stem.
 
-    data, meta = read_motive_csv(path)
+    The take is read as arrays (:func:`flycast_analysis.io.read_motive_take`): no pandas.
+    """
+    from ..io import read_motive_take
+
+    data, meta = read_motive_take(path)
     return analyze_take(data, meta, trial=trial or Path(path).stem, settings=settings)
 
 

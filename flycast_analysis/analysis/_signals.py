@@ -10,14 +10,18 @@ measured (:func:`flycast_analysis.analysis.residual_peak_to_peak`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ._events import MIN_BEND_RAD, RodStraightEvent, detect_rod_straight
 from ._sysid import Method, SecondOrderFit, fit_second_order
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 _F64 = NDArray[np.float64]
 
@@ -56,16 +60,17 @@ class RodSignals:
     tip_y: _F64
 
     @classmethod
-    def from_track(cls, track: pd.DataFrame) -> RodSignals:
-        """The signals of a track (:func:`flycast_analysis.analysis.extract_track` columns)."""
+    def from_track(cls, track: pd.DataFrame | Mapping[str, Any]) -> RodSignals:
+        """The signals of a track (:func:`flycast_analysis.analysis.extract_track` columns,
+        as a DataFrame or as :func:`flycast_analysis.analysis.track_columns` arrays)."""
         return cls(
-            t=track["t"].to_numpy(),
-            handle_angle=track["handle_angle"].to_numpy(),
-            chord_angle=track["chord_angle"].to_numpy(),
-            lag_deflection_m=track["lag_deflection_m"].to_numpy(),
-            chord_length_m=track["chord_length_m"].to_numpy(),
-            tip_x=track["tip_x"].to_numpy(),
-            tip_y=track["tip_y"].to_numpy(),
+            t=np.asarray(track["t"]),
+            handle_angle=np.asarray(track["handle_angle"]),
+            chord_angle=np.asarray(track["chord_angle"]),
+            lag_deflection_m=np.asarray(track["lag_deflection_m"]),
+            chord_length_m=np.asarray(track["chord_length_m"]),
+            tip_x=np.asarray(track["tip_x"]),
+            tip_y=np.asarray(track["tip_y"]),
         )
 
 

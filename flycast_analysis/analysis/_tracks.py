@@ -29,10 +29,9 @@ import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ..errors import DataQualityWarning, TrackError
@@ -47,6 +46,9 @@ from ._tracks_io import (
     rigid_body_axis,
 )
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 __all__ = [
     "MAX_GAP_S",
     "RATE_RANGE_HZ",
@@ -56,6 +58,7 @@ __all__ = [
     "extract_track",
     "fill_short_gaps",
     "sanitize_name",
+    "track_columns",
 ]
 
 #: Default longest gap filled by interpolation [s] (6 frames at 120 Hz).
@@ -223,7 +226,7 @@ def _unwrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def extract_track(
-    data: pd.DataFrame,
+    data: Any,
     meta: Any = None,
     *,
     tip_marker: str | None = None,
@@ -238,8 +241,9 @@ def extract_track(
 
     Parameters
     ----------
-    data : pandas.DataFrame
-        Take from :func:`flycast_analysis.io.read_motive_csv`: index t [s],
+    data : pandas.DataFrame or MotiveTake
+        Take from :func:`flycast_analysis.io.read_motive_csv` (or
+        :func:`flycast_analysis.io.read_motive_take`): index t [s],
         columns (type, name, field, axis), positions [m], NaN = occluded.
     meta : MotiveMeta, optional
         Its metadata (used for the file name, rotation type and rate).
@@ -279,6 +283,39 @@ def extract_track(
     TrackError
         No markers, a named marker or rigid body missing (the message lists
         the available ones), no handle axis, or no usable sample.
+    """
+    import pandas as pd
+
+    cols, info = track_columns(
+        data,
+        meta,
+        tip_marker=tip_marker,
+        handle_markers=handle_markers,
+        handle_rigid_body=handle_rigid_body,
+        max_gap_s=max_gap_s,
+        lowpass_hz=lowpass_hz,
+        up_axis=up_axis,
+        tip_fallback=tip_fallback,
+    )
+    return pd.DataFrame(cols), info
+
+
+def track_columns(
+    data: Any,
+    meta: Any = None,
+    *,
+    tip_marker: str | None = None,
+    handle_markers: Sequence[str] | None = None,
+    handle_rigid_body: str | None = None,
+    max_gap_s: float = MAX_GAP_S,
+    lowpass_hz: float | None = None,
+    up_axis: str = "Y",
+    tip_fallback: str = "farthest",
+) -> tuple[dict[str, NDArray[Any]], TrackInfo]:
+    """:func:`extract_track`'s track as its columns (name -> array, in the track's order).
+
+    The same arguments, values, warnings and errors; no pandas (the analysis
+    of one take reads the columns as arrays).
     """
     src = str(getattr(meta, "path", "") or "<data>")
     if up_axis not in UP_AXES:
@@ -328,7 +365,7 @@ def extract_track(
     order = ["t", "tip_x", "tip_y", "handle_x", "handle_y", "handle_angle", "chord_angle",
              "bend_angle", "chord_length_m", "deflection_m", "lag_deflection_m",
              "tip_out_of_plane_m", "tip_filled", "tip_gap", "handle_gap"]  # fmt: skip
-    track = pd.DataFrame({k: cols[k] for k in order + [k for k in cols if k not in order]})
+    track = {k: cols[k] for k in order + [k for k in cols if k not in order]}
     tip_gap, handle_gap = cols["tip_gap"], cols["handle_gap"]
     used = [tip, *hm] + (["__rb"] if rb else [])
     n_filled = int(sum(int(paths.filled_mask[n].sum()) for n in used))
@@ -366,7 +403,7 @@ def extract_track(
 
 
 # ------------------------------------------------- the steps of extract_track
-def _sample_times(data: pd.DataFrame, meta: Any, src: str) -> tuple[NDArray[np.float64], float]:
+def _sample_times(data: Any, meta: Any, src: str) -> tuple[NDArray[np.float64], float]:
     """The take's times t [s] (checked) and its frame rate [Hz] (the export's, else 1/median dt)."""
     t = np.asarray(data.index, dtype=float)
     if t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
@@ -396,7 +433,7 @@ class _Paths:
 
 
 def _marker_paths(
-    data: pd.DataFrame,
+    data: Any,
     meta: Any,
     t: NDArray[np.float64],
     rod: Sequence[str],
@@ -453,7 +490,7 @@ def _casting_plane(
 
 
 def _orient_cast_direction(
-    data: pd.DataFrame,
+    data: Any,
     t: NDArray[np.float64],
     e_x: NDArray[np.float64],
     up: int,

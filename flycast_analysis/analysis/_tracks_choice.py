@@ -16,25 +16,23 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ..errors import TrackError
-from ..io import list_markers, marker_positions
+from ..io import column_keys, list_markers, marker_positions
+
+# `data` below: a take, MotiveTake or DataFrame (flycast_analysis.io.column_keys reads both).
 
 
-def labeled_markers(data: pd.DataFrame) -> list[str]:
+def labeled_markers(data: Any) -> list[str]:
     return [n for n in list_markers(data, "Marker") if not n.lower().startswith("unlabeled")]
 
 
-def _rigid_bodies(data: pd.DataFrame) -> list[str]:
-    if data.columns.nlevels != 4 or data.shape[1] == 0:
-        return []
-    types = data.columns.get_level_values("type")
-    names = data.columns.get_level_values("name")
-    return list(dict.fromkeys(n for ty, n in zip(types, names, strict=True) if ty == "Rigid Body"))
+def _rigid_bodies(data: Any) -> list[str]:
+    return list(dict.fromkeys(k[1] for k in column_keys(data) if k[0] == "Rigid Body"))
 
 
 def _mean_dist(a: NDArray, b: NDArray) -> tuple[float, float]:
@@ -60,7 +58,7 @@ def _no_tip_reason(labeled: Sequence[str]) -> str:
 
 
 def choose_markers(
-    data: pd.DataFrame,
+    data: Any,
     src: str,
     tip_marker: str | None,
     handle_markers: Sequence[str] | None,

@@ -12,17 +12,19 @@ Parquet metadata.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ..errors import TrackError
-from ..io import atomic_path
+from ..io import atomic_path, column_keys, column_values
 
 if TYPE_CHECKING:
+    import pandas as pd
+
     from ._tracks import TrackInfo
 
 #: Largest accepted |coordinate| of a tracked point [m]. Heuristic: capture
@@ -51,7 +53,7 @@ def check_values(
 
 
 def rigid_body_axis(
-    data: pd.DataFrame,
+    data: Any,
     name: str,
     rotation_type: str,
     t: NDArray[np.float64] | None = None,
@@ -59,21 +61,22 @@ def rigid_body_axis(
 ) -> tuple[NDArray, NDArray]:
     """Position (N,3) [m] and local +X direction (N,3) of a rigid body in world coordinates.
 
+    ``data`` is a take (:class:`flycast_analysis.io.MotiveTake` or its DataFrame).
     With ``t`` given, implausible values raise :class:`TrackError` (``check_values``).
     """
     from scipy.spatial.transform import Rotation  # here: a take without rigid bodies never pays
 
     rot_cols = [
-        c for c in data.columns if c[0] == "Rigid Body" and c[1] == name and c[2] == "Rotation"
+        c for c in column_keys(data) if c[0] == "Rigid Body" and c[1] == name and c[2] == "Rotation"
     ]
     axes = [c[3] for c in rot_cols]
-    pos = data.loc[:, [("Rigid Body", name, "Position", a) for a in "XYZ"]].to_numpy(float)
+    pos = _columns(data, [("Rigid Body", name, "Position", a) for a in "XYZ"])
     if t is not None:
         check_values(pos, t, f"rigid body {name!r} position [m]", MAX_COORD_M, src)
-        rot = data.loc[:, rot_cols].to_numpy(float)
+        rot = _columns(data, rot_cols)
         check_values(rot, t, f"rigid body {name!r} rotation", MAX_ROTATION_VALUE, src)
     if "W" in axes:
-        q = data.loc[:, [("Rigid Body", name, "Rotation", a) for a in "XYZW"]].to_numpy(float)
+        q = _columns(data, [("Rigid Body", name, "Rotation", a) for a in "XYZW"])
         ok = np.all(np.isfinite(q), axis=1) & (np.linalg.norm(np.nan_to_num(q), axis=1) > 0)
         ax = np.full((q.shape[0], 3), np.nan)
         if ok.any():
@@ -82,13 +85,22 @@ def rigid_body_axis(
         # Euler angles (the reader gives radians) in the file's order; intrinsic
         # rotations assumed (heuristic: Motive's Euler convention is unverified).
         order = rotation_type.upper() if rotation_type.upper() in _EULER else "XYZ"
-        e = data.loc[:, [("Rigid Body", name, "Rotation", a) for a in order]].to_numpy(float)
+        e = _columns(data, [("Rigid Body", name, "Rotation", a) for a in order])
         ok = np.all(np.isfinite(e), axis=1)
         ax = np.full((e.shape[0], 3), np.nan)
         if ok.any():
             ax[ok] = Rotation.from_euler(order, e[ok]).apply([1.0, 0.0, 0.0])
     ax[~np.all(np.isfinite(pos), axis=1)] = np.nan
     return pos, ax
+
+
+def _columns(data: Any, keys: list[tuple[str, str, str, str]]) -> NDArray[np.float64]:
+    """The columns ``keys`` of a take (KeyError naming the first absent one, as ``.loc`` did)."""
+    values = column_values(data, keys)
+    if values is None:
+        have = set(column_keys(data))
+        raise KeyError(next((k for k in keys if k not in have), keys))
+    return values
 
 
 def handle_angles(
@@ -108,12 +120,22 @@ def handle_angles(
     return np.arctan2(ay, ax)
 
 
-def write_track_parquet(track: pd.DataFrame, info: TrackInfo, path: str | Path) -> None:
-    """Write a track to Parquet atomically, ``info`` as JSON under the key ``flycast_track``."""
+def write_track_parquet(
+    track: pd.DataFrame | Mapping[str, NDArray], info: TrackInfo, path: str | Path
+) -> None:
+    """Write a track to Parquet atomically, ``info`` as JSON under the key ``flycast_track``.
+
+    ``track`` is :func:`flycast_analysis.analysis.extract_track`'s DataFrame or
+    its columns as arrays (``TrialAnalysis.track``: written without pandas,
+    read back by :func:`read_track_parquet` as the same DataFrame).
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    table = pa.Table.from_pandas(track, preserve_index=False)
+    if isinstance(track, Mapping):
+        table = pa.table({k: np.asarray(v) for k, v in track.items()})
+    else:
+        table = pa.Table.from_pandas(track, preserve_index=False)
     md = dict(table.schema.metadata or {})
     md[b"flycast_track"] = json.dumps(info.to_dict(), sort_keys=True).encode("utf-8")
     table = table.replace_schema_metadata(md)

@@ -2,7 +2,10 @@
 
 * :func:`read_motive_csv` reads a Motive export (format versions 1.21 to 1.25)
   into a take DataFrame in SI units and a :class:`MotiveMeta`
-  (``_motive_header``, ``_motive_layout`` and ``_motive_block`` parse its parts).
+  (``_motive_header``, ``_motive_layout`` and ``_motive_block`` parse its parts);
+  :func:`read_motive_take` reads the same into a :class:`MotiveTake` of plain
+  arrays, without pandas (``_motive_take``: also :func:`column_keys` and
+  :func:`column_values`, which read either form).
 * :func:`export_motive_csv` writes a simulated cast as a Motive export
   (``_synthetic_markers`` places the markers).
 * :func:`read_trajectory_csv`, :func:`write_trajectory_csv`: the robot's joint
@@ -27,8 +30,10 @@ if TYPE_CHECKING:
         marker_positions,
         parse_capture_start,
         read_motive_csv,
+        read_motive_take,
     )
     from ._motive_header import parse_header
+    from ._motive_take import MotiveTake, column_keys, column_values
     from ._run_lock import RUN_LOCK, RunLockedError, acquire_run_lock, release_run_lock
     from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
     from ._synthetic_markers import parse_stations
@@ -51,11 +56,14 @@ __all__ = [
     "ExportInfo",
     "JointLimits",
     "MotiveMeta",
+    "MotiveTake",
     "RunLockedError",
     "acquire_run_lock",
     "atomic_open",
     "atomic_path",
     "check_trajectory",
+    "column_keys",
+    "column_values",
     "consistency_tolerances",
     "export_kwargs",
     "export_motive_csv",
@@ -66,6 +74,7 @@ __all__ = [
     "parse_header",
     "parse_stations",
     "read_motive_csv",
+    "read_motive_take",
     "read_trajectory_csv",
     "release_run_lock",
     "round_as_written",

@@ -5,8 +5,9 @@
 documented in the project's research note ``MOTIVE_FORMAT.md``. Private
 helpers: :mod:`._motive_header` (line 1 and the descriptor rows),
 :mod:`._motive_layout` (assets, field checks, unit scales) and
-:mod:`._motive_block` (the data block: a pandas fast path and a careful path
-that names the bad line and column).
+:mod:`._motive_block` (the data block: numpy and pandas fast paths and a
+careful path that names the bad line and column); :mod:`._motive_take` (the
+take as arrays, :func:`read_motive_take`, which imports no pandas).
 
 Quirks handled (Notes of :func:`read_motive_csv` give the rules)
 ----------------------------------------------------------------
@@ -33,10 +34,9 @@ from dataclasses import asdict, dataclass
 from datetime import datetime
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ..errors import TrackError
@@ -49,12 +49,17 @@ from ._motive_layout import (
     build_layout,
     describe,
 )
+from ._motive_take import MotiveTake, column_keys, column_values
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "MotiveMeta",
     "list_markers",
     "marker_positions",
     "read_motive_csv",
+    "read_motive_take",
 ]
 
 #: ``Length Units`` value (lower case) -> metres per unit.
@@ -63,7 +68,6 @@ OLDEST_VERSION = Decimal("1.21")
 NEWEST_VERSION = Decimal("1.25")
 #: Default tolerance of the Time-column cross-check [s] (ms-rounded files are within 0.5 ms).
 TIME_TOLERANCE_S = 1e-3
-COLUMN_NAMES = ("type", "name", "field", "axis")
 
 # Capture Start Time: "YYYY-MM-DD hh.mm.ss.mmm <designator>", 12-hour clock, locale designator.
 _START_RE = re.compile(
@@ -154,6 +158,9 @@ def read_motive_csv(
 ) -> tuple[pd.DataFrame, MotiveMeta]:
     """Read a Motive CSV export (format 1.21 to 1.25) into SI units.
 
+    :func:`read_motive_take` and :meth:`MotiveTake.to_frame`: the same
+    values, checks and messages.
+
     Parameters
     ----------
     path : str or Path
@@ -202,6 +209,26 @@ def read_motive_csv(
     * No Python warning is issued; ``meta.warnings`` holds the notes, and
       callers decide (the analysis layer raises ``DataQualityWarning``).
     """
+    take, meta = read_motive_take(path, time_tolerance_s=time_tolerance_s)
+    return take.to_frame(), meta
+
+
+def read_motive_take(
+    path: str | Path, *, time_tolerance_s: float = TIME_TOLERANCE_S
+) -> tuple[MotiveTake, MotiveMeta]:
+    """Read a Motive CSV export as :func:`read_motive_csv` does, into arrays (no pandas).
+
+    Returns
+    -------
+    take : MotiveTake
+        Times [s], values and column keys of :func:`read_motive_csv`'s DataFrame.
+    meta : MotiveMeta
+
+    Raises
+    ------
+    MotiveFormatError, OSError
+        As :func:`read_motive_csv`.
+    """
     path_s = str(path)
     buf = _normalised_bytes(_read_take_bytes(Path(path)))
     header, offset = parse_header(buf, path_s)
@@ -247,9 +274,9 @@ def read_motive_csv(
         warnings.append(
             f"Total Exported Frames is {meta_totals} but the file has {frames.size} rows"
         )
-    data = _take_frame(data_values, t, layout.keys)
+    take = MotiveTake(t=t, values=data_values, keys=tuple(layout.keys))
     warnings.extend(meta.pop("_warnings"))
-    return data, MotiveMeta(
+    return take, MotiveMeta(
         **meta,
         frames=frames,
         frame_gaps=gaps,
@@ -296,102 +323,43 @@ def _frame_times(frames: NDArray[np.int64], rate: float, path_s: str) -> NDArray
     return t
 
 
-def _take_frame(
-    data_values: NDArray[np.float64],
-    t: NDArray[np.float64],
-    keys: list[tuple[str, str, str, str]],
-) -> pd.DataFrame:
-    """The take's table: rows at times ``t`` [s], columns ``(type, name, field, axis)``."""
-    if keys:
-        columns = _column_index(keys)
-    else:
-        columns = pd.MultiIndex(levels=[[]] * 4, codes=[[]] * 4, names=list(COLUMN_NAMES))
-    index = pd.Index(t, name="t", dtype=np.float64)
-    return pd.DataFrame(data_values, index=index, columns=columns, copy=False)
-
-
-def list_markers(data: pd.DataFrame, type: str | None = None) -> list[str]:
+def list_markers(data: MotiveTake | pd.DataFrame, type: str | None = None) -> list[str]:
     """Names of the assets of a marker type in ``data``, in column order, each once.
 
     Parameters
     ----------
-    data : pandas.DataFrame
-        As returned by :func:`read_motive_csv`.
+    data : MotiveTake or pandas.DataFrame
+        As returned by :func:`read_motive_take` or :func:`read_motive_csv`.
     type : str, optional
         One asset type (e.g. ``"Marker"``, compared case-insensitively); ``None``
         means every marker type (Marker, Rigid Body Marker, Bone Marker, Joint Marker).
     """
-    if data.columns.nlevels != 4 or data.shape[1] == 0:
-        return []
-    types = data.columns.get_level_values("type")
-    names = data.columns.get_level_values("name")
     wanted = MARKER_TYPES_LOWER if type is None else {type.lower()}
-    return list(
-        dict.fromkeys(n for ty, n in zip(types, names, strict=True) if ty.lower() in wanted)
-    )
+    return list(dict.fromkeys(k[1] for k in column_keys(data) if k[0].lower() in wanted))
 
 
-def marker_positions(data: pd.DataFrame, name: str, type: str = "Marker") -> NDArray[np.float64]:
+def marker_positions(
+    data: MotiveTake | pd.DataFrame, name: str, type: str = "Marker"
+) -> NDArray[np.float64]:
     """Position of one marker, shape (N, 3), columns X, Y, Z [m]; NaN where occluded.
+
+    ``data`` as in :func:`list_markers`.
 
     Raises
     ------
     TrackError
         No such marker (the message lists the available ones of that type).
     """
-    cols = [(type, name, "Position", axis) for axis in ("X", "Y", "Z")]
-    pos = _column_positions(data, cols)
+    pos = column_values(data, [(type, name, "Position", axis) for axis in ("X", "Y", "Z")])
     if pos is None:
         available = list_markers(data, type)
         listing = ", ".join(repr(n) for n in available[:30]) or "none"
         more = f" (and {len(available) - 30} more)" if len(available) > 30 else ""
         raise TrackError(f"no {type} named {name!r} in the take; available: {listing}{more}")
-    return np.array(data.to_numpy(dtype=np.float64, copy=False)[:, pos], dtype=np.float64)
-
-
-def _column_positions(
-    data: pd.DataFrame, keys: list[tuple[str, str, str, str]]
-) -> list[int] | None:
-    """Positions of the columns ``keys`` in ``data`` (4-level, unique columns), or None if absent.
-
-    Speed: ``data.loc[:, keys]`` on a MultiIndex costs about 5 ms per call (it
-    rebuilds a MultiIndex from the keys), a plain dict of the column tuples a
-    few microseconds; the analysis of a take asks for some 15 markers.
-    """
-    columns = data.columns
-    if columns.nlevels != 4:
-        return None
-    if not columns.is_unique:  # never from read_motive_csv; the general (slow) lookup
-        if any(k not in columns for k in keys):
-            return None
-        return [int(i) for i in columns.get_indexer(pd.MultiIndex.from_tuples(keys))]
-    where: dict[Any, int] = {key: i for i, key in enumerate(columns)}
-    try:
-        return [where[k] for k in keys]
-    except KeyError:
-        return None
+    return pos
 
 
 # ----------------------------------------------------------------- helpers
-
-
-def _column_index(keys: list[tuple[str, str, str, str]]) -> pd.MultiIndex:
-    """The columns' MultiIndex, equal to ``MultiIndex.from_tuples(keys)`` (sorted levels).
-
-    Speed: ``from_tuples`` factorises each level through a Categorical (about
-    3 ms for a few dozen columns, a fifth of the analysis of a 2 s take);
-    sorted levels and integer codes built here give the same index in 0.3 ms.
-    """
-    levels: list[list[str]] = []
-    codes: list[list[int]] = []
-    for values in zip(*keys, strict=True):
-        uniq = sorted(set(values))
-        where = {v: i for i, v in enumerate(uniq)}
-        levels.append(uniq)
-        codes.append([where[v] for v in values])
-    return pd.MultiIndex(
-        levels=levels, codes=codes, names=list(COLUMN_NAMES), verify_integrity=False
-    )
 
 
 def _check_version(text: str, path: str, warnings: list[str]) -> str:

@@ -1,11 +1,17 @@
 """The data block of a Motive CSV export: one row per frame, parsed to float64.
 
-Private helper of :mod:`flycast_analysis.io`. Two parsers give the same
+Private helper of :mod:`flycast_analysis.io`. The parsers give the same
 result:
 
-* a fast path: ``pandas.read_csv`` (C engine, no quoting) on the raw bytes
-  with an explicit column count and numeric columns required, then cheap checks
-  (row count, comma count) that prove every row has the header's width; if
+* a numpy fast path for the common case (a block of at most
+  :data:`NUMPY_PATH_MAX_BYTES` holding nothing but decimal numbers, commas,
+  blanks and line ends, every line exactly the header's width): empty cells
+  become ``nan`` text, then numpy's C text reader (``numpy.loadtxt``) reads
+  it. It imports no pandas, which costs more than the whole analysis of a
+  short take.
+* a pandas fast path: ``pandas.read_csv`` (C engine, no quoting) on the raw
+  bytes with an explicit column count and numeric columns required, then cheap
+  checks (row count, comma count) that prove every row has the header's width; if
   rows are padded or blank lines occur, a numpy scan of the line widths.
 * a careful path: the csv module row by row, each cell matched against a
   strict number syntax. It runs when the fast path is not applicable or
@@ -30,7 +36,6 @@ import warnings
 from collections.abc import Callable
 
 import numpy as np
-import pandas as pd
 from numpy.typing import NDArray
 
 from ._motive_header import format_error, shorten
@@ -45,6 +50,11 @@ _NUM = r"[ \t\v\f]*[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?[ \t\v\f]*"
 #: A line of numbers and empty cells only (the common case of the careful path).
 _LINE_RE = re.compile(rf"(?:{_NUM})?(?:,(?:{_NUM})?)*")
 _INF = float("inf")
+#: The bytes of a block the numpy fast path reads (any other byte: the other paths).
+_NUMERIC_BYTES = b"0123456789+-.eE, \t\r\n"
+#: Largest block read by the numpy fast path [bytes] (it holds a few text copies
+#: of the block; larger takes go to pandas, which reads the bytes in place).
+NUMPY_PATH_MAX_BYTES = 32 << 20
 
 
 def parse_block(
@@ -108,6 +118,8 @@ def _read_floats(
     and then checked: a used column that is not numeric holds text, and the
     careful path will name the cell.
     """
+    import pandas as pd  # here: a plain Motive take is read by _numpy_floats
+
     try:
         with warnings.catch_warnings():
             # Mixed chunk types (DtypeWarning) end in an object column, refused below.
@@ -135,6 +147,38 @@ def _read_floats(
     values = frame.to_numpy(dtype=np.float64)
     # The caller scales and blanks in place; a copy-on-write view may be read-only.
     return values if values.flags.writeable else values.copy()
+
+
+def _numpy_floats(block: bytes, n_cols: int) -> NDArray[np.float64] | None:
+    """numpy's C reader on a block of plain numbers, ``n_cols`` per line; ``None`` if not that.
+
+    Only digits, signs, points, exponent letters, commas, blanks and line ends
+    may occur, so no text that is not a number (``nan``, ``inf``, hex) can be
+    read as one; a cell that is still no number (``1e``, ``1.2.3``, blanks
+    only), a line of another width or a blank line gives ``None`` (the other
+    paths decide). numpy rounds every number correctly, as Python's ``float``
+    (the careful path) does.
+    """
+    if len(block) > NUMPY_PATH_MAX_BYTES or block.translate(None, _NUMERIC_BYTES):
+        return None
+    if b"\r" in block:
+        block = block.replace(b"\r\n", b"\n")
+    text = block.decode("ascii")
+    if ",," in text or ",\n" in text or "\n," in text or text.startswith(",") or text.endswith(","):
+        # empty cells -> "nan" (two passes: a run of k commas needs both)
+        text = text.replace(",,", ",nan,").replace(",,", ",nan,")
+        text = text.replace("\n,", "\nnan,").replace(",\n", ",nan\n")
+        head = "nan" if text.startswith(",") else ""
+        text = head + text + ("nan" if text.endswith(",") else "")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)  # "input contained no data"
+            values = np.loadtxt(
+                io.StringIO(text), delimiter=",", dtype=np.float64, comments=None, ndmin=2
+            )
+    except ValueError:
+        return None
+    return values if values.shape[1] == n_cols else None
 
 
 def _finish(
@@ -176,7 +220,12 @@ def _parse_exact(
         n_cols - 1
     ):
         return None
-    values = _read_floats(buf, first_line - 1, n_cols, used, exact=True)
+    values = _numpy_floats(buf[offset:], n_cols)
+    if values is not None:
+        if len(used) != n_cols:
+            values = values[:, used]
+    else:
+        values = _read_floats(buf, first_line - 1, n_cols, used, exact=True)
     if values is None or values.shape[0] != n_lines:
         return None  # blank lines, or a failure the other parsers will locate
     if buf.count(b",", offset) != n_lines * (n_cols - 1):
