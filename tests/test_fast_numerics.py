@@ -136,3 +136,20 @@ def test_nls_same_bits_with_and_without_the_kernels(monkeypatch):
     compiled = nls_modes(t, y, p0, 2)
     monkeypatch.delitem(sys.modules, "numba")  # nls_modes now takes the numpy path
     assert np.array_equal(nls_modes(t, y, p0, 2), compiled)
+
+
+@pytest.mark.parametrize("n", [2, 3, 50, 145, 512])
+def test_all_pairs_diameter_equals_the_hull_search(n, monkeypatch):
+    """A small set is searched over all pairs (no scipy.spatial): the same pair as the hull's."""
+    from flycast_analysis.analysis import _metrics
+
+    rng = np.random.default_rng(n)
+    s = np.linspace(0, 1, n)  # a tip-like window: a damped swing plus marker noise
+    pts = np.column_stack([np.exp(-2 * s) * np.cos(25 * s), 0.3 * np.sin(25 * s)])
+    pts += 1e-4 * rng.standard_normal(pts.shape)
+    small = point_set_diameter(pts)
+    d2 = np.sum((pts[:, None] - pts[None]) ** 2, axis=-1)
+    assert small[0] == pytest.approx(float(np.sqrt(d2.max())), rel=1e-15)
+    assert d2[small[1], small[2]] == d2.max() and small[1] < small[2]
+    monkeypatch.setattr(_metrics, "_BRUTE_FORCE_POINTS", 1)
+    assert point_set_diameter(pts) == small

@@ -4,7 +4,8 @@ Definitions (all over a window [t0, t0 + W], samples with t0 <= t <= t0 + W):
 
 * **peak-to-peak** [m]: the largest Euclidean distance between two rod-tip
   positions (x, y) in the casting plane within the window, i.e. the diameter
-  of the point set (exact: convex hull, then all pairs of hull vertices). The
+  of the point set (exact: all pairs of a small set, else the antipodal pairs
+  of its convex hull). The
   paper's figures mark these two points ("the two ends of the vibration after
   the RSP"). The window starts at the arm stop (the handle's smoothed angular
   speed stays below a threshold, :func:`flycast_analysis.analysis.detect_arm_stop`;
@@ -31,7 +32,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import ConvexHull, QhullError
 
 from ..errors import DataQualityWarning, TrackError
 from ._filters import find_peaks_prominence
@@ -96,6 +96,11 @@ class PeakToPeak:
 #: Hulls up to this many vertices are searched over all pairs (cheap, and the
 #: reference the antipodal search is tested against).
 _BRUTE_FORCE_HULL = 64
+#: Point sets up to this size are searched over all pairs of points, without
+#: a hull: a take's window (145 samples at 120 Hz, 433 at 360 Hz) costs
+#: about 0.1-1 ms so, and a one-take process never imports scipy.spatial
+#: (about 0.3 s of CPU time, more than the whole analysis).
+_BRUTE_FORCE_POINTS = 512
 
 
 def _farthest_hull_pair(q: NDArray[np.float64]) -> tuple[int, int]:
@@ -151,11 +156,12 @@ def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
 
     Notes
     -----
-    The farthest pair lies on the convex hull and is an antipodal pair of
-    it, so only the antipodal pairs of the hull vertices are compared
-    (rotating calipers, O(h log h), h the hull size; all pairs for a small
-    hull). A degenerate set (fewer than three
-    points, or all collinear) has no 2-D hull: then its two extremes along the
+    A set of at most :data:`_BRUTE_FORCE_POINTS` points is searched over all
+    pairs. In a larger set the farthest pair lies on the convex hull
+    (``scipy.spatial.ConvexHull``) and is an antipodal pair of it, so only the
+    antipodal pairs of the hull vertices are compared (rotating calipers,
+    O(h log h), h the hull size; all pairs for a small hull). A degenerate
+    large set (all collinear) has no 2-D hull: then its two extremes along the
     principal direction are the farthest pair.
     """
     p = np.asarray(points, dtype=float)
@@ -168,12 +174,15 @@ def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
         raise TrackError("points must be finite (drop NaN samples first)")
     if n == 1:
         return 0.0, 0, 0
+    if n <= _BRUTE_FORCE_POINTS:
+        return _all_pairs_diameter(p)
+    from scipy.spatial import ConvexHull, QhullError  # here: only large sets need the hull
+
     verts: NDArray[np.intp] | None = None
-    if n >= 3:
-        try:
-            verts = ConvexHull(p).vertices
-        except QhullError:
-            verts = None
+    try:
+        verts = ConvexHull(p).vertices
+    except QhullError:
+        verts = None
     if verts is None:
         c = p - p.mean(axis=0)
         _, _, vt = np.linalg.svd(c, full_matrices=False)
@@ -186,6 +195,23 @@ def point_set_diameter(points: ArrayLike) -> tuple[float, int, int]:
         q = np.ldexp(q, -int(np.frexp(big)[1]))
     a, b = _farthest_hull_pair(q)
     i, j = int(verts[a]), int(verts[b])
+    d = float(np.hypot(*(p[i] - p[j])))  # no overflow of the square for huge coordinates
+    return d, min(i, j), max(i, j)
+
+
+def _all_pairs_diameter(p: NDArray[np.float64]) -> tuple[float, int, int]:
+    """:func:`point_set_diameter` by comparing every pair (finite points, at least two).
+
+    The squared distances are the sums the hull search compares, so the
+    farthest pair is the one it finds (on ties: the least lower index, then
+    the least upper one: the first maximum of the symmetric matrix in row order).
+    """
+    q = p
+    big = float(np.max(np.abs(q)))
+    if big > 1e150:  # scale by a power of two (exact) so that the squares cannot overflow
+        q = np.ldexp(q, -int(np.frexp(big)[1]))
+    d2 = np.sum((q[:, None, :] - q[None, :, :]) ** 2, axis=-1)
+    i, j = (int(k) for k in np.unravel_index(int(np.argmax(d2)), d2.shape))
     d = float(np.hypot(*(p[i] - p[j])))  # no overflow of the square for huge coordinates
     return d, min(i, j), max(i, j)
 
