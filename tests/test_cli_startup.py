@@ -92,3 +92,24 @@ def test_lazy_parser_parses_like_the_full_one(command):
         return action.choices[command].format_help()
 
     assert sub_help(lazy) == sub_help(full)
+
+
+def test_analyze_of_a_take_imports_no_pandas_scipy_optimize_or_spatial(tmp_path):
+    """``flycast analyze`` (default method, JSON and track) runs on numpy: no pandas,
+    scipy.optimize, scipy.spatial or scipy.linalg (each costs more than the analysis)."""
+    from flycast_analysis.config import load_config
+    from flycast_analysis.studies import make_trial
+
+    take = tmp_path / "forward_before_1.csv"
+    make_trial(load_config(None), cast="forward", condition="before", seed=1, out_path=take)
+    code = (
+        "from flycast_analysis.cli import main\n"
+        f"assert main(['analyze', {str(take)!r}, '--json', {str(tmp_path / 'a.json')!r}, "
+        f"'--track-out', {str(tmp_path / 'a.parquet')!r}]) == 0"
+    )
+    heavy = ("pandas", "scipy.optimize", "scipy.spatial", "scipy.linalg", "numba", "matplotlib")
+    assert _imported_after(code, heavy) == []
+    from flycast_analysis.analysis import read_track_parquet
+
+    track, info = read_track_parquet(tmp_path / "a.parquet")
+    assert info["tip_marker"] == "Rod:Tip" and len(track) == 241

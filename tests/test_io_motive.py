@@ -27,6 +27,7 @@ from flycast_analysis.io import (
     parse_capture_start,
     parse_header,
     read_motive_csv,
+    read_motive_take,
 )
 
 DATA = Path(__file__).resolve().parent / "data" / "motive"
@@ -354,6 +355,45 @@ class TestReadMotiveCsvQuirks:
             )
             np.testing.assert_array_equal(fast[0], slow[0], err_msg=path.name)
             np.testing.assert_array_equal(fast[1], slow[1], err_msg=path.name)
+
+    def test_numpy_and_pandas_fast_paths_agree(self):
+        """Both fast readers of a plain block give the same values, to the bit (empty cells too)."""
+        seen = 0
+        for path in sorted(DATA.glob("*.csv")):
+            buf = path.read_bytes()
+            buf = buf[3:] if buf.startswith(b"\xef\xbb\xbf") else buf
+            try:
+                header, offset = parse_header(buf, str(path))
+            except MotiveFormatError:
+                continue
+            block = buf[offset:]
+            variants = [block, block.replace(b"\n", b"\r\n")]
+            variants.append(block.replace(b",0.", b",").replace(b"\n0,", b"\n,"))  # empty cells
+            for blk in variants:
+                fast = motive_block._numpy_floats(blk, header.n_cols)
+                ref = motive_block._read_floats(
+                    blk, 0, header.n_cols, list(range(header.n_cols)), exact=True
+                )
+                if fast is None or ref is None:
+                    continue
+                seen += 1
+                assert fast.tobytes() == ref.tobytes(), path.name
+        assert seen >= 3
+
+    def test_take_of_arrays_equals_the_dataframe(self):
+        for path in sorted(DATA.glob("*.csv")):
+            try:
+                data, meta = read_motive_csv(path)
+            except MotiveFormatError:
+                continue
+            take, meta2 = read_motive_take(path)
+            pd.testing.assert_frame_equal(take.to_frame(), data, check_exact=True)
+            assert meta2.warnings == meta.warnings and meta2.n_frames == meta.n_frames
+            assert list_markers(take) == list_markers(data)
+            for name in list_markers(data, "Marker"):
+                np.testing.assert_array_equal(
+                    marker_positions(take, name), marker_positions(data, name)
+                )
 
 
 class TestReadMotiveCsvErrors:

@@ -15,9 +15,11 @@ from flycast_analysis.analysis import (
     fill_short_gaps,
     read_track_parquet,
     sanitize_name,
+    track_columns,
     write_track_parquet,
 )
 from flycast_analysis.errors import DataQualityWarning, TrackError
+from flycast_analysis.io import MotiveTake
 
 
 @pytest.fixture(scope="module")
@@ -276,6 +278,39 @@ class TestWriteTrackParquet:
         assert md["tip_marker"] == "Rod:Tip"
         assert md["yaw_deg"] == pytest.approx(info.yaw_deg)
         assert not list(out.parent.glob(".*tmp"))
+
+    def test_columns_written_as_the_dataframe(self, signals, tmp_path):
+        """The track's arrays (the analysis' track, no pandas) give the DataFrame's file."""
+        import pyarrow.parquet as pq
+
+        t, pos = truth(signals)
+        data, meta = make_take(t, pos, gaps={"Rod:J2": [(20, 60)]})
+        track, info = extract_track(data, meta)
+        cols, _ = track_columns(data, meta)
+        write_track_parquet(track, info, tmp_path / "frame.parquet")
+        write_track_parquet(cols, info, tmp_path / "cols.parquet")
+        a, b = pq.read_table(tmp_path / "frame.parquet"), pq.read_table(tmp_path / "cols.parquet")
+        assert a.column("m_rod_j2_x").null_count == 40  # NaN -> null, as from_pandas
+        assert a.equals(b)
+        pd.testing.assert_frame_equal(
+            read_track_parquet(tmp_path / "cols.parquet")[0], track, check_exact=True
+        )
+
+
+def test_track_of_arrays_equals_track_of_dataframe(signals):
+    """track_columns on a MotiveTake: extract_track's DataFrame, column for column, bitwise."""
+    t, pos = truth(signals)
+    theta = signals[1]
+    data, meta = make_take(t, pos, gaps={"Rod:Tip": [(50, 53)]}, rigid_body_theta=theta)
+    take = MotiveTake(
+        t=data.index.to_numpy(), values=data.to_numpy(), keys=tuple(tuple(k) for k in data.columns)
+    )
+    for kwargs in ({}, {"handle_rigid_body": "Handle"}):
+        frame, info = extract_track(data, meta, **kwargs)
+        cols, info2 = track_columns(take, meta, **kwargs)
+        assert info2 == info and list(cols) == list(frame.columns)
+        for k, v in cols.items():
+            assert v.dtype == frame[k].dtype and v.tobytes() == frame[k].to_numpy().tobytes(), k
 
 
 def test_sanitize_name():

@@ -133,7 +133,8 @@ def write_track_parquet(
     import pyarrow.parquet as pq
 
     if isinstance(track, Mapping):
-        table = pa.table({k: np.asarray(v) for k, v in track.items()})
+        names = list(track)
+        table = pa.Table.from_arrays([_arrow_column(track[k]) for k in names], names=names)
     else:
         table = pa.Table.from_pandas(track, preserve_index=False)
     md = dict(table.schema.metadata or {})
@@ -141,6 +142,28 @@ def write_track_parquet(
     table = table.replace_schema_metadata(md)
     with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
+
+
+def _arrow_column(values: NDArray[Any]) -> Any:
+    """One track column as an Arrow array, as ``Table.from_pandas`` makes it (NaN -> null).
+
+    Built from its buffers: ``pyarrow.array`` of a numpy array imports pandas
+    (about 0.5 s of CPU time) to check for pandas types.
+    """
+    import pyarrow as pa
+
+    v = np.ascontiguousarray(values)
+    n = v.shape[0]
+    if v.dtype == np.bool_:
+        data = pa.py_buffer(np.packbits(v, bitorder="little"))
+        return pa.Array.from_buffers(pa.bool_(), n, [None, data])
+    validity = None
+    if v.dtype.kind == "f":
+        nan = np.isnan(v)
+        if nan.any():
+            validity = pa.py_buffer(np.packbits(~nan, bitorder="little"))
+    typ = pa.from_numpy_dtype(v.dtype)
+    return pa.Array.from_buffers(typ, n, [validity, pa.py_buffer(v)], null_count=-1)
 
 
 def read_track_parquet(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:

@@ -222,8 +222,8 @@ def _parse_exact(
         return None
     values = _numpy_floats(buf[offset:], n_cols)
     if values is not None:
-        if len(used) != n_cols:
-            values = values[:, used]
+        # column-major, as pandas gives it: the same layout, the same sums to the bit
+        values = np.asfortranarray(values[:, used] if len(used) != n_cols else values)
     else:
         values = _read_floats(buf, first_line - 1, n_cols, used, exact=True)
     if values is None or values.shape[0] != n_lines:

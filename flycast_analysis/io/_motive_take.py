@@ -132,12 +132,14 @@ def column_values(data: Any, keys: Sequence[ColumnKey]) -> NDArray[np.float64] |
     """
     if isinstance(data, MotiveTake):
         pos = data.positions(keys)
+        if pos is None:
+            return None
         values = data.values
     else:
         pos = _frame_positions(data, keys)
-        values = data.to_numpy(dtype=np.float64, copy=False) if pos is not None else None
-    if pos is None or values is None:
-        return None
+        if pos is None:
+            return None
+        values = data.to_numpy(dtype=np.float64, copy=False)
     return np.array(values[:, pos], dtype=np.float64)
 
 
