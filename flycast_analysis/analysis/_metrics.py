@@ -210,7 +210,12 @@ def _all_pairs_diameter(p: NDArray[np.float64]) -> tuple[float, int, int]:
     big = float(np.max(np.abs(q)))
     if big > 1e150:  # scale by a power of two (exact) so that the squares cannot overflow
         q = np.ldexp(q, -int(np.frexp(big)[1]))
-    d2 = np.sum((q[:, None, :] - q[None, :, :]) ** 2, axis=-1)
+    # dx*dx + dy*dy: the hull search's np.sum(diff ** 2, axis=-1) to the bit (a square is
+    # x * x, a sum of two is a + b), without its (n, n, 2) temporary and short-axis reduction
+    dx = q[:, 0:1] - q[:, 0]
+    dy = q[:, 1:2] - q[:, 1]
+    d2 = dx * dx
+    d2 += dy * dy
     i, j = (int(k) for k in np.unravel_index(int(np.argmax(d2)), d2.shape))
     d = float(np.hypot(*(p[i] - p[j])))  # no overflow of the square for huge coordinates
     return d, min(i, j), max(i, j)
