@@ -2,12 +2,14 @@
 
 The stages, in the order a take goes through them:
 
-* ``_tracks`` (:func:`extract_track`; marker choice in ``_tracks_choice``,
+* ``_tracks`` (:func:`extract_track`, or :func:`track_columns` for the same
+  track as arrays without pandas; marker choice in ``_tracks_choice``,
   rigid-body axes and the track Parquet file in ``_tracks_io``): the rod in its
   casting plane, tip and handle axis [m], [rad];
 * ``_events`` (:func:`detect_rod_straight`, :func:`detect_arm_stop`): the RSP
   and the arm stop;
-* ``_sysid`` (:func:`fit_second_order`; the estimators in ``_sysid_methods``):
+* ``_sysid`` (:func:`fit_second_order`; the estimators in ``_sysid_methods``,
+  MINPACK's Levenberg-Marquardt without scipy.optimize's import in ``_lmder``):
   the first mode's omega_n [rad/s] and zeta after the RSP, a :class:`SecondOrderFit`
   whose :meth:`~SecondOrderFit.model` is the one model type the shaping consumes
   (:class:`SecondOrderModel`, ``_model``);

@@ -52,9 +52,13 @@ _LINE_RE = re.compile(rf"(?:{_NUM})?(?:,(?:{_NUM})?)*")
 _INF = float("inf")
 #: The bytes of a block the numpy fast path reads (any other byte: the other paths).
 _NUMERIC_BYTES = b"0123456789+-.eE, \t\r\n"
-#: Largest block read by the numpy fast path [bytes] (it holds a few text copies
-#: of the block; larger takes go to pandas, which reads the bytes in place).
-NUMPY_PATH_MAX_BYTES = 32 << 20
+#: Largest block read by the numpy fast path [bytes]. Measured (a 20-marker take
+#: at 120 Hz, CRLF, 2 % empty cells): numpy 4.8 ms against pandas 2.7 ms (once
+#: imported) at 0.25 MB, 92 against 23 ms at 5 MB (the "nan" substitution costs
+#: as much as numpy's reading); importing pandas costs about 0.5 s. So the numpy
+#: path reads the takes of up to a few minutes, and the longer ones, where
+#: pandas' speed pays its import, go to pandas (which reads the bytes in place).
+NUMPY_PATH_MAX_BYTES = 4 << 20
 
 
 def parse_block(
@@ -157,7 +161,9 @@ def _numpy_floats(block: bytes, n_cols: int) -> NDArray[np.float64] | None:
     read as one; a cell that is still no number (``1e``, ``1.2.3``, blanks
     only), a line of another width or a blank line gives ``None`` (the other
     paths decide). numpy rounds every number correctly, as Python's ``float``
-    (the careful path) does.
+    (the careful path) does; pandas' parser gives the same bits for the short
+    decimals Motive writes (checked on every test fixture, CRLF and empty
+    cells included), and may differ in the last bit beyond about 15 digits.
     """
     if len(block) > NUMPY_PATH_MAX_BYTES or block.translate(None, _NUMERIC_BYTES):
         return None
