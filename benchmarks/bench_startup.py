@@ -1,0 +1,95 @@
+"""Benchmark: ``flycast analyze`` of a 2 s take in a fresh process (issue 14, target <= 0.8 s).
+
+Writes (in a temporary folder) the default synthetic "before" trial of the
+forward cast (as ``benchmarks/bench_analyze.py``), then runs ``flycast analyze
+TAKE --json OUT`` (plus ``--track-out`` with ``--track``, and ``--config FILE``
+with ``--config``: e.g. the workflow's ``analysis.method: free``) ``--repeat``
+times, each in a new process, and once more under ``python -X importtime``.
+
+Prints one JSON object: wall_s_min (minimum wall time [s]), cpu_s_min (minimum
+user + system CPU time of the process [s]; the machine may be shared), runs,
+import_ms (the self import time of each top-level package summed over its
+modules [ms], largest first; Python's own modules under their names) and
+import_total_ms.
+
+Usage: ``python benchmarks/bench_startup.py [--repeat 5] [--track] [--config FILE]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from flycast_analysis.config import load_config
+from flycast_analysis.studies import make_trial
+
+_IMPORT_LINE = re.compile(r"import time:\s+(\d+) \|\s+\d+ \|\s*(\S+)")
+
+
+def import_breakdown(cmd: list[str]) -> dict[str, float]:
+    """Self import time [ms] per top-level package of ``cmd`` (``python -X importtime``)."""
+    code = "import sys; from flycast_analysis.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", code, *cmd[1:]],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    totals: dict[str, float] = {}
+    for line in proc.stderr.splitlines():
+        m = _IMPORT_LINE.match(line)
+        if m and m.group(2) != "imported":
+            root = m.group(2).split(".")[0]
+            totals[root] = totals.get(root, 0.0) + int(m.group(1)) / 1e3
+    return dict(sorted(((k, round(v, 1)) for k, v in totals.items()), key=lambda kv: -kv[1]))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--track", action="store_true", help="also write the track (--track-out)")
+    ap.add_argument("--config", help="YAML config passed to flycast analyze")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        take = Path(tmp) / "forward_before_1.csv"
+        make_trial(load_config(None), cast="forward", condition="before", seed=1, out_path=take)
+        flycast = str(Path(sys.executable).with_name("flycast"))
+        cmd = [flycast, "analyze", str(take), "--json", str(Path(tmp) / "out.json")]
+        if args.track:
+            cmd += ["--track-out", str(Path(tmp) / "track.parquet")]
+        if args.config:
+            cmd += ["--config", args.config]
+        wall, cpu = [], []
+        for _ in range(args.repeat):
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            w0 = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=True)
+            wall.append(time.perf_counter() - w0)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu.append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+        imports = import_breakdown(cmd)
+    print(
+        json.dumps(
+            {
+                "wall_s_min": round(min(wall), 3),
+                "cpu_s_min": round(min(cpu), 3),
+                "runs": args.repeat,
+                "track_out": args.track,
+                "config": args.config,
+                "import_ms": dict(list(imports.items())[:8]),
+                "import_total_ms": round(sum(imports.values()), 1),
+            }
+        )
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
