@@ -1,8 +1,9 @@
 """``flycast analyze-batch``: many takes in one process, one JSON (and track) per trial.
 
-The start of a ``flycast analyze`` process (Python, numpy, pandas, scipy: about
-0.8 s of CPU time) costs some 40 times the analysis of a 2 s take (about
-17 ms), so a session of hundreds of takes is analysed faster in batches. Each
+The start of a ``flycast analyze`` process (Python, numpy, pyarrow for the
+track, scipy.optimize for the free-decay fit: about 0.3-0.6 s of CPU time)
+costs some 20-30 times the analysis of a 2 s take (10-35 ms), so a session of
+hundreds of takes is analysed faster in batches. Each
 trial's result is exactly what ``flycast analyze`` (and, when it refuses the
 take, ``flycast reject``) writes for it: the same JSON and track Parquet, each
 written atomically; a take that fails gets its "rejected" record with the

@@ -7,7 +7,7 @@
 from argparse import Namespace
 
 # workflow.analyze_batch > 1: the trials are analysed that many per job by
-# flycast analyze-batch (one process: the ~0.8 s start of a flycast analyze is
+# flycast analyze-batch (one process: the ~0.3-0.6 s start of a flycast analyze is
 # paid once per batch, not per trial), with the same per-trial results, rejected
 # records included. A batch holds trials of one kind (raw, or synthetic of one
 # condition and iteration: an "after" take needs the shaping of the "before"
