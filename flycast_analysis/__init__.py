@@ -18,7 +18,9 @@ Conventions (one set, used everywhere)
   strictly increasing, plus float64 value columns; NaN marks an occluded or
   missing sample. Column names carry their meaning (``tip_x`` [m],
   ``handle_angle`` [rad]); the unit of every column is stated by the function
-  that writes it.
+  that writes it. The per-take analysis keeps the same columns as a dict of
+  numpy arrays (``read_motive_take``, ``track_columns``, ``TrialAnalysis.track``):
+  importing pandas costs more than the analysis of a take.
 * Results are frozen dataclasses with stable field names; they serialise to
   JSON (``to_dict``) and Parquet.
 * Errors subclass the builtins (see :mod:`flycast_analysis.errors`) and name the
