@@ -34,10 +34,13 @@ _IMPORT_LINE = re.compile(r"import time:\s+(\d+) \|\s+\d+ \|\s*(\S+)")
 
 
 def import_breakdown(cmd: list[str]) -> dict[str, float]:
-    """Self import time [ms] per top-level package of ``cmd`` (``python -X importtime``)."""
-    code = "import sys; from flycast_analysis.cli import main; sys.exit(main(sys.argv[1:]))"
+    """Self import time [ms] per top-level package of ``cmd`` (``python -X importtime``).
+
+    The ``flycast`` script itself is run (not ``-c``, which would put the
+    current folder first on the import path), so the same package is measured.
+    """
     proc = subprocess.run(
-        [sys.executable, "-X", "importtime", "-c", code, *cmd[1:]],
+        [sys.executable, "-X", "importtime", *cmd],
         capture_output=True,
         text=True,
         check=True,
