@@ -8,10 +8,6 @@ against brute force over all pairs.
 
 from __future__ import annotations
 
-import json
-import subprocess
-import sys
-
 import numpy as np
 import pytest
 from scipy.optimize import least_squares
@@ -157,31 +153,3 @@ def test_all_pairs_diameter_equals_the_hull_search(n, monkeypatch):
     assert d2[small[1], small[2]] == d2.max() and small[1] < small[2]
     monkeypatch.setattr(_metrics, "_BRUTE_FORCE_POINTS", 1)
     assert point_set_diameter(pts) == small
-
-
-@pytest.mark.parametrize("n_modes", [1, 2])
-def test_lmder_without_scipy_optimize_is_leastsq_to_the_bit(n_modes):
-    """The compiled MINPACK loaded alone (a fresh process) gives leastsq's point, bitwise."""
-    code = f"""
-import sys, json
-import json
-import subprocess
-import sys
-
-import numpy as np
-from flycast_analysis.analysis._sysid_methods import linear_amplitudes, nls_modes
-rng = np.random.default_rng(3)
-t = np.linspace(0.0, 1.0, 121)
-y = 0.01 + sum(np.exp(-0.3 * (k + 1) * t) * 0.2 * np.cos((11.0 + 9 * k) * t + k)
-               for k in range({n_modes})) + 1e-3 * rng.standard_normal(t.size)
-p0 = linear_amplitudes(t, y, [(0.4 * (k + 1), 11.3 + 9 * k) for k in range({n_modes})])
-direct = nls_modes(t, y, p0, {n_modes})
-alone = "scipy.optimize" not in sys.modules
-from scipy.optimize import leastsq  # now lmder calls leastsq itself
-ref = nls_modes(t, y, p0, {n_modes})
-print(json.dumps([alone, direct.tobytes().hex(), ref.tobytes().hex()]))
-"""
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    alone, direct, ref = json.loads(out.stdout.strip().splitlines()[-1])
-    assert alone, "scipy.optimize was imported by the identification"
-    assert direct == ref

@@ -8,8 +8,7 @@ The stages, in the order a take goes through them:
   casting plane, tip and handle axis [m], [rad];
 * ``_events`` (:func:`detect_rod_straight`, :func:`detect_arm_stop`): the RSP
   and the arm stop;
-* ``_sysid`` (:func:`fit_second_order`; the estimators in ``_sysid_methods``,
-  MINPACK's Levenberg-Marquardt without scipy.optimize's import in ``_lmder``):
+* ``_sysid`` (:func:`fit_second_order`; the estimators in ``_sysid_methods``):
   the first mode's omega_n [rad/s] and zeta after the RSP, a :class:`SecondOrderFit`
   whose :meth:`~SecondOrderFit.model` is the one model type the shaping consumes
   (:class:`SecondOrderModel`, ``_model``);

@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import leastsq
 
 from ..errors import IdentificationError
-from ._lmder import lmder
 from ._metrics import alternating_extrema
 
 
@@ -185,8 +185,7 @@ def nls_modes(
 ) -> NDArray[np.float64]:
     """Levenberg-Marquardt fit of the modes model from the start p0.
 
-    MINPACK's ``lmder`` as :func:`scipy.optimize.leastsq` calls it
-    (:func:`._lmder.lmder`: without importing scipy.optimize), with the
+    MINPACK's ``lmder`` through :func:`scipy.optimize.leastsq`, with the
     arguments ``least_squares(method="lm", x_scale=...)`` passes it (diag =
     1 / x_scale, factor 100), without that wrapper's per-call overhead. The
     exponentials and sinusoids of the last residual are reused by the
@@ -237,10 +236,12 @@ def nls_modes(
     if not np.all(np.isfinite(fun(p_start))):
         # the check (and message) of least_squares, which this replaces
         raise ValueError("Residuals are not finite in the initial point.")
-    x = lmder(
+    x, *_ = leastsq(
         fun,
-        jac,
         p_start,
+        Dfun=jac,
+        full_output=True,
+        col_deriv=True,
         ftol=1e-12,
         xtol=1e-12,
         gtol=1e-12,
