@@ -7,6 +7,8 @@
 * ``_sweep``: the gamma_in x beta sweep of Fig. 8; ``_sweep_chunks`` runs it in
   chunks of cells (one Snakemake job each) and gathers them.
 * ``_synthetic_trials``: the synthetic Motive takes of the default workflow.
+* ``_ilc``, ``_probes``: the robust design's ILC iteration and its time-scaled
+  probe trials (a rod whose modes are off by a factor, played on the rod itself).
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from .._lazy import attach
 if TYPE_CHECKING:
     from ._ilc import ROBUST_RECORD_S, ModalIlc
     from ._iteration import IterationRecord, IterativeResult, measure_trajectory, shape_iteratively
+    from ._probes import time_scaled
     from ._robustness import (
         RobustnessStudy,
         robustness_study,
@@ -73,6 +76,7 @@ __all__ = [
     "sweep_chunk",
     "sweep_study",
     "terminal_angle_study",
+    "time_scaled",
     "trial_seed",
 ]
 

@@ -23,6 +23,27 @@ first design step (nominal cast -> first shaped cast) and refreshed after
 every increment (a secant / Broyden update); the next increment targets
 dz_pred = -z / kappa. With a perfect kappa this is a one-step (deadbeat)
 update; with kappa off by a factor k the error contracts by |1 - k| per trial.
+
+Band (``shaping.robust_band_pct`` = p > 0, off by default). The increments
+above cancel the residual measured on the nominal rod and keep the model's
+d/domega of their own response zero, and that holds on the real rods (measured:
+the increment of iteration 2 changes the first mode's state at t_s + T by
+0.114 + 0.143j ... 0.124 + 0.165j on rods whose first mode is off by -10 ... +10 %).
+What is not insensitive is the *first* design's real residual: it moves by
+0.16 / 0.29 rad at -10 % / +10 %, with a second-order part as large as the
+first-order one, and the model (with the measured gain) predicts 3-6x more
+variation than that. Iterating cancels the nominal residual only, so the
+iterated trajectory is tuned to the one rod. With a band, every accepted
+trajectory is also played time-scaled by c = 1 -/+ p / 100
+(:func:`flycast_analysis.studies.time_scaled`: the same rod then behaves like
+one whose modes are off by c - 1), the first mode's residual z_j is read off
+each probe's free decay, and the increment also minimises, in least squares
+(weight :data:`BAND_WEIGHT`), the model's first-mode residual at
+omega (1 + e_j) times kappa plus z_j, in place of the derivative rows. Two
+probe trials per iteration; the secant still uses the nominal trials.
+Measured (README, "Robustness to model error"): the probes reproduce the
+off-nominal rods, but the increments' effect on them is mispredicted by the
+linear model (the secant gain swings 0.5 ... 1.8), so the band is not the default.
 """
 
 from __future__ import annotations
@@ -70,6 +91,15 @@ KAPPA_RANGE = (0.2, 5.0)
 N_MODES = 1
 #: Gain of the increment [1] (1: deadbeat with the measured kappa).
 ILC_GAIN = 1.0
+#: Weight of the band's least-squares rows against the increment's cost, relative to
+#: trace(Q) / trace(S^T S) [1]. Heuristic, measured on the Table 1 rod (band 10 %):
+#: 1 and 3 stall or lose off-nominal, 10 is the best measured, 30 and 100 diverge.
+#: At 10 the rows only lean the increment towards the probes (on the model they
+#: cancel ~0-20 % of the probes' residual); cancelling all of it on the model
+#: (weight 1e4, or equality rows) takes ~3.5x the wrist acceleration (peak 60 against
+#: 17 rad/s^2) and a 140 deg terminal wrist shift, where the rod's response to the
+#: increment is no longer what the linear model predicts (measured 25-250 % off).
+BAND_WEIGHT = 10.0
 
 
 @dataclass
@@ -153,6 +183,10 @@ class ModalIlc:
     last: list[_F64]
     pending: list[complex] | None = None
     history: list[dict[str, object]] = field(default_factory=list)
+    #: relative first-mode offsets e_j of the probe trials (empty: no band)
+    band: tuple[float, ...] = ()
+    #: the first mode's residual z_j measured on each probe of the accepted trajectory
+    band_z: list[complex] = field(default_factory=list)
 
     @classmethod
     def start(
@@ -185,7 +219,8 @@ class ModalIlc:
         # that the secant corrects after the next trial (sign included).
         for m in modes[1:]:
             m.kappa = modes[0].kappa
-        ilc = cls(settings, first.t_s, first.T_s, modes, x_1)
+        p = settings.robust_band_pct / 100.0
+        ilc = cls(settings, first.t_s, first.T_s, modes, x_1, band=(-p, p) if p > 0 else ())
         ilc.history.append({"kappa": [m.kappa for m in modes], "state": [x.tolist() for x in x_1]})
         return ilc
 
@@ -199,6 +234,26 @@ class ModalIlc:
         self.history.append(
             {"kappa": [m.kappa for m in self.modes], "state": [v.tolist() for v in x]}
         )
+
+    def observe_band(self, probes: list[tuple[SimResult, float]]) -> None:
+        """Measure the accepted trajectory's probe trials, one (sim, arm stop [s]) per
+        ``band`` entry e_j, each played c_j = 1 + e_j times slower (:func:`time_scaled`).
+
+        The first mode's state is read at c_j (t_s + T) (the probe's clock)
+        with the nominal mode; z is the same on the virtual rod whose first
+        mode is c_j omega_n (z is invariant under time scaling).
+        """
+        if len(probes) != len(self.band):
+            raise ShapingError(
+                f"modal ILC: {len(probes)} probe trials for {len(self.band)} offsets"
+            )
+        m0 = self.modes[0]
+        out = []
+        for e, (sim, t_stop) in zip(self.band, probes, strict=True):
+            _, (x,) = _modal_states(sim, t_stop, (1.0 + e) * (self.t_s + self.T_s), [m0])
+            out.append(m0.to_z(x))
+        self.band_z = out
+        self.history.append({"band": list(self.band), "probe_z": [[z.real, z.imag] for z in out]})
 
     def revert(self, accepted: list[_F64]) -> None:
         """After a rejected trial (kappa already refreshed by :meth:`observe`): restore the
@@ -221,6 +276,8 @@ class ModalIlc:
         rhs: list[float] = []
         names: list[str] = []
         targets = []
+        soft: list[_F64] = []
+        soft_rhs: list[float] = []
         for k, (md, x) in enumerate(zip(self.modes, self.last, strict=True)):
             g, h = kernels(md.model(), t_rel, T)
             target = md.from_z(-md.to_z(x) / md.kappa) * ILC_GAIN
@@ -228,7 +285,16 @@ class ModalIlc:
             rows += [(w * g) @ Phi, (w * h) @ Phi]
             rhs += [float(target[0]), float(target[1])]
             names += [f"mode{k + 1}_delta", f"mode{k + 1}_delta_rate"]
-        if st.design.design == "robust":
+        if self.band and self.band_z:
+            m0 = self.modes[0]
+            for e, z in zip(self.band, self.band_z, strict=True):
+                # the probe's virtual rod: first mode (1 + e) omega_n, same zeta and kappa
+                mj = _Mode(m0.omega_n * (1.0 + e), m0.zeta, m0.kappa)
+                g, h = kernels(mj.model(), t_rel, T)
+                target = mj.from_z(-z / m0.kappa) * ILC_GAIN
+                soft += [(w * g) @ Phi, (w * h) @ Phi]
+                soft_rhs += [float(target[0]), float(target[1])]
+        elif st.design.design == "robust":
             order = st.design.robust_order
             ks = sensitivity_kernels(self.modes[0].model(), T - t_rel, order)
             for j, (dg, dh) in enumerate(ks):
@@ -251,7 +317,11 @@ class ModalIlc:
                 f"modal ILC: {len(rows)} rows for m + 1 = {m + 1} coefficients; raise shaping.m"
             )
         C, d = np.vstack(rows), np.asarray(rhs)
-        a, nu, cond = solve_kkt(Q, C, d)
+        if soft:
+            S, r = np.vstack(soft), np.asarray(soft_rhs)
+            a, nu, cond = solve_weighted(Q, C, d, S, r, weight=BAND_WEIGHT)
+        else:
+            a, nu, cond = solve_kkt(Q, C, d)
         u = Phi @ a
         self.pending = [
             md.to_z(np.array([w @ (kernels(md.model(), t_rel, T)[0] * u),
@@ -306,3 +376,21 @@ def secant_gain(dmeas: complex, dpred: complex, old: complex) -> complex:
     if not (KAPPA_RANGE[0] <= abs(k) <= KAPPA_RANGE[1]):
         return old
     return complex(k, 0.0)
+
+
+def solve_weighted(
+    Q: _F64, C: _F64, d: _F64, S: _F64, r: _F64, weight: float = BAND_WEIGHT
+) -> tuple[_F64, _F64, float]:
+    """Minimise a^T Q a + W |S a - r|^2 subject to C a = d: (a, nu, condition).
+
+    W = ``weight`` trace(Q) / trace(S^T S) [1], so the weight is relative to the
+    cost's scale. With Q' = Q + W S^T S and a_r = W Q'^-1 S^T r (the
+    unconstrained minimiser), a = a_r + b where b minimises b^T Q' b subject to
+    C b = d - C a_r (:func:`flycast_analysis.shaping.solve_kkt`): the same
+    optimum, since a^T Q' a - 2 W r^T S a = (a - a_r)^T Q' (a - a_r) + const.
+    """
+    W = weight * float(np.trace(Q)) / float(np.trace(S.T @ S))
+    Qp = Q + W * S.T @ S
+    a_r = np.linalg.solve(Qp, W * S.T @ r)
+    b, nu, cond = solve_kkt(Qp, C, d - C @ a_r)
+    return a_r + b, nu, cond

@@ -257,7 +257,7 @@ def shape_iteratively(
     if on_failure not in ("raise", "stop"):
         raise ConfigError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
 
-    def measure(traj: JointTrajectory, n: int) -> IterationRecord:
+    def measure(traj: JointTrajectory, n: int, stretch: float = 1.0) -> IterationRecord:
         return measure_trajectory(
             rod,
             arm,
@@ -265,7 +265,7 @@ def shape_iteratively(
             n,
             sysid_method=sysid_method,
             dt_s=dt_s,
-            duration_s=duration_s,
+            duration_s=duration_s * stretch,
             window_s=window_s,
             sysid_rate_hz=sysid_rate_hz,
             fit_start=fit_start,
@@ -311,6 +311,16 @@ def shape_iteratively(
                     )
                 else:
                     ilc.observe(rec.sim, rec.measurement.arm_stop_t_s)
+                if ilc.band:
+                    # the accepted trajectory, time-scaled: its residual on rods whose
+                    # first mode is off by the band (two more trials on the same rod)
+                    from ._probes import time_scaled
+
+                    probes = [
+                        measure(time_scaled(rec.trajectory, 1.0 + e, dt_s), n, 1.0 + e)
+                        for e in ilc.band
+                    ]
+                    ilc.observe_band([(p.sim, p.measurement.arm_stop_t_s) for p in probes])
                 step = ilc.step(rec.trajectory, name=f"{getattr(cast, 'name', 'cast')}_iter{n}")
             step = step or shape_step(
                 rec.trajectory,
