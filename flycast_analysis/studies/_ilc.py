@@ -26,14 +26,15 @@ update; with kappa off by a factor k the error contracts by |1 - k| per trial.
 
 Band (``shaping.robust_band_pct`` = p > 0, off by default). The increments
 above cancel the residual measured on the nominal rod and keep the model's
-d/domega of their own response zero, and that holds on the real rods (measured:
-the increment of iteration 2 changes the first mode's state at t_s + T by
-0.114 + 0.143j ... 0.124 + 0.165j on rods whose first mode is off by -10 ... +10 %).
-What is not insensitive is the *first* design's real residual: it moves by
-0.16 / 0.29 rad at -10 % / +10 %, with a second-order part as large as the
-first-order one, and the model (with the measured gain) predicts 3-6x more
-variation than that. Iterating cancels the nominal residual only, so the
-iterated trajectory is tuned to the one rod. With a band, every accepted
+d/domega of their own response zero, and that holds on the real rods (measured,
+``benchmarks/diag_robust_band.py``: the increment of iteration 2 changes the first
+mode's state at t_s + T by 0.078 + 0.192j / 0.068 + 0.170j / 0.068 + 0.158j on
+rods whose first mode is off by -10 / 0 / +10 %). What is not insensitive is the
+*first* design's real residual: it moves by 0.15 / 0.28 rad at -10 % / +10 %,
+with a second-order part larger than the first-order one, and the model (with
+the measured gain and states) predicts 3-6x more variation than that.
+Iterating cancels the nominal residual only, so the iterated trajectory is
+tuned to the one rod. With a band, every accepted
 trajectory is also played time-scaled by c = 1 -/+ p / 100
 (:func:`flycast_analysis.studies.time_scaled`: the same rod then behaves like
 one whose modes are off by c - 1), the first mode's residual z_j is read off
@@ -93,12 +94,12 @@ N_MODES = 1
 ILC_GAIN = 1.0
 #: Weight of the band's least-squares rows against the increment's cost, relative to
 #: trace(Q) / trace(S^T S) [1]. Heuristic, measured on the Table 1 rod (band 10 %):
-#: 1 and 3 stall or lose off-nominal, 10 is the best measured, 30 and 100 diverge.
+#: 1 loses off-nominal (46 % at +10 %), 10 is the best measured, 100 diverges at n = 2.
 #: At 10 the rows only lean the increment towards the probes (on the model they
 #: cancel ~0-20 % of the probes' residual); cancelling all of it on the model
 #: (weight 1e4, or equality rows) takes ~3.5x the wrist acceleration (peak 60 against
 #: 17 rad/s^2) and a 140 deg terminal wrist shift, where the rod's response to the
-#: increment is no longer what the linear model predicts (measured 25-250 % off).
+#: increment is no longer what the linear model predicts (measured 50 to > 100 % off).
 BAND_WEIGHT = 10.0
 
 
