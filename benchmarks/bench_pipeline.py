@@ -7,13 +7,16 @@ of them are simulated with their own seeds and copied round-robin to the N
 names, so the run analyses N files of the same size and kind), switches the
 studies off (``workflow.studies: false``), and times ``snakemake --cores 2``
 (the default profile; shaping, the tables and the HTML/PDF report included).
+The analysis jobs are the project config's ``workflow.analyze_batch`` (``auto``:
+what a user who drops N takes gets) unless ``--batch K`` sets K per job.
 
 Prints one JSON object: trials, wall_s (the snakemake run, wall time [s]),
 s_per_trial (wall_s / trials), cpu_s (user + system CPU time of the run and
 all its processes [s]), jobs and ok. The machine may be shared: run it alone,
 and take the minimum of a few runs.
 
-Usage: ``python benchmarks/bench_pipeline.py --trials 100 [--distinct 8] [--cores 2] [--keep DIR]``
+Usage: ``python benchmarks/bench_pipeline.py --trials 100 [--batch K] [--distinct 8] [--cores 2]
+[--keep DIR]``
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from flycast_analysis.studies import make_trial
 REPO = Path(__file__).resolve().parents[1]
 
 
-def workspace(dest: Path, n: int, distinct: int, batch: int) -> None:
+def workspace(dest: Path, n: int, distinct: int, batch: int | str) -> None:
     """The project copy with ``n`` takes in data/raw, the studies off, ``batch`` per job."""
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copy2(REPO / "Snakefile", dest / "Snakefile")
@@ -68,16 +71,15 @@ def main() -> int:
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument(
         "--batch",
-        type=int,
-        default=0,
-        help="workflow.analyze_batch (default: trials / (2 cores); 1 = a job per trial)",
+        default="auto",
+        help="workflow.analyze_batch: K trials per job, or auto (the project default)",
     )
     ap.add_argument("--keep", help="make the workspace here and keep it")
     args = ap.parse_args()
     tmp = None if args.keep else tempfile.TemporaryDirectory()
     ws = Path(args.keep) if args.keep else Path(tmp.name) / "ws"  # type: ignore[union-attr]
     try:
-        batch = args.batch or max(1, -(-args.trials // (2 * args.cores)))
+        batch = args.batch if args.batch == "auto" else int(args.batch)
         workspace(ws, args.trials, args.distinct, batch)
         env = {
             **os.environ,

@@ -23,7 +23,7 @@ workflow:
   shaping: true                   # shape the next trajectory per cast (flycast shape)
   studies: true                   # simulation studies (Table 2, Figs. 6-10, robustness) in the report
   study_names: [fig6, iterations, sweep, terminal-angle, rebound, robustness]
-  analyze_batch: 1                # trials per analysis job (e.g. 25 for hundreds of takes)
+  analyze_batch: auto             # trials per analysis job: auto = one each up to 16 trials, else ~16 batch jobs
   sweep_chunks: 8                 # jobs the Fig. 8 sweep is split into (same numbers for any value)
 
 # Package sections: any subset of flycast_analysis/config/defaults.yaml.

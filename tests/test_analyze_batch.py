@@ -79,8 +79,8 @@ def test_workflow_batches_by_kind(tmp_path):
     ws = _copy_repo(tmp_path / "ws", REPO / "config" / "config.yaml")
     cfg = ws / "config" / "config.yaml"
     text = cfg.read_text()
-    assert "  analyze_batch: 1 " in text
-    cfg.write_text(text.replace("  analyze_batch: 1 ", "  analyze_batch: 4 "))
+    assert "  analyze_batch: auto " in text
+    cfg.write_text(text.replace("  analyze_batch: auto ", "  analyze_batch: 4 "))
     proc = snakemake(ws, "-n")
     jobs = job_counts(proc.stdout + proc.stderr)
     assert "analyze" not in jobs
@@ -88,6 +88,28 @@ def test_workflow_batches_by_kind(tmp_path):
         f"analyze_batch_{b}": 1 for b in range(4)
     }
     shutil.rmtree(ws)
+
+
+def test_auto_batches_only_many_trials(tmp_path):
+    """analyze_batch: auto (the project config): one job per trial for the 12 synthetic
+    trials, 40 dropped takes in batches of ceil(40 / 16) = 3, i.e. 14 jobs."""
+    ws = _copy_repo(tmp_path / "ws", REPO / "config" / "config.yaml")
+    assert "  analyze_batch: auto " in (ws / "config" / "config.yaml").read_text()
+    jobs = job_counts(_text(snakemake(ws, "-n")))
+    assert jobs["analyze"] == 12 and not any(k.startswith("analyze_batch_") for k in jobs)
+    take = ws / "data" / "raw" / "forward_before_1.csv"
+    make_trial(load_config(), cast="forward", condition="before", seed=1, out_path=take)
+    for k in range(2, 41):
+        shutil.copy2(take, take.with_name(f"forward_before_{k}.csv"))
+    jobs = job_counts(_text(snakemake(ws, "-n")))
+    assert "analyze" not in jobs
+    batches = {k: v for k, v in jobs.items() if k.startswith("analyze_batch_")}
+    assert batches == {f"analyze_batch_{b}": 1 for b in range(14)}
+    shutil.rmtree(ws)
+
+
+def _text(proc) -> str:
+    return proc.stdout + proc.stderr
 
 
 def test_workflow_batch_run_matches_single_jobs(tmp_path):

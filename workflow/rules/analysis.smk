@@ -12,8 +12,22 @@ from argparse import Namespace
 # records included. A batch holds trials of one kind (raw, or synthetic of one
 # condition and iteration: an "after" take needs the shaping of the "before"
 # analyses), in name order; adding a trial reruns its batch only if the names
-# after it are unchanged, so 1 (one job per trial) is the default.
-ANALYZE_BATCH = int(WF["analyze_batch"])
+# after it are unchanged. "auto" (config/config.yaml) keeps one job per trial
+# up to AUTO_BATCH_JOBS trials (a dropped take reruns nothing else) and beyond
+# that makes batches of ceil(trials / AUTO_BATCH_JOBS): a few hundred takes
+# then pay a few dozen process starts, not one each (issue 14: 1.05 s per
+# trial at 100 takes with one job each, 0.13 s in batches of 25).
+AUTO_BATCH_JOBS = 16
+
+
+def analyze_batch_size(setting, n_trials):
+    """workflow.analyze_batch as a batch size: an integer >= 1, or "auto"."""
+    if setting == "auto":
+        return max(1, -(-n_trials // AUTO_BATCH_JOBS))
+    return int(setting)
+
+
+ANALYZE_BATCH = analyze_batch_size(WF["analyze_batch"], len(TRIALS))
 
 
 def analysis_batches(size):

@@ -107,11 +107,12 @@ properties:
       analyze_batch:
         description: >
           Trials analysed per job (flycast analyze-batch; 1 = one flycast analyze
-          job per trial). Larger batches pay the start of a flycast process once
+          job per trial; auto = one job per trial up to 16 trials, else batches of
+          ceil(trials / 16)). Larger batches pay the start of a flycast process once
           per batch; a new trial then reruns its batch. The results do not depend on it.
-        type: integer
-        minimum: 1
-        maximum: 100000
+        oneOf:
+          - {type: integer, minimum: 1, maximum: 100000}
+          - {type: string, enum: [auto]}
         default: 1
       sweep_chunks:
         description: >
