@@ -35,8 +35,10 @@ workflow:
 # decay the "free" identification reads must fit in the record as the nominal
 # cast's do, so that before and after are measured over the same W. Measured
 # (forward cast, one robust shaping from one trial): 2.0 s records give a
-# fallback window inside the correction (1.01 m); 4.0 s give 0.118 m, with the
-# rod's zeta 0.0106 (analysis.method: free; nls reads 0.257).
+# fallback window inside the correction (1.01 m); 4.0 s give 0.118 m. On 4.0 s
+# records every trial of the default run reads the rod's zeta, 0.0108-0.0122
+# before and after shaping (analysis.method: free; the rod's linear first mode:
+# 0.011).
 simulation:
   duration_s: 4.0
 analysis:
