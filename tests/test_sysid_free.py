@@ -20,7 +20,7 @@ from flycast_analysis.analysis import (
     free_decay_backbone,
     free_signal,
 )
-from flycast_analysis.analysis._sysid_free import residual_inflation
+from flycast_analysis.analysis._decay_modes import residual_inflation
 from flycast_analysis.errors import DataQualityWarning, IdentificationError
 
 W = 2 * math.pi * 1.8  # [rad/s]

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 from .._lazy import attach
 
 if TYPE_CHECKING:
+    from ._decay_modes import fit_decay_mode, fit_free_modes
     from ._events import (
         ARM_STOP_SMOOTH_S,
         ARM_STOP_THRESHOLD_RAD_S,
@@ -76,13 +77,7 @@ if TYPE_CHECKING:
     )
     from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
     from ._sysid_backbone import BackbonePoint, free_decay_backbone
-    from ._sysid_free import (
-        fit_decay_mode,
-        fit_free_decay,
-        fit_free_from_track,
-        fit_free_modes,
-        free_signal,
-    )
+    from ._sysid_free import fit_free_decay, fit_free_from_track, free_signal
     from ._sysid_methods import matrix_pencil
     from ._tracks import (
         MAX_GAP_S,

@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 
 from ..errors import IdentificationError
-from ._sysid_free import SIGNAL, fit_decay_mode, free_signal
+from ._decay_modes import fit_decay_mode
+from ._sysid_free import SIGNAL, free_signal
 
 #: Window length in damped periods (heuristic: 1.5, enough for the second
 #: mode to be fitted beside the first, short enough to resolve the curve).
