@@ -25,7 +25,6 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from numpy.typing import NDArray
 
 from ..config import require_choice, require_positive
@@ -329,9 +328,9 @@ def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> Tri
     )
     if s.method == "free":
         # the free decay from the arm stop to the record end; fit_window_s is that length
-        from ._sysid_free import fit_free_from_track  # here: only "free" imports scipy.optimize
+        from ._sysid_free import fit_free_from_track  # loaded only by the runs that use it
 
-        fit = fit_free_from_track(_FrameLike(track), rsp.t_s, stop.t_s, stop.method)
+        fit = fit_free_from_track(track, rsp.t_s, stop.t_s, stop.method)
         t_fit_end = rsp.t_s + (float(t[-1]) - stop.t_s)
     else:
         fit = identify_after(sig, rsp.t_s, t_fit_end, s.method)
@@ -366,26 +365,6 @@ def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> Tri
         rate_hz=float(info.rate_hz),
         track=track,
     )
-
-
-class _Column:
-    """One track column read like a pandas Series (``to_numpy``)."""
-
-    def __init__(self, values: NDArray[Any]) -> None:
-        self._values = values
-
-    def to_numpy(self, dtype: Any = None) -> NDArray[Any]:
-        return np.asarray(self._values, dtype=dtype)
-
-
-class _FrameLike:
-    """The track columns read like a DataFrame (``track[name].to_numpy()``), without pandas."""
-
-    def __init__(self, columns: Mapping[str, NDArray[Any]]) -> None:
-        self._columns = columns
-
-    def __getitem__(self, name: str) -> _Column:
-        return _Column(self._columns[name])
 
 
 def analyze_file(

@@ -392,12 +392,13 @@ def state_at(
 def fit_free_from_track(
     track: Any, t_rsp_s: float, t_stop_s: float, stop_method: str = "speed"
 ) -> Any:
-    """The "free" fit of a 2-D track (:func:`extract_track`): arm stop to record end.
+    """The "free" fit of a 2-D track: arm stop to record end.
 
     Parameters
     ----------
-    track : pandas.DataFrame
-        Columns ``t`` [s], ``lag_deflection_m`` [m], ``chord_length_m`` [m].
+    track : mapping of str to array_like
+        Columns ``t`` [s], ``lag_deflection_m`` [m], ``chord_length_m`` [m]
+        (:func:`track_columns`' dict, or :func:`extract_track`'s DataFrame).
     t_rsp_s, t_stop_s : float
         RSP and arm stop [s].
     stop_method : str
@@ -417,9 +418,9 @@ def fit_free_from_track(
         raise IdentificationError(
             "method 'free' needs the arm to stop inside the record (the speed test never passed)"
         )
-    t = track["t"].to_numpy(dtype=float)
-    y = track["lag_deflection_m"].to_numpy(dtype=float)
-    chord = track["chord_length_m"].to_numpy(dtype=float)
+    t = np.asarray(track["t"], dtype=float)
+    y = np.asarray(track["lag_deflection_m"], dtype=float)
+    chord = np.asarray(track["chord_length_m"], dtype=float)
     sel = t >= t_stop_s
     fit = fit_second_order(t[sel] - t_stop_s, y[sel], chord[sel], method="free")
     d0, dd0 = state_at(t, y, t_rsp_s, fit.L2_m)
