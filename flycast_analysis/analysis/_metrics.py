@@ -98,8 +98,8 @@ class PeakToPeak:
 _BRUTE_FORCE_HULL = 64
 #: Point sets up to this size are searched over all pairs of points, without
 #: a hull: a take's window (145 samples at 120 Hz, 433 at 360 Hz) costs
-#: about 0.1-1 ms so, and a one-take process never imports scipy.spatial
-#: (about 0.3 s of CPU time, more than the whole analysis).
+#: about 0.1-1 ms so (0.2 ms against the hull's 0.5 ms at 120 Hz), and the
+#: hull's scipy.spatial is imported only where a large set needs it.
 _BRUTE_FORCE_POINTS = 512
 
 
