@@ -8,8 +8,10 @@ increment on the robust interval (T = 3 damped periods, Bernstein degree M,
 zero net wrist-rate change and, unless FREE_ANGLE, zero angle change),
 starting from iteration START of the robust iteration. Each step costs
 3 (dim + 1) simulations. Run
-``python benchmarks/diag_robust_oracle.py [E M FREE_ANGLE START STEPS]``
-(defaults 0.1 8 0 3 5; about 5 min on one core).
+``python benchmarks/diag_robust_oracle.py [E M FREE_ANGLE START STEPS TRUST]``
+(defaults 0.1 8 0 3 5 3; about 5 min on one core). STEPS = 0 prints instead the exact
+Jacobian's singular values at START and how the step that zeroes all six rows does
+against its linear prediction.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import scipy.linalg
 from flycast_analysis import shaping
 from flycast_analysis.analysis import measure_sim
 from flycast_analysis.config import load_config
+from flycast_analysis.errors import FlycastError
 from flycast_analysis.shaping import Correction, basis_integrals, bernstein_basis, sample_on_grid
 from flycast_analysis.sim import SampledTrajectory, simulate_cast
 from flycast_analysis.studies import ROBUST_RECORD_S, stiffness_scale_for, study_settings
@@ -32,7 +35,7 @@ from flycast_analysis.studies._ilc import _modal_states, _Mode
 from flycast_analysis.studies._robustness import tip_p2p
 
 
-def main(E: float, M: int, free_angle: bool, start: int, steps: int) -> None:
+def main(E: float, M: int, free_angle: bool, start: int, steps: int, trust: float = 3.0) -> None:
     cfg = load_config(None)
     st = study_settings(cfg, sysid_method="free", x0_source="measured", design="robust")
     st = dataclasses.replace(st, duration_s=max(st.duration_s, ROBUST_RECORD_S))
@@ -93,14 +96,20 @@ def main(E: float, M: int, free_angle: bool, start: int, steps: int) -> None:
     c = np.zeros(Nb.shape[1])
     z = zvec(traj0)
     report(f"iteration {start}", traj0, z)
+    if steps == 0:
+        _linear_range(zvec, apply, Phi @ Nb, z)
+        return
     for it in range(steps):
         J = np.column_stack([zvec(apply(c + np.eye(c.size)[i])) - z for i in range(c.size)])
         A, b = J * wv[:, None], -z * wv
         for lam in (1e-3, 1e-2, 1e-1, 1.0, 10.0):
             dc = np.linalg.solve(A.T @ A + lam * np.eye(c.size), A.T @ b)
-            if np.linalg.norm(dc) > 3.0:
+            if np.linalg.norm(dc) > trust:
                 continue
-            z_new = zvec(apply(c + dc))
+            try:
+                z_new = zvec(apply(c + dc))
+            except FlycastError:  # e.g. the step broke a rod's free-decay fit
+                continue
             if np.linalg.norm(z_new * wv) < np.linalg.norm(z * wv):
                 break
         else:
@@ -110,6 +119,30 @@ def main(E: float, M: int, free_angle: bool, start: int, steps: int) -> None:
         tr = apply(c)
         peak = float(np.max(np.abs(Phi @ Nb @ c)))
         report(f"GN step {it + 1} (peak increment {peak:.1f} rad/s^2)", tr, z)
+
+
+def _linear_range(zvec, apply, to_u, z: np.ndarray) -> None:
+    """STEPS = 0: the exact Jacobian's singular values and whether its zeroing step is linear."""
+    n = to_u.shape[1]
+    for h in (0.3, 1.0, 3.0):
+        J = np.column_stack([(zvec(apply(h * np.eye(n)[i])) - z) / h for i in range(n)])
+        sv = np.linalg.svd(J, compute_uv=False)
+        dc = np.linalg.lstsq(J, -z, rcond=None)[0]
+        peak = float(np.max(np.abs(to_u @ dc)))
+        print(
+            f"finite-difference step {h}: singular values {np.round(sv, 4).tolist()} rad per unit; "
+            f"the step zeroing all six rows: peak {peak:.1f} rad/s^2",
+            flush=True,
+        )
+        for f in (0.25, 0.5, 1.0):
+            zn = zvec(apply(f * dc))
+            got = np.hypot(zn[0::2], zn[1::2])
+            pred = np.hypot(*(z + f * J @ dc).reshape(3, 2).T)
+            print(
+                f"  {f} of it: |z| {np.round(got, 4).tolist()} rad, linear prediction "
+                f"{np.round(pred, 4).tolist()} rad",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":
@@ -122,4 +155,5 @@ if __name__ == "__main__":
             (a[2] == "1") if len(a) > 2 else False,
             int(a[3]) if len(a) > 3 else 3,
             int(a[4]) if len(a) > 4 else 5,
+            float(a[5]) if len(a) > 5 else 3.0,
         )

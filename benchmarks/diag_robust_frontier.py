@@ -1,0 +1,165 @@
+"""What one post-RSP trajectory can reach on -10, 0 and +10 % rods at once (issue 11): prints JSON.
+
+Not a timing benchmark, and not the product's method: a least-squares search
+(scipy.optimize.least_squares, finite-difference Jacobians) that spends far
+more trials than a lab would. It answers one question: is "≥ 97 % on the
+nominal rod and ≥ 85 % at ±10 % with the same trajectory" out of reach of the
+physics, or of our iteration?
+
+The correction is the parametrisation of SHAPING_NOTES: the wrist angle only,
+from the nominal cast's RSP t_s for T = ``PERIODS`` damped periods of the
+nominal cast's free-decay mode,
+
+    d theta_w(s) = c_0 (6 s^5 - 15 s^4 + 10 s^3) + s^3 (1 - s)^3 sum_k c_k B_k,8(s),
+    s = (t - t_s) / T,
+
+so angle, rate and acceleration join the cast and the final hold (C^2), the
+arm ends at rest, and c_0 is a free terminal shift (ten coefficients [rad]).
+The objective is the tip's deviation from its mean over W = 1.2 s from the
+trajectory end (x and y every 20 ms) on three rods, the nominal one weighted
+``NOMINAL_WEIGHT``. The three rods are either the real off-nominal rods (every
+k_i scaled, ``--band rods``: a simulator a lab does not have) or, as a lab
+could measure them, time-scaled probe trials on the one rod (``--band probes``:
+the trajectory played 1 -/+ E times as fast, :func:`flycast_analysis.studies.time_scaled`).
+Either way the result is played *unchanged* on the real rods -20 ... +20 %.
+
+Run ``python benchmarks/diag_robust_frontier.py [--band probes|rods]
+[--periods 2] [--nominal-weight 3] [--max-nfev 40]`` (about 10 s per 40
+evaluations on one core; each evaluation and each Jacobian column is three
+trials, counted in ``trials``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import warnings
+from math import comb
+
+import numpy as np
+import scipy.optimize
+from numpy.polynomial import Polynomial
+
+from flycast_analysis.analysis import measure_sim
+from flycast_analysis.config import load_config
+from flycast_analysis.shaping import sample_on_grid
+from flycast_analysis.sim import SampledTrajectory, simulate_cast
+from flycast_analysis.studies import stiffness_scale_for, study_settings, time_scaled
+from flycast_analysis.studies._robustness import tip_p2p
+
+#: Bernstein degree of the free middle part (SHAPING_NOTES).
+DEGREE = 8
+#: Rods the result is played on [relative first-mode error].
+TEST_ERRORS = (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
+#: Camera-like sampling of the objective [s] and its window [s].
+SAMPLE_S, WINDOW_S = 0.02, 1.2
+
+
+def _basis(t: np.ndarray, t_s: float, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The correction's angle [rad], rate [rad/s] and acceleration [rad/s^2] per coefficient."""
+    s = Polynomial([0.0, 1.0])
+    polys = [6 * s**5 - 15 * s**4 + 10 * s**3] + [
+        s**3 * (1 - s) ** 3 * comb(DEGREE, k) * s**k * (1 - s) ** (DEGREE - k)
+        for k in range(DEGREE + 1)
+    ]
+    u = np.clip((t - t_s) / T, 0.0, 1.0)
+    inside = ((t >= t_s) & (t <= t_s + T))[:, None]
+    b0 = np.array([p(u) for p in polys]).T * (t >= t_s)[:, None]
+    b1 = np.array([p.deriv(1)(u) / T for p in polys]).T * inside
+    b2 = np.array([p.deriv(2)(u) / T**2 for p in polys]).T * inside
+    return b0, b1, b2
+
+
+def main(band: str, periods: float, nominal_weight: float, error: float, max_nfev: int) -> dict:
+    cfg = load_config(None)
+    st = study_settings(cfg)
+    rod, arm, cast = st.rod, st.arm, st.cast
+    sim0 = simulate_cast(rod, arm, cast, dt_s=1e-3, duration_s=cast.t_end_s + 2.5)
+    m0 = measure_sim(sim0, cast.t_end_s, sysid_method="free", window_s=1.2, sysid_rate_hz=120.0)
+    t_s, T = m0.rsp.t_s, periods / m0.fit.f_d_hz
+    handle = float(sim0.theta[-1, 0])
+
+    def off(e: float):
+        if e == 0:
+            return rod
+        return dataclasses.replace(
+            rod, stiffness=rod.stiffness * stiffness_scale_for(rod, e, handle)
+        )
+
+    t = np.arange(math.ceil(max(t_s + T, cast.t_end_s) / 1e-3) + 1) * 1e-3
+    q0, qd0, qdd0 = sample_on_grid(cast, t)
+    b0, b1, b2 = _basis(t, t_s, T)
+
+    def traj(c: np.ndarray) -> SampledTrajectory:
+        q, qd, qdd = q0.copy(), qd0.copy(), qdd0.copy()
+        q[:, 2] += b0 @ c
+        qd[:, 2] += b1 @ c
+        qdd[:, 2] += b2 @ c
+        return SampledTrajectory(t, q, qd, qdd)
+
+    band_rods = {e: off(e) for e in (-error, error)} if band == "rods" else {}
+    trials = [0]
+
+    def deviation(tr: SampledTrajectory, e: float) -> np.ndarray:
+        trials[0] += 1
+        if band == "probes" and e:
+            tr, r, c = time_scaled(tr, 1.0 + e), rod, 1.0 + e  # measured on the one rod
+        else:
+            r, c = band_rods.get(e, rod), 1.0
+        t_end = float(tr.t_end_s)
+        sim = simulate_cast(r, arm, tr, dt_s=1e-3, duration_s=t_end + WINDOW_S * c + 0.1)
+        tt = t_end + np.arange(round(WINDOW_S / SAMPLE_S)) * SAMPLE_S * c
+        x, y = np.interp(tt, sim.t, sim.tip_x), np.interp(tt, sim.t, sim.tip_y)
+        return np.concatenate([x - x.mean(), y - y.mean()])
+
+    weights = {-error: 1.0, 0.0: nominal_weight, error: 1.0}
+
+    def residual(c: np.ndarray) -> np.ndarray:
+        tr = traj(c)
+        return np.concatenate([w * deviation(tr, e) for e, w in weights.items()])
+
+    fit = scipy.optimize.least_squares(
+        residual, np.zeros(DEGREE + 2), diff_step=1e-3, max_nfev=max_nfev, x_scale=0.5
+    )
+    best = traj(fit.x)
+    reduction = {}
+    for e in TEST_ERRORS:
+        r = off(e)
+        reduction[f"{100 * e:+g}"] = round(
+            1.0
+            - tip_p2p(r, arm, best, window_s=WINDOW_S)[0]
+            / tip_p2p(r, arm, cast, window_s=WINDOW_S)[0],
+            4,
+        )
+    return {
+        "band": band,
+        "band_error": error,
+        "interval_s": round(T, 4),
+        "t_s": round(t_s, 4),
+        "nominal_weight": nominal_weight,
+        "reduction_by_first_mode_error_pct": reduction,
+        "terminal_wrist_shift_deg": round(math.degrees(fit.x[0]), 1),
+        "peak_correction_deg": round(math.degrees(float(np.max(np.abs(b0 @ fit.x)))), 1),
+        "peak_correction_acc_rad_s2": round(float(np.max(np.abs(b2 @ fit.x))), 1),
+        "peak_wrist_acc_rad_s2": round(float(np.max(np.abs(best.qdd[:, 2]))), 1),
+        "cast_peak_wrist_acc_rad_s2": round(float(np.max(np.abs(qdd0[:, 2]))), 1),
+        "evaluations": int(fit.nfev),
+        "jacobians": int(fit.njev or 0),
+        "trials": trials[0],
+    }
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--band", choices=("probes", "rods"), default="probes")
+    ap.add_argument("--periods", type=float, default=2.0)
+    ap.add_argument("--nominal-weight", type=float, default=3.0)
+    ap.add_argument("--error", type=float, default=0.1)
+    ap.add_argument("--max-nfev", type=int, default=40)
+    a = ap.parse_args()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        out = main(a.band, a.periods, a.nominal_weight, a.error, a.max_nfev)
+    print(json.dumps(out, indent=1))
