@@ -45,6 +45,13 @@ probe trials per iteration; the secant still uses the nominal trials.
 Measured (README, "Robustness to model error"): the probes reproduce the
 off-nominal rods, but the increments' effect on them is mispredicted by the
 linear model (the secant gain swings 0.5 ... 1.8), so the band is not the default.
+
+The modal states are read off the lag deflection, not the bend angle the
+free-decay identification fits: measured on the Table 1 rod, the bend angle
+here gave 0.416 / 0.117 m at n = 2 / 3 against 0.114 / 0.089 m. What one
+trajectory *can* reach on -10 / 0 / +10 % rods at once (94 / 99 / 86 %, with
+hundreds of trials and 44-96 deg of correction) is in
+``benchmarks/diag_robust_frontier.py`` and the README.
 """
 
 from __future__ import annotations
