@@ -23,10 +23,19 @@ could measure them, time-scaled probe trials on the one rod (``--band probes``:
 the trajectory played 1 -/+ E times as fast, :func:`flycast_analysis.studies.time_scaled`).
 Either way the result is played *unchanged* on the real rods -20 ... +20 %.
 
+``--start nominal`` begins the three-rod search from the nominal rod's own
+optimum (a first least squares on the nominal rod alone, 40 evaluations; its
+trials are counted in ``start_trials``), the best starting point a lab's
+iteration could hand over. It asks how many exact-Jacobian steps separate that
+point from the corner: measured (``--max-nfev 2 / 5 / 8 / 12 / 16``), 2 / 3 /
+6 / 8 / 12 Jacobians (66-408 trials) reach 36 / 92 / 65, 48 / 91 / 74,
+70 / 96 / 89, 76 / 94 / 91 and 85 / 96 / 92 % at -10 / 0 / +10 %: about a
+dozen exact Gauss-Newton steps, where a lab's iteration has three to five.
+
 Run ``python benchmarks/diag_robust_frontier.py [--band probes|rods]
-[--periods 2] [--nominal-weight 3] [--max-nfev 40]`` (about 10 s per 40
-evaluations on one core; each evaluation and each Jacobian column is three
-trials, counted in ``trials``).
+[--periods 2] [--nominal-weight 3] [--max-nfev 40] [--start zero|nominal]``
+(about 10 s per 40 evaluations on one core; each evaluation and each Jacobian
+column is three trials, counted in ``trials``).
 """
 
 from __future__ import annotations
@@ -72,7 +81,9 @@ def _basis(t: np.ndarray, t_s: float, T: float) -> tuple[np.ndarray, np.ndarray,
     return b0, b1, b2
 
 
-def main(band: str, periods: float, nominal_weight: float, error: float, max_nfev: int) -> dict:
+def main(
+    band: str, periods: float, nominal_weight: float, error: float, max_nfev: int, start: str
+) -> dict:
     cfg = load_config(None)
     st = study_settings(cfg)
     rod, arm, cast = st.rod, st.arm, st.cast
@@ -120,8 +131,14 @@ def main(band: str, periods: float, nominal_weight: float, error: float, max_nfe
         tr = traj(c)
         return np.concatenate([w * deviation(tr, e) for e, w in weights.items()])
 
+    c_start = np.zeros(DEGREE + 2)
+    if start == "nominal":
+        c_start = scipy.optimize.least_squares(
+            lambda c: deviation(traj(c), 0.0), c_start, diff_step=1e-3, max_nfev=40, x_scale=0.5
+        ).x
+    start_trials, trials[0] = trials[0], 0
     fit = scipy.optimize.least_squares(
-        residual, np.zeros(DEGREE + 2), diff_step=1e-3, max_nfev=max_nfev, x_scale=0.5
+        residual, c_start, diff_step=1e-3, max_nfev=max_nfev, x_scale=0.5
     )
     best = traj(fit.x)
     reduction = {}
@@ -148,6 +165,8 @@ def main(band: str, periods: float, nominal_weight: float, error: float, max_nfe
         "evaluations": int(fit.nfev),
         "jacobians": int(fit.njev or 0),
         "trials": trials[0],
+        "start": start,
+        "start_trials": start_trials,
     }
 
 
@@ -158,8 +177,9 @@ if __name__ == "__main__":
     ap.add_argument("--nominal-weight", type=float, default=3.0)
     ap.add_argument("--error", type=float, default=0.1)
     ap.add_argument("--max-nfev", type=int, default=40)
+    ap.add_argument("--start", choices=("zero", "nominal"), default="zero")
     a = ap.parse_args()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        out = main(a.band, a.periods, a.nominal_weight, a.error, a.max_nfev)
+        out = main(a.band, a.periods, a.nominal_weight, a.error, a.max_nfev, a.start)
     print(json.dumps(out, indent=1))
