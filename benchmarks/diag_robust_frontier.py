@@ -30,10 +30,12 @@ iteration could hand over. It asks how many exact-Jacobian steps separate that
 point from the corner: measured (``--max-nfev 2 / 5 / 8 / 12 / 16``), 2 / 3 /
 6 / 8 / 12 Jacobians (66-408 trials) reach 36 / 92 / 65, 48 / 91 / 74,
 70 / 96 / 89, 76 / 94 / 91 and 85 / 96 / 92 % at -10 / 0 / +10 %: about a
-dozen exact Gauss-Newton steps, where a lab's iteration has three to five.
+dozen exact Gauss-Newton steps, where a lab's iteration has three to five;
+``--x-scale jac`` shortens it to seven (4 / 7 Jacobians: 68 / 90 / 89 and
+80 / 97 / 89 %).
 
 Run ``python benchmarks/diag_robust_frontier.py [--band probes|rods]
-[--periods 2] [--nominal-weight 3] [--max-nfev 40] [--start zero|nominal]``
+[--periods 2] [--nominal-weight 3] [--max-nfev 40] [--start zero|nominal] [--x-scale 0.5|jac]``
 (about 10 s per 40 evaluations on one core; each evaluation and each Jacobian
 column is three trials, counted in ``trials``).
 """
@@ -82,7 +84,13 @@ def _basis(t: np.ndarray, t_s: float, T: float) -> tuple[np.ndarray, np.ndarray,
 
 
 def main(
-    band: str, periods: float, nominal_weight: float, error: float, max_nfev: int, start: str
+    band: str,
+    periods: float,
+    nominal_weight: float,
+    error: float,
+    max_nfev: int,
+    start: str,
+    x_scale: str = "0.5",
 ) -> dict:
     cfg = load_config(None)
     st = study_settings(cfg)
@@ -138,7 +146,11 @@ def main(
         ).x
     start_trials, trials[0] = trials[0], 0
     fit = scipy.optimize.least_squares(
-        residual, c_start, diff_step=1e-3, max_nfev=max_nfev, x_scale=0.5
+        residual,
+        c_start,
+        diff_step=1e-3,
+        max_nfev=max_nfev,
+        x_scale=x_scale if x_scale == "jac" else float(x_scale),
     )
     best = traj(fit.x)
     reduction = {}
@@ -178,8 +190,11 @@ if __name__ == "__main__":
     ap.add_argument("--error", type=float, default=0.1)
     ap.add_argument("--max-nfev", type=int, default=40)
     ap.add_argument("--start", choices=("zero", "nominal"), default="zero")
+    ap.add_argument(
+        "--x-scale", default="0.5", help="least_squares x_scale: a number [rad] or 'jac'"
+    )
     a = ap.parse_args()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        out = main(a.band, a.periods, a.nominal_weight, a.error, a.max_nfev, a.start)
+        out = main(a.band, a.periods, a.nominal_weight, a.error, a.max_nfev, a.start, a.x_scale)
     print(json.dumps(out, indent=1))
