@@ -81,7 +81,10 @@ def _model_variation(st, recs, mode, rods, t_s: float) -> dict[str, float]:
 def main() -> dict:
     cfg = load_config(None)
     st = study_settings(cfg, sysid_method="free", x0_source="measured", design="robust")
-    st = dataclasses.replace(st, duration_s=max(st.duration_s, ROBUST_RECORD_S))
+    # the ILC iteration (the studies' default robust iteration is the twin)
+    st = dataclasses.replace(
+        st, duration_s=max(st.duration_s, ROBUST_RECORD_S), robust_iteration="ilc"
+    )
     res = st.run(3, on_failure="stop")
     recs = res.records
     first = recs[0].step

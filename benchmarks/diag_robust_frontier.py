@@ -6,7 +6,8 @@ more trials than a lab would. It answers one question: is "≥ 97 % on the
 nominal rod and ≥ 85 % at ±10 % with the same trajectory" out of reach of the
 physics, or of our iteration?
 
-The correction is the parametrisation of SHAPING_NOTES: the wrist angle only,
+The correction is the parametrisation of SHAPING_NOTES
+(:class:`flycast_analysis.shaping.WristPolynomial`): the wrist angle only,
 from the nominal cast's RSP t_s for T = ``PERIODS`` damped periods of the
 nominal cast's free-decay mode,
 
@@ -47,15 +48,13 @@ import dataclasses
 import json
 import math
 import warnings
-from math import comb
 
 import numpy as np
 import scipy.optimize
-from numpy.polynomial import Polynomial
 
 from flycast_analysis.analysis import measure_sim
 from flycast_analysis.config import load_config
-from flycast_analysis.shaping import sample_on_grid
+from flycast_analysis.shaping import WristPolynomial, sample_on_grid
 from flycast_analysis.sim import SampledTrajectory, simulate_cast
 from flycast_analysis.studies import stiffness_scale_for, study_settings, time_scaled
 from flycast_analysis.studies._robustness import tip_p2p
@@ -66,21 +65,6 @@ DEGREE = 8
 TEST_ERRORS = (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)
 #: Camera-like sampling of the objective [s] and its window [s].
 SAMPLE_S, WINDOW_S = 0.02, 1.2
-
-
-def _basis(t: np.ndarray, t_s: float, T: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The correction's angle [rad], rate [rad/s] and acceleration [rad/s^2] per coefficient."""
-    s = Polynomial([0.0, 1.0])
-    polys = [6 * s**5 - 15 * s**4 + 10 * s**3] + [
-        s**3 * (1 - s) ** 3 * comb(DEGREE, k) * s**k * (1 - s) ** (DEGREE - k)
-        for k in range(DEGREE + 1)
-    ]
-    u = np.clip((t - t_s) / T, 0.0, 1.0)
-    inside = ((t >= t_s) & (t <= t_s + T))[:, None]
-    b0 = np.array([p(u) for p in polys]).T * (t >= t_s)[:, None]
-    b1 = np.array([p.deriv(1)(u) / T for p in polys]).T * inside
-    b2 = np.array([p.deriv(2)(u) / T**2 for p in polys]).T * inside
-    return b0, b1, b2
 
 
 def main(
@@ -109,7 +93,7 @@ def main(
 
     t = np.arange(math.ceil(max(t_s + T, cast.t_end_s) / 1e-3) + 1) * 1e-3
     q0, qd0, qdd0 = sample_on_grid(cast, t)
-    b0, b1, b2 = _basis(t, t_s, T)
+    b0, b1, b2 = WristPolynomial(t_s, T, DEGREE).basis(t)
 
     def traj(c: np.ndarray) -> SampledTrajectory:
         q, qd, qdd = q0.copy(), qd0.copy(), qdd0.copy()

@@ -38,7 +38,10 @@ from flycast_analysis.studies._robustness import tip_p2p
 def main(E: float, M: int, free_angle: bool, start: int, steps: int, trust: float = 3.0) -> None:
     cfg = load_config(None)
     st = study_settings(cfg, sysid_method="free", x0_source="measured", design="robust")
-    st = dataclasses.replace(st, duration_s=max(st.duration_s, ROBUST_RECORD_S))
+    # the ILC iteration (the studies' default robust iteration is the twin)
+    st = dataclasses.replace(
+        st, duration_s=max(st.duration_s, ROBUST_RECORD_S), robust_iteration="ilc"
+    )
     recs = st.run(start, on_failure="stop").records
     first = recs[0].step
     t_s = first.t_s

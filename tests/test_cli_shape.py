@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from flycast_analysis import __version__
+from flycast_analysis.analysis import ARM_STOP_SMOOTH_S
 from flycast_analysis.cli import main
 from flycast_analysis.config import config_hash, load_config
 from flycast_analysis.io import COLUMNS, read_trajectory_csv
@@ -303,10 +304,16 @@ def iter3(tmp_path_factory):
 
 
 class TestEndsAtRest:
-    @pytest.mark.parametrize("n", [3, 4, 5])
-    def test_simulate_iterations(self, tmp_path, wide, n, capsys):
-        """Iterations 3-5 ended with the wrist turning at 48, 30, 33 deg/s before the fix."""
-        out = _shape_sim(tmp_path, wide, n)
+    @pytest.mark.parametrize(("iteration", "n"), [("ilc", 3), ("ilc", 4), ("ilc", 5), ("twin", 3)])
+    def test_simulate_iterations(self, tmp_path, wide, iteration, n, capsys):
+        """Iterations 3-5 ended with the wrist turning at 48, 30, 33 deg/s before the fix.
+
+        That was the ILC's KKT design (``studies.robust_iteration: ilc``); the
+        twin iteration's polynomial ends at rest by construction, checked once.
+        """
+        cfg = tmp_path / f"{iteration}.yaml"
+        cfg.write_text(wide.read_text() + f"studies:\n  robust_iteration: {iteration}\n")
+        out = _shape_sim(tmp_path, cfg, n)
         _, _, qd, qdd, side = read_trajectory_csv(out)
         assert np.all(np.rad2deg(np.abs(qd[-1])) < 0.5)  # [deg/s], after %.9g rounding
         assert np.all(np.rad2deg(np.abs(qdd[-1])) < 100.0)  # [deg/s^2]
@@ -320,8 +327,9 @@ class TestEndsAtRest:
             1 - sim["file_peak_to_peak_m"] / sim["nominal_peak_to_peak_m"]
         )
         capsys.readouterr()
-        assert main(["check-trajectory", str(out), "--config", str(wide)]) == 0
+        assert main(["check-trajectory", str(out), "--config", str(cfg)]) == 0
         assert "OK" in capsys.readouterr().out
+        assert side["kept_iteration"] <= n and ("twin" in side) == (iteration == "twin")
 
     def test_robot_terminal_paper_refused(self, tmp_path, wide, capsys):
         cfg = tmp_path / "paper.yaml"
@@ -337,7 +345,11 @@ class TestEndsAtRest:
         The peak-to-peak is measured here by brute force (all pairs of tip
         positions in [arm stop, arm stop + W]), independently of the package's
         convex-hull diameter; the window start is the sidecar's arm stop, which
-        must lie within 10 ms of the file's last row (the arm holds after it).
+        must lie within half the arm-stop smoothing span (50 ms) of the file's
+        last row (the arm holds after it): on the twin design's C^2 end, where
+        the wrist rate fades as (1 - s)^2, the smoothed speed crosses the
+        threshold 16 ms after the last row (measured), against < 10 ms on the
+        KKT designs' ends.
         Both simulate the same %.9g values: agreement to 1e-6 m.
         """
         out, cfg = iter3
@@ -354,7 +366,7 @@ class TestEndsAtRest:
         x, y = frame[f"x_{tip}"].to_numpy(), frame[f"y_{tip}"].to_numpy()
         t_last = side["trajectory"]["t_end_s"]
         t0 = sim["file_arm_stop_time_s"]
-        assert abs(t0 - t_last) <= 0.010
+        assert abs(t0 - t_last) <= ARM_STOP_SMOOTH_S / 2
         w = (t >= t0 - 1e-9) & (t <= t0 + sim["peak_to_peak_window_s"] + 1e-9)
         pts = np.column_stack([x[w], y[w]])
         d = np.sqrt(((pts[:, None, :] - pts[None, :, :]) ** 2).sum(-1)).max()

@@ -220,7 +220,8 @@ def robust_iterations():
 
     cfg = load_config(None)
     st = study_settings(cfg, sysid_method="free", x0_source="measured", design="robust")
-    st = dataclasses.replace(st, duration_s=4.0)
+    # the ILC iteration (the twin one, the studies' default, has tests/test_twin.py)
+    st = dataclasses.replace(st, duration_s=4.0, robust_iteration="ilc")
     with _w.catch_warnings():
         _w.simplefilter("ignore", DataQualityWarning)
         return st.run(3, on_failure="stop")

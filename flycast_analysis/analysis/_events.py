@@ -163,7 +163,10 @@ def detect_rod_straight(
     bend = wrap(chord - handle) in (-pi, pi]. The maximum is that of the
     loading bend, -sign(handle rate) * bend (the rod lagging the handle), from
     the record start to the first straightening after the handle's peak
-    angular speed; with no net rotation, of |bend| over the record. NaN samples are skipped. The
+    angular speed in the stroke (the first run of samples turning at >= half
+    the record's peak speed, so a faster correction after the RSP does not
+    move it); with no net rotation, of |bend| over the record. NaN samples are
+    skipped. The
     crossing time is the root of a cubic through the four finite samples
     around the sign change (linear interpolation when fewer are available or
     the cubic has no root in the bracket).
@@ -221,23 +224,30 @@ def _loading_max_index(
     # (a hard stop whips the tip over), in both directions; a maximum over the
     # whole record would then pick the ringing and put the "RSP" after the arm
     # has stopped. So the loading phase is anchored at the handle's peak
-    # angular speed (where the rod lags; else at the largest lag inside the
-    # stroke, the samples turning at >= STROKE_SPEED_FRAC of the peak speed;
-    # heuristic), and the maximum is taken from the record start up to the
-    # first straightening after that anchor. A shaped cast's rebound after the
-    # RSP stays well below the peak speed, so it cannot become the anchor.
+    # angular speed within the stroke (where the rod lags; else at the largest
+    # lag inside the stroke; the stroke is the first run of samples turning at
+    # >= STROKE_SPEED_FRAC of the record's peak speed; heuristic), and the
+    # maximum is taken from the record start up to the first straightening
+    # after that anchor.
     speed = np.abs(angular_speed(ts, hs, smooth_s=_STROKE_SMOOTH_S))
     peak = float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
     rotation = float(np.unwrap(hs)[-1] - np.unwrap(hs)[0])
     if not (peak > 0 and abs(rotation) > min_bend_rad):
         # no net rotation (e.g. a clamped-rod release): fall back to max |bend|
         return int(np.argmax(np.abs(b)))
-    k_pk = int(np.nanargmax(speed))
+    # the stroke: the *first* run of samples turning at >= STROKE_SPEED_FRAC of the
+    # peak speed (a correction after the RSP may turn the handle faster than the
+    # cast did, e.g. the twin design's 60-110 deg wrist swing, but it comes later)
+    fast = np.nan_to_num(speed, nan=0.0) >= STROKE_SPEED_FRAC * peak
+    first = int(np.argmax(fast))
+    slow_after = np.flatnonzero(~fast[first:])
+    end = first + int(slow_after[0]) if slow_after.size else ts.size
+    stroke = np.arange(first, end)
+    k_pk = first + int(np.argmax(speed[first:end]))
     direction = math.copysign(1.0, float(np.gradient(np.unwrap(hs), ts)[k_pk]))
     lag = -direction * b
     k_ref = k_pk
     if lag[k_pk] <= 0:
-        stroke = np.flatnonzero(speed >= STROKE_SPEED_FRAC * peak)
         k_ref = int(stroke[np.argmax(lag[stroke])])
     straight = np.flatnonzero(lag[k_ref:] <= 0)
     k_end = k_ref + int(straight[0]) if straight.size else ts.size

@@ -306,6 +306,10 @@ def _shape_on_simulator(
         "iterations": [r.to_dict() for r in res.records[:-1]],
         "shaping": settings.to_dict(),
         "iteration": k,
+        # the iteration may stop early (a worse trial is refused): the file is the kept one
+        "kept_iteration": res.records[-1].n,
+        "stopped": res.stopped,
+        **({"twin": res.details} if res.details is not None else {}),
         "simulated": _simulated(cfg, st, study_st, res, traj, k),
     }
     return traj, side, k, None

@@ -387,9 +387,10 @@ def run_robustness(args: argparse.Namespace) -> int:
 
     robust = replace(
         st, shaping=robust_sh, sysid_method="free", x0_source="measured",
-        duration_s=max(st.duration_s, ROBUST_RECORD_S),
+        duration_s=max(st.duration_s, ROBUST_RECORD_S), robust_iteration="ilc",
     )  # fmt: skip
-    study = robustness_study(paper, robust, n=int(args.n))
+    twin = replace(robust, robust_iteration="twin")
+    study = robustness_study(paper, robust, twin, n=int(args.n))
     stem = out_json.stem
     out_dir.mkdir(parents=True, exist_ok=True)
     files = _figure(lambda: robustness_sensitivity(study), out_dir / f"{stem}_sensitivity")

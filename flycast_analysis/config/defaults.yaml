@@ -156,10 +156,13 @@ limits:
   # Angles are in the arm's configured reading (arm.angle_reading).
   # jerk_max_deg_s3: largest |jerk| [deg/s^3]; the acceleration may change by at most
   # jerk_max x (1 / controller_rate_hz) between rows (check-trajectory). Also PLACEHOLDERS, set
-  # ~4x above what the package's own files need (measured, period_multiple reading, casts table1,
-  # forward, back, iterations 0-5, robot_terminal velocity and velocity+acceleration): shoulder
-  # 15,600, elbow 23,400, wrist 248,000 deg/s^3. The fixed_end reading (T ~ 0.2 s) needs
-  # 1.0e6-3.8e6 deg/s^3 at the wrist and is refused.
+  # ~4x above what the package's KKT-designed files need (measured, period_multiple reading, casts
+  # table1, forward, back, iterations 0-5, robot_terminal velocity and velocity+acceleration):
+  # shoulder 15,600, elbow 23,400, wrist 248,000 deg/s^3. The twin design's files (studies.
+  # robust_iteration: twin, the default of flycast shape --simulate with robot_design robust) need
+  # up to 442,500 deg/s^3 at the wrist (table1 iterations 1-5, forward and back 1 and 3), 2.3x
+  # below the wrist limit. The fixed_end reading (T ~ 0.2 s) needs 1.0e6-3.8e6 deg/s^3 at the
+  # wrist and is refused.
   controller_rate_hz: 1000   # sample rate of written trajectories [Hz]: the paper's 1 ms step
   shoulder:
     angle_min_deg: -30.0
@@ -173,10 +176,11 @@ limits:
     velocity_max_deg_s: 720.0
     acceleration_max_deg_s2: 20000.0
     jerk_max_deg_s3: 1.0e+5
-  wrist:             # wider: the robot's shaped files (robust design, iterations 1 and 3 of
-                     # `flycast shape --simulate` on the table1/forward/back casts) reach 0..155 deg,
-                     # 449 deg/s and 3,400 deg/s^2 at the wrist (the Table 1 cast's own peaks);
-                     # a lab sets its own arm's limits here
+  wrist:             # wider: the robot's shaped files (robust design with the twin iteration,
+                     # iterations 1-5 of `flycast shape --simulate` on table1, 1 and 3 on forward and
+                     # back) reach -6.6..204 deg, 528 deg/s and 5,090 deg/s^2 at the wrist (the Table 1
+                     # cast's own peaks: 0..155 deg, 449 deg/s, 3,400 deg/s^2); a lab sets its own
+                     # arm's limits here
     angle_min_deg: -90.0
     angle_max_deg: 270.0
     velocity_max_deg_s: 1080.0
@@ -209,6 +213,25 @@ studies:
   terminal_angle_scales_deg: [60.0, 70.0, 80.0, 90.0, 100.0, 110.0, 120.0]   # theta_w,scale, Fig. 9
   terminal_angle_n_max: 3      # shapings per terminal-angle case
   rebound_n_max: 3             # section 5.4: n_max = 3
+  robust_iteration: twin       # how shaping.design: robust iterates in the studies (issue 11):
+                               # ilc (the linear model's increment from the measured residual, one
+                               # trial per iteration) or twin (a nonlinear chain calibrated to three
+                               # measured casts; three trials per iteration; flycast_analysis.studies._twin)
+  twin:
+    model_error_pct: 15.0      # the twin starts from the rod section with masses, inertias and
+                               # stiffnesses off by +/- this alternately [%]: in a study the rod
+                               # section is the truth, and a lab's model never is (0: exact model)
+    period_multiple: 2.0       # correction length T in the twin's damped periods [1]
+                               # (SHAPING_NOTES: 1 period reaches 85 % nominal, 82-84 % at +-10 %;
+                               # 2 periods 93 % and 89-95 %)
+    band_pct: 10.0             # probes played 1 -/+ band/100 times as fast: rods off by -/+ band [%]
+    band_reading: stiffness    # what the design plays for the off-nominal members on the twin:
+                               # time (the probes' time scaling, as the trials) or stiffness
+                               # (twins whose first mode is off by -/+ band)
+    nominal_weight: 3.0        # weight of the trajectory itself against each probe [1]
+    design_evaluations: 30     # least-squares evaluations of the first design on the twin
+    update_evaluations: 10     # ... of each update on the twin
+    calibration_evaluations: 60  # ... of the twin's stiffness and damping fit
   rebound_threshold_rad_s: 0.25  # least rise of the handle rate from its first minimum after
                                # the RSP to the next maximum that counts as a rebound [rad/s]
                                # (heuristic: 3 % of the 7.8 rad/s peak; round-off is ~1e-9)

@@ -373,7 +373,7 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
     """
     err = _list(obj, "omega_error_pct")
     methods = _map(obj, "methods")
-    names = list(methods)  # the study's order: paper, robust, then the classic shapers
+    names = list(methods)  # the study's order: paper, robust (ILC), twin, the classic shapers
     zeta_scales = _list(obj, "zeta_scale")
     # one row per method (as an input shaper's sensitivity table): the reduction on
     # each played rod, first-mode errors first, then the damping scales if present

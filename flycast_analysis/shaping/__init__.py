@@ -12,6 +12,9 @@ The model shaped against is the identification's own
 * ``_step``: :class:`ShapingSettings` from the config, :func:`shape_step` (one
   correction of a joint trajectory from an RSP and a model) and
   :func:`shape_from_trial` (the next robot trajectory from analysed trials).
+* ``_wrist_poly``: :class:`WristPolynomial`, a post-RSP wrist correction with its
+  C^2 joins built in (for designs searched against a simulator), and
+  :class:`WristCorrector`, which applies it to a cast.
 """
 
 from __future__ import annotations
@@ -59,17 +62,21 @@ if TYPE_CHECKING:
         shape_step,
         trajectory_to_dict,
     )
+    from ._wrist_poly import WRIST, WristCorrector, WristPolynomial
 
 
 __all__ = [
     "DESIGNS",
     "SHAPERS",
     "TRIAL_FIELDS",
+    "WRIST",
     "Correction",
     "ShapeStep",
     "Shaper",
     "ShapingDesign",
     "ShapingSettings",
+    "WristCorrector",
+    "WristPolynomial",
     "apply_correction",
     "basis_integrals",
     "bernstein_basis",

@@ -9,6 +9,8 @@
 * ``_synthetic_trials``: the synthetic Motive takes of the default workflow.
 * ``_ilc``, ``_probes``: the robust design's ILC iteration and its time-scaled
   probe trials (a rod whose modes are off by a factor, played on the rod itself).
+* ``_twin_model``, ``_twin``: a nonlinear twin of the rod calibrated to measured
+  tip tracks, and the robust iteration built on it (the studies' default).
 """
 
 from __future__ import annotations
@@ -43,6 +45,15 @@ if TYPE_CHECKING:
     from ._sweep import SweepResult, grid_axis, sweep_study
     from ._sweep_chunks import SweepChunk, chunk_cells, gather_sweep, sweep_chunk
     from ._synthetic_trials import make_trial, perturb_rod, trial_seed
+    from ._twin import shape_with_twin, tip_deviation
+    from ._twin_model import (
+        TipTrack,
+        TwinCalibration,
+        TwinSettings,
+        calibrate_twin,
+        perturbed_model,
+        tip_track,
+    )
 
 
 __all__ = [
@@ -58,6 +69,10 @@ __all__ = [
     "SweepChunk",
     "SweepResult",
     "TerminalAngleStudy",
+    "TipTrack",
+    "TwinCalibration",
+    "TwinSettings",
+    "calibrate_twin",
     "chunk_cells",
     "detect_rebound",
     "gather_sweep",
@@ -67,16 +82,20 @@ __all__ = [
     "measure_trajectory",
     "model_comparison",
     "perturb_rod",
+    "perturbed_model",
     "rebound_study",
     "robustness_study",
     "robustness_table",
     "shape_iteratively",
+    "shape_with_twin",
     "stiffness_scale_for",
     "study_settings",
     "sweep_chunk",
     "sweep_study",
     "terminal_angle_study",
     "time_scaled",
+    "tip_deviation",
+    "tip_track",
     "trial_seed",
 ]
 

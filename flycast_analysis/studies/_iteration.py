@@ -102,6 +102,10 @@ class IterativeResult:
     sysid_method : str
     stopped : str or None
         Why the iteration stopped before n_max (None if it reached it).
+    details : dict or None
+        What an iteration other than the KKT design's records besides the
+        trials (the twin's calibration, interval and trial count,
+        :func:`~._twin.shape_with_twin`); written as ``"twin"``.
     """
 
     records: tuple[IterationRecord, ...]
@@ -110,6 +114,7 @@ class IterativeResult:
     stopped: str | None = None
     x0_source: str = "fit"
     fit_start: str = "rsp"
+    details: dict[str, Any] | None = None
 
     def table(self, reading: str = "rsp") -> dict[str, list[Any]]:
         """The Table 2 analog: one entry per iteration n (NaN -> None)."""
@@ -131,7 +136,9 @@ class IterativeResult:
                 "T_s",
             )
         }
-        for r in self.records:
+        # the twin iteration keeps one interval for every step (no per-step ShapeStep)
+        twin_T = (self.details or {}).get("interval_s")
+        for i, r in enumerate(self.records):
             m = r.measurement
             out["n_max"].append(r.n)
             out["peak_to_peak_m"].append(num(m.peak_to_peak_m(reading)))
@@ -141,7 +148,11 @@ class IterativeResult:
             out["zeta"].append(num(m.fit.zeta) if m.fit else None)
             out["rsp_time_s"].append(num(m.rsp.t_s))
             out["arm_stop_time_s"].append(num(m.arm_stop_t_s))
-            out["T_s"].append(num(r.step.T_s) if r.step else None)
+            if r.step is not None:
+                out["T_s"].append(num(r.step.T_s))
+            else:
+                last = i == len(self.records) - 1
+                out["T_s"].append(num(twin_T) if twin_T is not None and not last else None)
         return out
 
     def best(self, reading: str = "rsp") -> IterationRecord:
@@ -157,6 +168,7 @@ class IterativeResult:
             "fit_start": self.fit_start,
             "stopped": self.stopped,
             "iterations": [r.to_dict() for r in self.records],
+            **({"twin": self.details} if self.details is not None else {}),
         }
 
 

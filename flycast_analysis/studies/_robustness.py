@@ -34,7 +34,17 @@ OMEGA_ERRORS_PCT: tuple[float, ...] = (-20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0)
 #: Damping scales of the issue [1].
 ZETA_SCALES: tuple[float, ...] = (0.5, 2.0)
 #: Methods in the JSON's order.
-METHODS: tuple[str, ...] = ("paper_1", "paper_n", "robust_1", "robust_n", "zv", "zvd", "ei")
+METHODS: tuple[str, ...] = (
+    "paper_1",
+    "paper_n",
+    "robust_1",
+    "robust_n",
+    "twin_1",
+    "twin_n",
+    "zv",
+    "zvd",
+    "ei",
+)
 
 
 def stiffness_scale_for(rod: RodParams, error: float, handle_angle_rad: float) -> float:
@@ -124,6 +134,7 @@ class RobustnessStudy:
 def robustness_study(
     st_paper: Any,
     st_robust: Any,
+    st_twin: Any | None = None,
     *,
     n: int = 3,
     omega_errors_pct: Sequence[float] = OMEGA_ERRORS_PCT,
@@ -136,17 +147,21 @@ def robustness_study(
     ----------
     st_paper, st_robust : StudySettings
         Settings of the paper's iteration (``shaping.design: paper``) and of the
-        robust one (``design: robust``, free-decay identification).
+        robust one (``design: robust``, free-decay identification, its
+        ``robust_iteration`` as given: ``robust_1``, ``robust_n``).
+    st_twin : StudySettings, optional
+        The robust design iterated with the twin (``twin_1``, ``twin_n``);
+        None leaves those methods without a trajectory.
     n : int
-        Iterations of ``paper_n`` and ``robust_n``.
+        Iterations of ``paper_n``, ``robust_n`` and ``twin_n``.
     """
     rod, arm, cast, W = st_paper.rod, st_paper.arm, st_paper.cast, st_paper.window_s
     notes: list[str] = []
     trajs: dict[str, JointTrajectory] = {}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DataQualityWarning)
-        for tag, st in (("paper", st_paper), ("robust", st_robust)):
-            if not any(m.startswith(tag) for m in methods):
+        for tag, st in (("paper", st_paper), ("robust", st_robust), ("twin", st_twin)):
+            if st is None or not any(m.startswith(tag) for m in methods):
                 continue
             res = st.run(n, on_failure="stop")
             if res.stopped:
@@ -232,6 +247,7 @@ def robustness_study(
             "window_s": W,
             "paper": st_paper.to_dict(),
             "robust": st_robust.to_dict(),
+            "twin": st_twin.to_dict() if st_twin is not None else None,
             "record": "t_end + W + 0.5 s per trajectory",
             "rods": [label for label, _ in rods],
         },

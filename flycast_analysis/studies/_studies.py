@@ -33,7 +33,8 @@ from ..sim import (
     cast_from_config,
     to_link_angles,
 )
-from ._iteration import IterationRecord, IterativeResult, shape_iteratively
+from ._iteration import IterationRecord, IterativeResult, measure_trajectory, shape_iteratively
+from ._twin_model import TwinSettings
 
 _F64 = NDArray[np.float64]
 
@@ -42,6 +43,11 @@ _F64 = NDArray[np.float64]
 PAPER_TABLE2_M: tuple[float, ...] = (2.804, 1.289, 0.785, 0.470, 0.542, 0.629)
 #: Slope of theta_w,new against theta_w(t_end) in the paper's Fig. 9.
 PAPER_FIG9_SLOPE = 1.261
+#: How the robust design iterates (``studies.robust_iteration``).
+ROBUST_ITERATIONS: tuple[str, ...] = ("ilc", "twin")
+#: Shortest record of a twin iteration's trial [s]: t_s (~0.6 s) + T (2 periods,
+#: ~1.1 s) + W (1.2 s) + ~1.6 s of free decay for the identification.
+TWIN_RECORD_S = 4.5
 
 
 @dataclass(frozen=True)
@@ -71,6 +77,11 @@ class StudySettings:
         Peak-to-peak window from the arm stop [s].
     dt_s, duration_s : float
         Simulator step and record length [s].
+    robust_iteration : str
+        How ``shaping.design: robust`` iterates: "ilc" (:mod:`._ilc`) or
+        "twin" (:func:`~._twin.shape_with_twin`).
+    twin : TwinSettings
+        The ``studies.twin`` section.
     """
 
     rod: RodParams
@@ -86,6 +97,8 @@ class StudySettings:
     window_s: float = 1.2
     dt_s: float = 1e-3
     duration_s: float = 2.0
+    robust_iteration: str = "twin"
+    twin: TwinSettings = field(default_factory=TwinSettings)
 
     def run(
         self,
@@ -96,13 +109,23 @@ class StudySettings:
         nominal: IterationRecord | None = None,
         on_failure: str = "raise",
     ) -> IterativeResult:
-        """:func:`shape_iteratively` with these settings."""
+        """:func:`shape_iteratively` (or, robust with a twin, :func:`shape_with_twin`)."""
+        shaping = shaping if shaping is not None else self.shaping
+        if shaping.design.design == "robust" and self.robust_iteration == "twin":
+            if shaping.robust_band_pct:
+                raise ConfigError(
+                    f"shaping.robust_band_pct = {shaping.robust_band_pct:g} is the ILC's band; "
+                    "with studies.robust_iteration: twin the band is studies.twin.band_pct "
+                    "(set robust_band_pct: 0, or robust_iteration: ilc)"
+                )
+            cast = cast if cast is not None else self.cast
+            return self._run_twin(n_max, cast, shaping, on_failure)
         return shape_iteratively(
             self.rod,
             self.arm,
             cast if cast is not None else self.cast,
             n_max=n_max,
-            settings=shaping if shaping is not None else self.shaping,
+            settings=shaping,
             sysid_method=self.sysid_method,
             dt_s=self.dt_s,
             duration_s=self.duration_s,
@@ -114,6 +137,29 @@ class StudySettings:
             nominal=nominal,
             on_failure=on_failure,  # type: ignore[arg-type]
         )
+
+    def _run_twin(
+        self, n_max: int, cast: JointTrajectory, shaping: ShapingSettings, on_failure: str
+    ) -> IterativeResult:
+        from ._twin import shape_with_twin
+
+        # the record holds the 2-period correction, the window and a free decay to fit
+        duration = max(self.duration_s, TWIN_RECORD_S)
+
+        def measure(traj: JointTrajectory, n: int) -> IterationRecord:
+            return measure_trajectory(
+                self.rod, self.arm, traj, n,
+                sysid_method=self.sysid_method, dt_s=self.dt_s, duration_s=duration,
+                window_s=self.window_s, sysid_rate_hz=self.sysid_rate_hz,
+                fit_start=self.fit_start, fit_window_s=self.fit_window_s,
+            )  # fmt: skip
+
+        return shape_with_twin(
+            self.rod, self.arm, cast, n_max=n_max, twin=self.twin, settings=shaping,
+            measure=measure, dt_s=self.dt_s, window_s=self.window_s,
+            sysid_method=self.sysid_method, x0_source=self.x0_source,
+            fit_start=self.fit_start, on_failure=on_failure,
+        )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able description (the settings block of every study JSON)."""
@@ -129,6 +175,8 @@ class StudySettings:
             "peak_to_peak_window_s": self.window_s,
             "dt_s": self.dt_s,
             "duration_s": self.duration_s,
+            "robust_iteration": self.robust_iteration,
+            "twin": self.twin.to_dict(),
         }
 
 
@@ -175,6 +223,9 @@ def study_settings(
     if rate is not None:
         rate = require_positive(rate, "studies.sysid_rate_hz")
     sim = cfg.get("simulation", {})
+    robust_iteration = require_choice(
+        st.get("robust_iteration", "twin"), "studies.robust_iteration", ROBUST_ITERATIONS
+    )
     return StudySettings(
         rod=RodParams.from_config(cfg["rod"]),
         arm=ArmParams.from_config(cfg["arm"]),
@@ -191,6 +242,8 @@ def study_settings(
         ),
         dt_s=require_positive(sim.get("dt_s", 1e-3), "simulation.dt_s"),
         duration_s=require_positive(sim.get("duration_s", 2.0), "simulation.duration_s"),
+        robust_iteration=robust_iteration,
+        twin=TwinSettings.from_config(st.get("twin") or {}),
     )
 
 
@@ -235,6 +288,8 @@ class IterationsStudy:
             "stopped": self.result.stopped,
             "settings": self.settings.to_dict(),
             "iterations": [r.to_dict() for r in self.result.records],
+            # the twin iteration's calibration, interval and trials spent
+            **({"twin": self.result.details} if self.result.details is not None else {}),
         }
 
 
