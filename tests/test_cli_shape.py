@@ -304,12 +304,13 @@ def iter3(tmp_path_factory):
 
 
 class TestEndsAtRest:
-    @pytest.mark.parametrize(("iteration", "n"), [("ilc", 3), ("ilc", 4), ("ilc", 5), ("twin", 3)])
+    @pytest.mark.parametrize(("iteration", "n"), [("ilc", 3), ("ilc", 4), ("ilc", 5)])
     def test_simulate_iterations(self, tmp_path, wide, iteration, n, capsys):
         """Iterations 3-5 ended with the wrist turning at 48, 30, 33 deg/s before the fix.
 
         That was the ILC's KKT design (``studies.robust_iteration: ilc``); the
-        twin iteration's polynomial ends at rest by construction, checked once.
+        twin iteration's polynomial ends at rest by construction, checked on the
+        default file (:meth:`test_default_file_is_the_twins_and_ends_at_rest`).
         """
         cfg = tmp_path / f"{iteration}.yaml"
         cfg.write_text(wide.read_text() + f"studies:\n  robust_iteration: {iteration}\n")
@@ -329,7 +330,21 @@ class TestEndsAtRest:
         capsys.readouterr()
         assert main(["check-trajectory", str(out), "--config", str(cfg)]) == 0
         assert "OK" in capsys.readouterr().out
-        assert side["kept_iteration"] <= n and ("twin" in side) == (iteration == "twin")
+        assert side["kept_iteration"] <= n and "twin" not in side
+
+    def test_default_file_is_the_twins_and_ends_at_rest(self, iter3, capsys):
+        """The default ``--simulate`` file (twin iteration, default limits) ends at rest."""
+        out, cfg = iter3
+        _, _, qd, qdd, side = read_trajectory_csv(out)
+        assert np.all(np.rad2deg(np.abs(qd[-1])) < 0.5)  # [deg/s], after %.9g rounding
+        assert np.all(np.rad2deg(np.abs(qdd[-1])) < 100.0)  # [deg/s^2]
+        assert "twin" in side and side["kept_iteration"] <= 3
+        assert side["twin"]["trials"] >= 3 + side["kept_iteration"]
+        sim = side["simulated"]
+        assert sim["file_reduction"] >= 0.97  # issue 11: >= 97 % by iteration 3
+        capsys.readouterr()
+        assert main(["check-trajectory", str(out), "--config", str(cfg)]) == 0
+        assert "OK" in capsys.readouterr().out
 
     def test_robot_terminal_paper_refused(self, tmp_path, wide, capsys):
         cfg = tmp_path / "paper.yaml"

@@ -38,6 +38,7 @@ from ..sim import ArmParams, JointTrajectory, RodParams, SimResult, simulate_cas
 __all__ = [
     "IterationRecord",
     "IterativeResult",
+    "growth_refusal",
     "measure_trajectory",
     "shape_iteratively",
 ]
@@ -198,6 +199,18 @@ def measure_trajectory(
         fit_window_s=fit_window_s,
     )
     return IterationRecord(n, traj, sim, meas)
+
+
+def growth_refusal(n: int, got_m: float, best_m: float, kept: int) -> str | None:
+    """Why iteration ``n`` is refused, or None: its measured peak-to-peak ``got_m`` [m]
+    is above the best so far ``best_m`` [m] by more than :data:`MONOTONE_TOL` (or not
+    finite); ``kept`` is the iteration kept instead."""
+    if got_m <= best_m * (1.0 + MONOTONE_TOL):
+        return None
+    return (
+        f"iteration {n}: measured peak-to-peak {got_m:.4g} m is above the best "
+        f"so far {best_m:.4g} m (+{MONOTONE_TOL:.0%}); kept iteration {kept}"
+    )
 
 
 def shape_iteratively(
@@ -368,12 +381,8 @@ def shape_iteratively(
                     [r.measurement.p2p_stop.value_m for r in records]
                     + [rec.measurement.p2p_stop.value_m]
                 )
-                got = new.measurement.p2p_stop.value_m
-                if not (got <= best * (1.0 + MONOTONE_TOL)):
-                    stopped = (
-                        f"iteration {n}: measured peak-to-peak {got:.4g} m is above the best "
-                        f"so far {best:.4g} m (+{MONOTONE_TOL:.0%}); kept iteration {rec.n}"
-                    )
+                stopped = growth_refusal(n, new.measurement.p2p_stop.value_m, best, rec.n)
+                if stopped:
                     break
             records.append(IterationRecord(rec.n, rec.trajectory, rec.sim, rec.measurement, step))
             rec = new

@@ -52,7 +52,7 @@ from ..sim import (
     linear_modes,
     simulate_cast,
 )
-from ._iteration import MONOTONE_TOL, IterationRecord, IterativeResult
+from ._iteration import MONOTONE_TOL, IterationRecord, IterativeResult, growth_refusal
 from ._probes import time_scaled
 from ._robustness import stiffness_scale_for
 from ._twin_model import (
@@ -256,11 +256,8 @@ def shape_with_twin(
                 }
             )
             got = new.measurement.p2p_stop.value_m
-            if not (got <= best * (1.0 + MONOTONE_TOL)):
-                stopped = (
-                    f"iteration {n}: measured peak-to-peak {got:.4g} m is above the best "
-                    f"so far {best:.4g} m (+{MONOTONE_TOL:.0%}); kept iteration {rec.n}"
-                )
+            stopped = growth_refusal(n, got, best, rec.n)
+            if stopped:
                 break
             records.append(rec)
             rec, best = new, min(best, got)
