@@ -2,8 +2,9 @@
 
 * ``_iteration``: :func:`shape_iteratively` (paper section 4.6): simulate,
   measure, shape, repeat; every iteration kept as an :class:`IterationRecord`.
-* ``_studies``: :class:`StudySettings` from the config and the studies of
-  Table 2 and Figs. 6, 7, 9 and 10.
+* ``_study_settings``: :class:`StudySettings` from the config (what every study
+  shares) and its ``run``; ``_studies``: the studies of Table 2 and Figs. 6, 7,
+  9 and 10.
 * ``_sweep``: the gamma_in x beta sweep of Fig. 8; ``_sweep_chunks`` runs it in
   chunks of cells (one Snakemake job each) and gathers them.
 * ``_synthetic_trials``: the synthetic Motive takes of the default workflow.
@@ -33,15 +34,14 @@ if TYPE_CHECKING:
         IterationsStudy,
         ModelComparison,
         ReboundStudy,
-        StudySettings,
         TerminalAngleStudy,
         detect_rebound,
         iterations_study,
         model_comparison,
         rebound_study,
-        study_settings,
         terminal_angle_study,
     )
+    from ._study_settings import StudySettings, study_settings
     from ._sweep import SweepResult, grid_axis, sweep_study
     from ._sweep_chunks import SweepChunk, chunk_cells, gather_sweep, sweep_chunk
     from ._synthetic_trials import make_trial, perturb_rod, trial_seed

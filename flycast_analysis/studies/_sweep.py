@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ._iteration import IterationRecord, measure_trajectory
-from ._studies import StudySettings
+from ._study_settings import StudySettings
 
 #: A progress callback: (cases done, cases in all).
 Progress = Callable[[int, int], None]

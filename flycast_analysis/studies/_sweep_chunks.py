@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import ConfigError
-from ._studies import StudySettings
+from ._study_settings import StudySettings
 from ._sweep import CaseResult, Progress, SweepResult, sweep_cases
 
 #: ``kind`` of a chunk JSON (checked when gathering).
