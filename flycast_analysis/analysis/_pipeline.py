@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 
 from numpy.typing import NDArray
 
-from ..config import require_choice, require_positive
+from .._validate import nan_to_none, require_choice, require_positive
 from ..errors import ConfigError, DataQualityWarning, FlycastError, IdentificationError
 from ._events import (
     ARM_STOP_SMOOTH_S,
@@ -44,7 +44,7 @@ from ._metrics import (
     residual_peak_to_peak,
 )
 from ._signals import RodSignals, detect_rsp, identify_after
-from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, nan_to_none
+from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit
 from ._tracks import MAX_GAP_S, TIP_FALLBACKS, TrackInfo, track_columns
 
 if TYPE_CHECKING:

@@ -60,6 +60,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import nan_to_none
 from ..errors import DataQualityWarning, IdentificationError
 from ._model import SecondOrderModel
 from ._sysid_methods import (
@@ -206,19 +207,6 @@ class SecondOrderFit:
         d = asdict(self)
         d["warnings"] = list(self.warnings)
         return nan_to_none(d)
-
-
-def nan_to_none(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: nan_to_none(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [nan_to_none(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        f = float(obj)
-        return None if not math.isfinite(f) else f
-    if isinstance(obj, np.integer):
-        return int(obj)
-    return obj
 
 
 # ------------------------------------------------------------ standard errors

@@ -3,8 +3,7 @@
 ``defaults.yaml`` (in this folder) holds every key with its unit and source.
 :func:`load_config` merges a user file over it and refuses unknown keys and
 wrong types; :func:`check_config` builds every section's settings once, so an
-out-of-range value is reported before any job runs. The ``require_*`` helpers
-are the shared argument checks of the sections' ``from_config`` builders.
+out-of-range value is reported before any job runs.
 ``_run``: the workflow's run config, resolved once from Snakemake's merged
 ``config``, checked once and written to ``results/config/resolved.yaml``.
 """
@@ -18,9 +17,6 @@ from ._load import (
     default_config,
     load_config,
     merge_config,
-    require_choice,
-    require_keys,
-    require_positive,
 )
 from ._run import (
     RESOLVED_CONFIG,
@@ -38,9 +34,6 @@ __all__ = [
     "default_config",
     "load_config",
     "merge_config",
-    "require_choice",
-    "require_keys",
-    "require_positive",
     "resolve_run_config",
     "resolved_text",
     "sections_hash",

@@ -37,6 +37,7 @@ import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from .._validate import is_number
 from ..errors import ConfigError
 
 Config = Mapping[str, Any]
@@ -99,11 +100,11 @@ def _check_sizes(cfg: Config) -> None:
         v = _get(cfg, key)
         if v is None:  # optional (null: off)
             continue
-        if not _is_number(v) or not (math.isfinite(v) and v <= hi):
+        if not is_number(v) or not (math.isfinite(v) and v <= hi):
             raise ConfigError(f"{key} must be a finite number <= {hi:g} [{unit}], got {v!r}")
     for key, lo in _LOWER.items():
         v = _get(cfg, key)
-        if not _is_number(v) or not (math.isfinite(v) and v >= lo):
+        if not is_number(v) or not (math.isfinite(v) and v >= lo):
             raise ConfigError(f"{key} must be a finite number >= {lo:g} [s], got {v!r}")
     sim = _section(cfg, "simulation")
     steps = sim["duration_s"] / sim["dt_s"]
@@ -152,10 +153,6 @@ def _get(cfg: Config, dotted: str) -> Any:
             raise ConfigError(f"{dotted} is missing")
         node = node[part]
     return node
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 def _check_rod(cfg: Config) -> None:
@@ -222,14 +219,14 @@ def _check_limits(cfg: Config) -> None:
 def _check_counts(cfg: Config) -> None:
     for key, least in _COUNT_KEYS.items():
         v = _get(cfg, key)
-        if not _is_number(v) or int(v) != v or v < least:
+        if not is_number(v) or int(v) != v or v < least:
             raise ConfigError(f"{key} must be an integer >= {least}, got {v!r}")
 
 
 def _range(cfg: Config, key: str, lo_min: float, hi_max: float) -> None:
     """A [lo, hi] pair with lo_min < lo <= hi <= hi_max."""
     v = _get(cfg, key)
-    if not (isinstance(v, list | tuple) and len(v) == 2 and all(_is_number(x) for x in v)):
+    if not (isinstance(v, list | tuple) and len(v) == 2 and all(is_number(x) for x in v)):
         raise ConfigError(f"{key} must be two numbers [lo, hi], got {v!r}")
     lo, hi = v
     if not (math.isfinite(lo) and math.isfinite(hi) and lo_min < lo <= hi <= hi_max):
@@ -253,13 +250,13 @@ def _check_studies(cfg: Config) -> None:
     if not (
         isinstance(scales, list)
         and scales
-        and all(_is_number(x) and math.isfinite(x) for x in scales)
+        and all(is_number(x) and math.isfinite(x) for x in scales)
     ):
         raise ConfigError(
             f"studies.terminal_angle_scales_deg must be a non-empty list of numbers, got {scales!r}"
         )
     thr = _get(cfg, "studies.rebound_threshold_rad_s")
-    if not _is_number(thr) or not (math.isfinite(thr) and thr > 0):
+    if not is_number(thr) or not (math.isfinite(thr) and thr > 0):
         raise ConfigError(f"studies.rebound_threshold_rad_s must be a number > 0, got {thr!r}")
 
 

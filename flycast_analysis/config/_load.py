@@ -26,6 +26,7 @@ from typing import Any
 
 import yaml
 
+from .._validate import is_number
 from ..errors import ConfigError, is_machine_error
 
 #: Sections whose entries are user-named (each entry follows the shape of the
@@ -202,17 +203,17 @@ def _merge_value(base: Any, user: Any, where: str) -> Any:
     if isinstance(base, list):
         if not isinstance(user, list):
             raise ConfigError(f"{where} must be a list, got {user!r:.60}")
-        if base and all(_is_number(b) for b in base):
+        if base and all(is_number(b) for b in base):
             for i, v in enumerate(user):
-                if not _is_number(v):
+                if not is_number(v):
                     raise ConfigError(f"{where}[{i}] must be a number, got {v!r:.60}")
         return list(user)
     if isinstance(base, bool):
         if not isinstance(user, bool):
             raise ConfigError(f"{where} must be true or false, got {user!r:.60}")
         return user
-    if _is_number(base):
-        if not _is_number(user):
+    if is_number(base):
+        if not is_number(user):
             raise ConfigError(f"{where} must be a number, got {user!r:.60}")
         return user
     if isinstance(base, str):
@@ -224,41 +225,7 @@ def _merge_value(base: Any, user: Any, where: str) -> Any:
     return user
 
 
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
-
-
 def config_hash(cfg: Mapping[str, Any]) -> str:
     """A short, stable hash of a configuration [hex], for provenance."""
     blob = json.dumps(cfg, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()[:16]
-
-
-def require_choice(value: Any, key: str, choices: tuple[str, ...]) -> str:
-    """Return ``value`` if it is one of ``choices``, else raise naming ``key``."""
-    if value not in choices:
-        raise ConfigError(f"{key} must be one of {', '.join(choices)}, got {value!r}")
-    return str(value)
-
-
-def require_positive(value: Any, key: str, *, allow_zero: bool = False) -> float:
-    """Return ``float(value)`` if it is > 0 (or >= 0), else raise naming ``key``."""
-    if not _is_number(value) or value != value:
-        raise ConfigError(f"{key} must be a number, got {value!r}")
-    if value < 0 or (value == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ConfigError(f"{key} must be {bound}, got {value!r}")
-    return float(value)
-
-
-def require_keys(section: Mapping[str, Any], known: tuple[str, ...], key: str) -> None:
-    """Refuse a config section with a key outside ``known`` or without one of them.
-
-    The message names the dotted key (``key`` is the section's dotted name).
-    """
-    unknown = sorted(set(section) - set(known))
-    if unknown:
-        raise ConfigError(f"unknown config key {key}.{unknown[0]} (known: {', '.join(known)})")
-    missing = [k for k in known if k not in section]
-    if missing:
-        raise ConfigError(f"missing config key {key}.{missing[0]}")

@@ -56,7 +56,7 @@ import pandas as pd
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
-from ..config import require_choice
+from .._validate import require_choice
 from ..errors import ConfigError, SimulationError
 from ._atomic import atomic_open
 from ._synthetic_header import Block, header_lines

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BPoly
 from scipy.special import comb
 
+from .._validate import is_number
 from ..analysis import SecondOrderModel
 from ..errors import ConfigError, ShapingError
 
@@ -47,10 +48,6 @@ Terminal = Literal["paper", "velocity", "velocity+acceleration"]
 Quadrature = Literal["trapezoid", "exact"]
 TERMINALS: tuple[str, ...] = ("paper", "velocity", "velocity+acceleration")
 QUADRATURES: tuple[str, ...] = ("trapezoid", "exact")
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
 
 
 def state_matrices(model: SecondOrderModel) -> tuple[_F64, _F64]:
@@ -185,20 +182,20 @@ class ShapingDesign:
             )
         if design == "robust":
             n_rows += 2 * int(robust_order)
-        if not _is_number(m) or int(m) != m or m < n_rows - 1:
+        if not is_number(m) or int(m) != m or m < n_rows - 1:
             raise ConfigError(
                 f"shaping.m must be an integer >= {n_rows - 1} (shaping.{terminal_key} = "
                 f"{terminal!r} has {n_rows} constraint rows), got {m!r}"
             )
         for i, lam in enumerate(lambdas):
-            if not _is_number(lam) or not (math.isfinite(lam) and lam >= 0):
+            if not is_number(lam) or not (math.isfinite(lam) and lam >= 0):
                 raise ConfigError(f"shaping.lambda_{i} must be a finite number >= 0, got {lam!r}")
         if all(lam == 0 for lam in lambdas):
             raise ConfigError(
                 "shaping.lambda_0, lambda_1 and lambda_2 are all 0: the cost is zero and the "
                 "KKT system singular; set shaping.lambda_0 > 0"
             )
-        if not _is_number(beta) or not (math.isfinite(beta) and 0 < beta <= 2):
+        if not is_number(beta) or not (math.isfinite(beta) and 0 < beta <= 2):
             raise ConfigError(
                 f"shaping.beta must be in (0, 2] (x(T) = (1 - beta) x_b: 0 does nothing, "
                 f"above 2 it overshoots), got {beta!r}"

@@ -39,7 +39,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..config import require_choice, require_keys, require_positive
+from .._validate import require_choice, require_keys, require_positive
 from ..errors import ConfigError, TrajectoryError
 
 AngleReading = Literal["absolute", "relative"]

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import ndtr
 
-from ..config import require_keys
+from .._validate import require_keys
 from ..errors import ConfigError, TrajectoryError
 from ..io import COLUMNS, read_trajectory_csv
 

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import require_keys
+from .._validate import require_keys
 from ..errors import ConfigError
 
 _ROD_KEYS = (

@@ -25,7 +25,7 @@ import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from .. import __version__
-from ..config import require_keys, require_positive
+from .._validate import require_keys, require_positive
 from ..errors import ConfigError, SimulationError
 from ..io import atomic_path
 from ._arm import ArmParams, hand_kinematics

@@ -13,8 +13,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from .._validate import require_choice, require_positive
 from ..analysis import PEAK_TO_PEAK_READINGS
-from ..config import require_choice, require_positive
 from ..errors import ConfigError
 from ..shaping import ShapingSettings, trajectory_to_dict
 from ..sim import ArmParams, JointTrajectory, RodParams, cast_from_config

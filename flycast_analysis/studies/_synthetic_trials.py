@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..config import require_choice, require_positive
+from .._validate import require_choice, require_positive
 from ..errors import ConfigError
 from ..io import write_text_atomic
 from ..sim import RodParams

@@ -25,7 +25,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
-from ..config import require_positive
+from .._validate import require_positive
 from ..errors import ConfigError, FlycastError
 from ..sim import ArmParams, JointTrajectory, RodParams, simulate_cast
 
