@@ -42,6 +42,14 @@ class TrajectoryError(FlycastError, ValueError):
     """A joint trajectory is malformed or breaks a configured joint limit."""
 
 
+class TakeError(FlycastError, ValueError):
+    """A take cannot enter the loop (it does not follow its robot file, a field is bad, ...)."""
+
+
+class LoopError(FlycastError, ValueError):
+    """An iteration of the loop cannot be designed (a refused calibration, missing takes, ...)."""
+
+
 class SimulationError(FlycastError, RuntimeError):
     """The rod simulation failed (non-finite state, bad input motion)."""
 

@@ -60,8 +60,7 @@ def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from ..analysis import AnalysisSettings, analyze_file, write_track_parquet
-    from ..io import write_text_atomic
-    from ..report import read_trials_sheet, trial_metadata
+    from ..io import read_trials_sheet, split_markers, write_text_atomic
     from .trials import write_empty_track
 
     base = AnalysisSettings.from_config(load_config(args.config))
@@ -72,11 +71,12 @@ def run(args: argparse.Namespace) -> int:
         trial = Path(take).stem
         json_out, track_out = out_dir / f"{trial}.json", track_dir / f"{trial}.parquet"
         kwargs: dict[str, Any] = {}
-        meta = trial_metadata(trial, sheet)
-        if meta.tip_marker:
-            kwargs["tip_marker"] = meta.tip_marker
-        if meta.handle_markers:
-            kwargs["handle_markers"], kwargs["handle_rigid_body"] = list(meta.handle_markers), None
+        row = sheet.get(trial, {})
+        if row.get("tip_marker"):
+            kwargs["tip_marker"] = row["tip_marker"]
+        if row.get("handle_markers"):
+            kwargs["handle_markers"] = list(split_markers(row["handle_markers"]))
+            kwargs["handle_rigid_body"] = None
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", DataQualityWarning)  # they are in the JSON

@@ -12,15 +12,19 @@ def register(sub: Any) -> None:
     """Add ``tables`` and ``report``."""
     t = sub.add_parser(
         "tables",
-        help="peak-to-peak, summary and rejected tables from per-trial analysis JSONs",
-        description="Build results/tables/*.csv from analysis JSONs; trial metadata from the "
-        "trials sheet, else the file-name pattern {cast}_{condition}_{name}.",
+        help="the result tables and the plan of the next takes (next_trials.csv)",
+        description="Build results/tables/*.csv from the takes' analyses and the loop's files: "
+        "one row per take, one per cast and iteration, the rejections, and the takes to "
+        "record next. The takes' cast and iteration come from their names or the sheet.",
     )
+    t.add_argument("--config", help="the run's resolved config (results/config/resolved.yaml)")
     t.add_argument("--analyses", nargs="*", default=[], metavar="JSON")
-    t.add_argument("--sheet", help="trials sheet (TSV); optional")
+    t.add_argument("--loop-files", nargs="*", default=[], metavar="CSV", help="the loop's files")
+    t.add_argument("--sheet", help="trials sheet (TSV); optional (the config names it)")
     t.add_argument("--peak-to-peak", required=True, metavar="CSV")
     t.add_argument("--summary", required=True, metavar="CSV")
     t.add_argument("--rejected", required=True, metavar="CSV")
+    t.add_argument("--plan", required=True, metavar="CSV", help="the takes to record next")
     t.add_argument(
         "--refused",
         nargs=2,
@@ -49,6 +53,7 @@ def register(sub: Any) -> None:
     r.add_argument("--peak-to-peak", required=True, metavar="CSV")
     r.add_argument("--summary", required=True, metavar="CSV")
     r.add_argument("--rejected", required=True, metavar="CSV")
+    r.add_argument("--plan", metavar="CSV", help="next_trials.csv: the takes to record next")
     r.add_argument("--snakemake-version", help="for provenance")
     r.add_argument("--html", required=True)
     r.add_argument("--pdf", required=True)
@@ -61,15 +66,17 @@ def register(sub: Any) -> None:
 def _tables(args: argparse.Namespace) -> int:
     from ..report import write_tables
 
-    n_ok, n_rej = write_tables(
+    n_ok, n_rej, n_next = write_tables(
         args.analyses,
-        sheet=args.sheet,
+        cfg=load_config(args.config),
+        loop_files=args.loop_files,
         peak_to_peak=args.peak_to_peak,
         summary=args.summary,
         rejected=args.rejected,
+        plan_out=args.plan,
         refused=[tuple(r) for r in args.refused],
     )
-    print(f"flycast tables: {n_ok} accepted, {n_rej} rejected")
+    print(f"flycast tables: {n_ok} accepted, {n_rej} rejected, {n_next} takes to record next")
     return 0
 
 
@@ -94,6 +101,7 @@ def _report(args: argparse.Namespace) -> int:
         peak_to_peak=args.peak_to_peak,
         summary=args.summary,
         rejected=args.rejected,
+        plan=args.plan,
         sheet=args.sheet,
         snakemake_version=args.snakemake_version,
         figures_dir=args.figures_dir,

@@ -25,15 +25,14 @@ def register(sub: Any) -> None:
     """Add ``make-trial`` and ``reject``."""
     p = sub.add_parser(
         "make-trial",
-        help="simulate one synthetic trial (perturbed rod, noisy markers) as a Motive CSV",
-        description="Simulate a cast with seeded rod-parameter perturbations and write it as "
-        "a Motive CSV export plus a JSON sidecar (same path, .json).",
+        help="simulate one synthetic take (perturbed rod, noisy markers) as a Motive CSV",
+        description="Play a robot file on the simulator with seeded rod-parameter perturbations "
+        "and write the take as a Motive CSV export plus a JSON sidecar (same path, .json).",
     )
     p.add_argument("--config", help="YAML config over the package defaults")
-    p.add_argument("--cast", required=True, help="cast preset name (config casts section)")
-    p.add_argument("--condition", required=True, choices=("before", "after"))
+    p.add_argument("--take", required=True, help="the take's name, as the plan names it")
     p.add_argument("--seed", type=int, required=True, help="seed of perturbation and noise")
-    p.add_argument("--trajectory", help="shaped trajectory CSV to command (needed for 'after')")
+    p.add_argument("--trajectory", help="the robot file the take plays (default: the cast preset)")
     p.add_argument(
         "--perturbation-frac",
         type=float,
@@ -64,13 +63,12 @@ def register(sub: Any) -> None:
 
 
 def _make_trial(args: argparse.Namespace) -> int:
-    from ..studies import make_trial
+    from ..iteration import make_trial
 
     cfg = load_config(args.config)
     make_trial(
         cfg,
-        cast=args.cast,
-        condition=args.condition,
+        take=args.take,
         seed=args.seed,
         out_path=args.out,
         trajectory=args.trajectory,

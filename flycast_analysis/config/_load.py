@@ -19,7 +19,7 @@ import hashlib
 import json
 import os
 import stat
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -163,7 +163,9 @@ def merge_config(base: Mapping[str, Any], user: Mapping[str, Any], source: str =
     out = copy.deepcopy(dict(base))
     for key, value in user.items():
         if key in _PASSTHROUGH_SECTIONS:
-            out[key] = copy.deepcopy(value)
+            # merged over its defaults without type checks: the workflow's own
+            # JSON schema checks this section (the values may be "auto" or a count)
+            out[key] = _merge_untyped(out.get(key), value)
             continue
         if key not in out:
             raise ConfigError(
@@ -174,6 +176,16 @@ def merge_config(base: Mapping[str, Any], user: Mapping[str, Any], source: str =
         else:
             out[key] = _merge_value(out[key], value, f"{source}: {key}")
     return out
+
+
+def _merge_untyped(base: Any, user: Any) -> Any:
+    """``user`` over ``base``, mappings merged key by key, anything else replaced."""
+    if isinstance(base, Mapping) and isinstance(user, Mapping):
+        out = copy.deepcopy(dict(base))
+        for k, v in user.items():
+            out[k] = _merge_untyped(out.get(k), v)
+        return out
+    return copy.deepcopy(user)
 
 
 def _merge_named(base: Any, user: Any, where: str) -> dict:
@@ -229,3 +241,9 @@ def config_hash(cfg: Mapping[str, Any]) -> str:
     """A short, stable hash of a configuration [hex], for provenance."""
     blob = json.dumps(cfg, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()[:16]
+
+
+def sections_hash(cfg: Mapping[str, Any], sections: Iterable[str] | None = None) -> str:
+    """A short hash [hex] of the named sections of ``cfg`` (all but ``workflow`` if None)."""
+    names = sorted(sections) if sections is not None else sorted(k for k in cfg if k != "workflow")
+    return config_hash({k: cfg.get(k) for k in names})

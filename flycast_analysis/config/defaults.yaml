@@ -150,6 +150,44 @@ shaping:
                         # gives 88.6 / 97.8 / 75.6 % at -10 / 0 / +10 % (n = 4; default 75 / 98 / 59 %)
                         # but p = 7 and 15 fail at n = 2: not the default
 
+loop:
+  # The lab's loop (flycast_analysis.iteration): play iteration k's robot file
+  # (results/trajectories/{cast}_iter{k}.csv; k = 0: the commanded cast), record the takes
+  # next_trials.csv lists, run again: the next file is designed from the takes.
+  update: twin            # paper (the paper's KKT step from the identified model, section 4.6),
+                          # ilc (the robust KKT design, then increments from the measured residual)
+                          # or twin (a nonlinear twin calibrated to the takes; the default: the only
+                          # one of the three measured to converge on rods the config does not describe)
+  repeats: 2              # takes of each iteration's file (the twin's two probes come on top)
+  worse_by_points: 1.0    # an iteration measuring more than this many points (percent of iteration
+                          # 0's peak-to-peak) above the best before it is refused, and the next file
+                          # steps back from the best [%]
+  step_back: 0.5          # after a refused iteration the next file is the best plus this fraction of
+                          # the refused step (its square after two refusals, ...) [1]
+  correction_max_deg: null        # bound on the wrist correction |theta_w - theta_w,commanded| [deg];
+                                  # null: only the joint limits (flycast study budget shows the trade)
+  correction_rate_max_deg_s: null # bound on the correction's rate [deg/s]; null: only the limits
+  twin:
+    period_multiple: 2.0   # correction length T in the twin's damped periods [1] (1 period: 85 %
+                           # nominal, 82-84 % at +-10 % on the Table 1 rod; 2 periods: 93 %, 89-95 %)
+    band_pct: 10.0         # probes play a file 1 -/+ band/100 times as fast: rods off by -/+ band [%]
+    band_reading: stiffness  # what the design plays for the off-nominal members on the twin: time
+                           # (the probes' time scaling) or stiffness (twins whose first mode is off by
+                           # -/+ band; measured 89 / 98.9 / 93 % against time's 90 / 99.1 / 85 % at
+                           # -10 / 0 / +10 %)
+    nominal_weight: 3.0    # weight of the file itself against each probe [1]
+    design_evaluations: 30 # twin simulations (of each member) the first design may spend
+    update_evaluations: 10 # ... each later update
+    calibration_evaluations: 60  # ... the calibration of the twin's stiffness and damping
+    calibration_max_rms_m: 0.08  # largest RMS miss of the calibrated twin's tip (relative to the
+                           # butt) on iteration 0's takes [m]; above it the calibration is refused.
+                           # Measured: 0.017-0.028 m on rods off by 10-25 % with +-1 % take-to-take
+                           # variation; 0.65-0.80 m before calibration
+    calibration_prior_log_sd: 0.15  # prior sd of each joint's log stiffness scale around the
+                           # uniform one [1]: without it the tip joints follow the take-to-take
+                           # variation (tip-link rod fitted at x1.76 on joint 3; 95-97 % at
+                           # iterations 1-3); with 0.15: 98.7-99.2 % on rods off by 10-25 %
+
 limits:
   # Joint limits a written robot trajectory must respect (flycast_analysis.io).
   # PLACEHOLDERS for a lightweight robot arm, not from the paper: a lab must set its own.
@@ -235,3 +273,24 @@ studies:
   rebound_threshold_rad_s: 0.25  # least rise of the handle rate from its first minimum after
                                # the RSP to the next maximum that counts as a rebound [rad/s]
                                # (heuristic: 3 % of the 7.8 rad/s peak; round-off is ~1e-9)
+
+workflow:
+  # The Snakemake workflow (snakemake --cores 2): what it runs on and what it makes. Checked
+  # against workflow/schemas/config.schema.yaml (types) after it is merged over these defaults.
+  raw_dir: data/raw               # the lab's takes: every *.csv here is one Motive take
+  trials_sheet: config/trials.tsv # optional per-take metadata (tab-separated); missing: none
+  synthetic:                      # the bundled simulator playing the lab, when raw_dir is empty
+    enabled_when_no_raw: true
+    casts: [forward, back]        # section 6.1 casts
+    seed: 2026                    # base seed of each take's rod perturbation and marker noise
+    rod_perturbation_frac: 0.02   # +-2 % on each k, c, m per take [-]: a rig's take-to-take variation
+    noise_mm: 0.1                 # marker noise sd [mm] (the paper's stated accuracy)
+    format_version: "1.25"        # Motive 3.2 CSV
+    units: mm
+  synthetic_iterations: 3         # iterations of the loop the simulator plays (takes of files 0...3)
+  shaping: true                   # design each cast's next robot file (the loop)
+  studies: true                   # the simulation studies (Table 2, Figs. 6-10, robustness)
+  study_names: [fig6, iterations, sweep, terminal-angle, rebound, robustness]
+  analyze_batch: auto             # takes per analysis job: auto = one each up to 16, else ~16 jobs
+  sweep_chunks: 8                 # jobs the Fig. 8 sweep is split into (same numbers for any value)
+

@@ -14,6 +14,8 @@
 * :func:`atomic_path`, :func:`atomic_open`, :func:`write_text_atomic`: every
   output is written to a temporary file, then renamed.
 * :func:`acquire_run_lock` (``_run_lock``): the workflow's one-live-run lock.
+* :func:`read_trials_sheet` (``_sheet``): the optional per-take metadata sheet;
+  :func:`scan_raw_dir` (``_raw_folder``): which entries of the raw folder are takes.
 """
 
 from __future__ import annotations
@@ -34,7 +36,9 @@ if TYPE_CHECKING:
     )
     from ._motive_header import parse_header
     from ._motive_take import MotiveTake, column_keys, column_values
+    from ._raw_folder import RawScan, classify_entry, printable_name, scan_raw_dir
     from ._run_lock import RUN_LOCK, RunLockedError, acquire_run_lock, release_run_lock
+    from ._sheet import SHEET_COLUMNS, TRIAL_NAME_RE, read_trials_sheet, split_markers
     from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
     from ._synthetic_markers import parse_stations
     from ._trajectory import COLUMNS, read_trajectory_csv, write_trajectory_csv
@@ -50,6 +54,14 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COLUMNS",
+    "SHEET_COLUMNS",
+    "TRIAL_NAME_RE",
+    "RawScan",
+    "classify_entry",
+    "printable_name",
+    "read_trials_sheet",
+    "scan_raw_dir",
+    "split_markers",
     "REST_ACCELERATION_DEG_S2",
     "REST_VELOCITY_DEG_S",
     "RUN_LOCK",

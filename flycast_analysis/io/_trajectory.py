@@ -200,6 +200,10 @@ def read_trajectory_csv(path: str | Path) -> tuple[_F64, _F64, _F64, _F64, dict[
         data = p.read_bytes()
     except OSError as exc:
         raise TrajectoryError(f"{p}: cannot read trajectory: {exc.strerror}") from None
+    if data.startswith(b"# refused:"):
+        # a step of the loop that was refused leaves this in place of a robot file
+        line = data.decode("utf-8", errors="replace").splitlines()[0]
+        raise TrajectoryError(f"{p}: not a robot file: {line[2:]}")
     rows = list(csv.reader(io.StringIO(data.decode("utf-8", errors="replace"))))
     while rows and not rows[-1]:
         rows.pop()

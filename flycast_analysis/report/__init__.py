@@ -23,7 +23,6 @@ if TYPE_CHECKING:
     from ._html import render_html, write_html
     from ._model import FigureItem, Table, Text
     from ._pdf import layout_pages, write_pdf
-    from ._raw_inputs import RawScan, classify_entry, printable_name, scan_raw_dir
     from ._study_figures import (
         fig6_model_comparison,
         fig7_tip_paths,
@@ -35,30 +34,25 @@ if TYPE_CHECKING:
     )
     from ._study_views import STUDY_VIEWS, StudyView, register_study_view
     from ._tables import (
-        SHEET_COLUMNS,
         build_tables,
-        check_trajectories,
+        excluded_takes,
         format_value,
-        parse_trial_name,
-        read_trials_sheet,
-        trial_metadata,
+        next_takes,
         write_tables,
     )
 
 
 __all__ = [
-    "SHEET_COLUMNS",
     "STUDY_VIEWS",
     "FigureItem",
-    "RawScan",
     "ReportContent",
     "StudyView",
     "Table",
     "Text",
     "build_content",
     "build_tables",
-    "check_trajectories",
-    "classify_entry",
+    "excluded_takes",
+    "next_takes",
     "fig6_model_comparison",
     "fig7_tip_paths",
     "fig8_sweep",
@@ -67,16 +61,11 @@ __all__ = [
     "format_value",
     "layout_pages",
     "modal_values",
-    "parse_trial_name",
-    "printable_name",
-    "read_trials_sheet",
     "register_study_view",
     "render_html",
     "robustness_sensitivity",
     "save_figure",
-    "scan_raw_dir",
     "track_view",
-    "trial_metadata",
     "write_figures",
     "write_html",
     "write_pdf",

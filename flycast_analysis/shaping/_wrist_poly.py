@@ -116,6 +116,19 @@ class WristCorrector:
         qdd[:, WRIST] += self._b2 @ c
         return SampledTrajectory(self.t, q, qd, qdd, name=name or f"{self.name}_wrist_poly")
 
+    def cast_samples(self) -> tuple[_F64, _F64, _F64]:
+        """The cast's angle [rad], rate [rad/s] and acceleration [rad/s^2] on the grid, (N, 3) each."""
+        return self._q.copy(), self._qd.copy(), self._qdd.copy()
+
+    def basis(self) -> tuple[_F64, _F64, _F64]:
+        """The correction's angle, rate and acceleration per unit coefficient on the grid (N, n)."""
+        return self._b0, self._b1, self._b2
+
+    def correction(self, c: _F64) -> tuple[_F64, _F64, _F64]:
+        """The correction's angle [rad], rate [rad/s] and acceleration [rad/s^2] on the grid."""
+        c = np.asarray(c, dtype=np.float64)
+        return self._b0 @ c, self._b1 @ c, self._b2 @ c
+
     def peak_correction(self, c: _F64) -> tuple[float, float]:
         """Largest |angle| [rad] and |acceleration| [rad/s^2] of the correction ``c``."""
         return float(np.max(np.abs(self._b0 @ c))), float(np.max(np.abs(self._b2 @ c)))

@@ -44,7 +44,6 @@ if TYPE_CHECKING:
     from ._study_settings import StudySettings, study_settings
     from ._sweep import SweepResult, grid_axis, sweep_study
     from ._sweep_chunks import SweepChunk, chunk_cells, gather_sweep, sweep_chunk
-    from ._synthetic_trials import make_trial, perturb_rod, trial_seed
     from ._twin import shape_with_twin, tip_deviation
     from ._twin_model import (
         TipTrack,
@@ -78,10 +77,8 @@ __all__ = [
     "gather_sweep",
     "grid_axis",
     "iterations_study",
-    "make_trial",
     "measure_trajectory",
     "model_comparison",
-    "perturb_rod",
     "perturbed_model",
     "rebound_study",
     "robustness_study",
@@ -96,7 +93,6 @@ __all__ = [
     "time_scaled",
     "tip_deviation",
     "tip_track",
-    "trial_seed",
 ]
 
 __getattr__, __dir__ = attach(__name__, __file__)

@@ -1,6 +1,6 @@
-# The summary report: one self-contained HTML file and a PDF with the same
-# content, and every figure of it as a PNG; all are in `snakemake --report`,
-# with the captions of workflow/report/*.rst.
+# The summary report: one self-contained HTML file and a PDF with the same content,
+# and every figure of it as a PNG; all are in `snakemake --report`, with the captions
+# of workflow/report/*.rst.
 
 
 report: "../report/workflow.rst"
@@ -8,15 +8,13 @@ report: "../report/workflow.rst"
 
 rule report:
     input:
-        analyses=expand("results/analysis/{trial}.json", trial=TRIALS),
-        tracks=expand("results/tracks/{trial}.parquet", trial=TRIALS),
-        trajectories=shaped_trajectories(),
-        studies=study_jsons(),
-        csvs=input_csvs(),
+        analyses=analyses(),
+        tracks=tracks(),
+        loop=LOOP_FILES,
+        studies=[f"results/studies/{s}.json" for s in STUDIES],
+        takes=[PLAN.take_file(t) for t in PLAN.trials],
         sheet=sheet_input(),
-        peak="results/tables/peak_to_peak.csv",
-        summary="results/tables/peak_to_peak_summary.csv",
-        rejected="results/tables/rejected.csv",
+        tables=TABLES,
     output:
         html=report(
             "reports/summary.html",
@@ -41,17 +39,18 @@ rule report:
         "logs/report.log",
     params:
         config=CONFIG_FILE,
-        cfg_hash=CONFIG_HASH,
         sheet=sheet_flag(),
         studies=shlex.join(STUDIES),
-        smk=SNAKEMAKE_VERSION,
-        code=PKG_FINGERPRINT,
+        smk=_smk.__version__,
+        cfg_hash=ALL_HASH,
+        code=CODE,
     shell:
         "flycast report --config {params.config:q} {params.sheet}"
         " --analyses {input.analyses:q} --tracks {input.tracks:q}"
-        " --trajectories {input.trajectories:q} --studies-dir results/studies"
-        " --studies {params.studies} --inputs {input.csvs:q}"
-        " --peak-to-peak {input.peak:q} --summary {input.summary:q}"
-        " --rejected {input.rejected:q} --snakemake-version {params.smk}"
+        " --trajectories {input.loop:q} --studies-dir results/studies"
+        " --studies {params.studies} --inputs {input.takes:q}"
+        " --peak-to-peak {input.tables[0]:q} --summary {input.tables[1]:q}"
+        " --rejected {input.tables[2]:q} --plan {input.tables[3]:q}"
+        " --snakemake-version {params.smk}"
         " --html {output.html:q} --pdf {output.pdf:q}"
         " --figures-dir {output.figures:q} > {log:q} 2>&1"

@@ -18,8 +18,8 @@ rule study:
         study=r"(?!sweep$)[a-z0-9][a-z0-9-]*",
     params:
         config=CONFIG_FILE,
-        cfg_hash=CONFIG_HASH,
-        code=PKG_FINGERPRINT,
+        cfg_hash=ALL_HASH,
+        code=CODE,
     shell:
         "flycast study {wildcards.study} --config {params.config:q}"
         " --json {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"
@@ -46,8 +46,8 @@ rule study_sweep_chunk:
     params:
         config=CONFIG_FILE,
         chunks=SWEEP_CHUNKS,
-        cfg_hash=CONFIG_HASH,
-        code=PKG_FINGERPRINT,
+        cfg_hash=ALL_HASH,
+        code=CODE,
     shell:
         "flycast study sweep --config {params.config:q} --workers 1"
         " --chunk {wildcards.chunk} --chunks {params.chunks}"
@@ -68,8 +68,8 @@ rule study_sweep:
         "logs/studies/sweep.log",
     params:
         config=CONFIG_FILE,
-        cfg_hash=CONFIG_HASH,
-        code=PKG_FINGERPRINT,
+        cfg_hash=ALL_HASH,
+        code=CODE,
     shell:
         "flycast study sweep --config {params.config:q} --gather {input.parts:q}"
         " --json {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"

@@ -1,20 +1,19 @@
 $schema: "https://json-schema.org/draft/2020-12/schema"
 description: >
-  config/config.yaml of the flycast-analysis workflow. The `workflow` section
-  (checked here, key by key) says which trials exist and what the pipeline
-  makes; every other section is a section of the package configuration
-  (flycast_analysis/config/defaults.yaml): listed here, and checked key by key
-  by the package before any job starts (workflow/rules/common.smk):
-  flycast_analysis.config.load_config refuses unknown keys and wrong types,
-  flycast_analysis.config.check_config out-of-range values (also
-  `flycast check-config --config FILE`); the message names the dotted key.
+  config/config.yaml of the flycast-analysis workflow, after it is merged over
+  the package defaults (flycast_analysis/config/defaults.yaml holds every
+  default, this file only the types). The `workflow` section is checked here,
+  key by key; every other section is a section of the package configuration,
+  checked key by key by the package before any job starts
+  (flycast_analysis.run.resolve_run_config: unknown keys, wrong types and
+  out-of-range values; also `flycast check-config --config FILE`); the message
+  names the dotted key.
 type: object
 additionalProperties: false
 properties:
   workflow:
     description: What the pipeline runs on and what it produces.
     type: object
-    default: {}
     additionalProperties: false
     properties:
       raw_dir:
@@ -23,7 +22,6 @@ properties:
           letters, digits, `_` and `-`) is one Motive CSV take. Never written.
         type: string
         minLength: 1
-        default: data/raw
       trials_sheet:
         description: >
           Optional tab-separated sheet of per-trial metadata (columns trial,
@@ -31,11 +29,9 @@ properties:
           notes). A missing file is an empty sheet.
         type: string
         minLength: 1
-        default: config/trials.tsv
       synthetic:
         description: The embedded default, synthetic trials made with the bundled simulator.
         type: object
-        default: {}
         additionalProperties: false
         properties:
           enabled_when_no_raw:
@@ -43,27 +39,18 @@ properties:
               Make synthetic trials when `raw_dir` holds no trial (false: an
               empty raw folder gives empty tables and a report saying so).
             type: boolean
-            default: true
           casts:
             description: Casts to simulate (presets of the `casts` section), one set of trials each.
             type: array
             items: {type: string, enum: [forward, back]}
             minItems: 1
             uniqueItems: true
-            default: [forward, back]
-          trials_per_condition:
-            description: Trials per cast and condition (before, after) [count].
-            type: integer
-            minimum: 1
-            maximum: 50
-            default: 3
           seed:
             description: >
               Base seed; each trial's seed (rod perturbation and marker noise)
               is derived from it, the cast, the condition and the trial number.
             type: integer
             minimum: 0
-            default: 2026
           rod_perturbation_frac:
             description: >
               Half-width of the uniform relative perturbation of each joint's
@@ -72,38 +59,38 @@ properties:
             type: number
             minimum: 0
             exclusiveMaximum: 1
-            default: 0.02
           noise_mm:
             description: Marker noise standard deviation [mm] (the paper's stated accuracy, 0.1 mm).
             type: number
             minimum: 0
-            default: 0.1
           format_version:
             description: Motive CSV format version of the synthetic files.
             type: string
             enum: ["1.25", "1.23"]
-            default: "1.25"
           units:
             description: Length units of the synthetic files.
             type: string
             enum: [mm, m]
-            default: mm
+      synthetic_iterations:
+        description: >
+          Iterations of the loop the bundled simulator plays when raw_dir is
+          empty: it records the takes of iterations 0 ... this [count].
+        type: integer
+        minimum: 0
+        maximum: 20
       shaping:
         description: >
-          Shape a trajectory per cast from its "before" trials (flycast shape),
-          and, for synthetic trials, make the "after" trials with it.
+          Design each cast's next robot file from its takes (the loop: flycast
+          shape), and, for synthetic takes, play them.
         type: boolean
-        default: true
       studies:
         description: Run the simulation studies (Table 2, Figs. 6-10, robustness) and put them in the report.
         type: boolean
-        default: true
       study_names:
         description: The `flycast study NAME` runs to make when `studies` is true.
         type: array
         items: {type: string, pattern: "^[a-z0-9][a-z0-9-]*$"}
         uniqueItems: true
-        default: [fig6, iterations, sweep, terminal-angle, rebound, robustness]
       analyze_batch:
         description: >
           Trials analysed per job (flycast analyze-batch; 1 = one flycast analyze
@@ -113,7 +100,6 @@ properties:
         oneOf:
           - {type: integer, minimum: 1, maximum: 100000}
           - {type: string, enum: [auto]}
-        default: 1
       sweep_chunks:
         description: >
           Jobs the gamma_in x beta sweep (Fig. 8) is split into (interleaved
@@ -122,7 +108,6 @@ properties:
         type: integer
         minimum: 1
         maximum: 10000
-        default: 8
   rod: {type: object, description: "Rod parameters (Table 1); checked by the package."}
   arm: {type: object, description: "Arm geometry; checked by the package."}
   casts: {type: object, description: "Named Gaussian cast presets; checked by the package."}
@@ -133,3 +118,4 @@ properties:
   shaping: {type: object, description: "Trajectory shaping options; checked by the package."}
   limits: {type: object, description: "Robot joint limits; checked by the package."}
   studies: {type: object, description: "Simulation study options; checked by the package."}
+  loop: {type: object, description: "The lab's loop (update, repeats, bounds, twin); checked by the package."}

@@ -14,10 +14,9 @@ whose first mode is off by -10 % / +10 %): the first mode's residual at the
 end of the correction agrees within 0.02 rad and the tip's peak-to-peak within
 1-11 %.
 
-This is what :class:`flycast_analysis.studies.ModalIlc` uses with
-``shaping.robust_band_pct`` > 0: its increments also cancel the residual
-measured on such probes (frequency-sampled terminal rows from measurements,
-not from the model's derivatives).
+The loop's probes (:data:`PROBE_SCALES`): ``probe_slow`` plays an
+iteration's file 1 + b times slower (a rod whose modes are b higher),
+``probe_fast`` 1 - b times (b lower), b = ``loop.twin.band_pct`` / 100.
 """
 
 from __future__ import annotations
@@ -43,3 +42,18 @@ def time_scaled(traj: JointTrajectory, c: float, dt_s: float = 1e-3) -> SampledT
     s = sample_trajectory(traj, dt_s)
     t = np.asarray(s.t * c, dtype=np.float64)
     return SampledTrajectory(t, s.q, s.qd / c, s.qdd / c**2, name=f"{s.name}_time_x{c:g}")
+
+
+def probe_scale(purpose: str, band: float) -> float:
+    """The time scale c of a take's ``purpose`` for the band ``band`` [1] (1 for a repeat)."""
+    if purpose == "probe_slow":
+        return 1.0 + band
+    if purpose == "probe_fast":
+        return 1.0 - band
+    if purpose == "repeat":
+        return 1.0
+    raise ShapingError(f"unknown take purpose {purpose!r}")
+
+
+#: The probes of an iteration, slow first (the order of every list of probes).
+PROBES: tuple[str, ...] = ("probe_slow", "probe_fast")

@@ -5,7 +5,7 @@ file, then each ``--configfile`` in order, then the ``--config KEY=VALUE``
 overrides; its ``config`` object holds the result. :func:`resolve_run_config`
 merges that object over the package defaults, checks the whole of it once
 (:func:`flycast_analysis.config.merge_config` for keys and types,
-:func:`flycast_analysis.config_check.check_config` for ranges), so a bad value
+:func:`flycast_analysis.run.check_config` for ranges), so a bad value
 stops the run before any job with one line naming the dotted key; the
 workflow then writes it (:func:`write_resolved_config`) to
 ``results/config/resolved.yaml`` and every ``flycast`` step reads that file.
@@ -17,15 +17,15 @@ a parameter: a changed key reruns the steps that read it, and only those.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from ..io import write_text_atomic
+from ..config import check_document_size, default_config, merge_config
 from ._check import check_config
-from ._load import check_document_size, config_hash, default_config, merge_config
 
 #: Where the workflow writes the resolved configuration (relative to the workdir).
 RESOLVED_CONFIG = "results/config/resolved.yaml"
@@ -56,7 +56,7 @@ def resolve_run_config(config: Mapping[str, Any], source: str = "config") -> dic
     """
     check_document_size(config, source)
     defaults = default_config()
-    typed = {k: v if k == "workflow" else _typed(v, defaults.get(k)) for k, v in config.items()}
+    typed = {k: _typed(v, defaults.get(k)) for k, v in config.items()}
     cfg = merge_config(defaults, typed, source=source)
     check_config(cfg, source=source)
     return cfg
@@ -80,6 +80,9 @@ def _typed(value: Any, default: Any) -> Any:
     if isinstance(default, list) and isinstance(value, list):
         item = default[0] if default else None
         return [_typed(v, item) for v in value]
+    if isinstance(value, str) and isinstance(default, str) and value.isascii() and value.isdigit():
+        # an integer where the default is a word ("auto"): Snakemake's --config gives text
+        return int(value)
     if isinstance(value, str) and (default is None or isinstance(default, int | float)):
         parsed = _scalar(value)
         numeric = isinstance(parsed, int | float) and not isinstance(parsed, bool)
@@ -128,9 +131,3 @@ def write_resolved_config(cfg: Mapping[str, Any], path: str | Path = RESOLVED_CO
         pass
     write_text_atomic(p, text)
     return True
-
-
-def sections_hash(cfg: Mapping[str, Any], sections: Iterable[str] | None = None) -> str:
-    """A short hash [hex] of the named sections of ``cfg`` (all but ``workflow`` if None)."""
-    names = sorted(sections) if sections is not None else sorted(k for k in cfg if k != "workflow")
-    return config_hash({k: cfg.get(k) for k in names})

@@ -1,6 +1,7 @@
-"""Synthetic trials: the bundled simulator standing in for the rig when no real takes exist.
+"""The synthetic lab: the bundled simulator recording the takes when the lab has none yet.
 
-A synthetic trial is one simulated cast exported as a Motive CSV, with the
+A synthetic take is one robot file played on the simulator and exported as a
+Motive CSV, with the
 trial-to-trial variation of a real rig: the rod's joint stiffnesses,
 dampings and link masses are each perturbed by a seeded relative amount
 (uniform in [-frac, +frac]; a link's inertia follows its mass, so the link's
@@ -21,14 +22,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._validate import require_choice, require_positive
+from .._validate import require_positive
 from ..errors import ConfigError
 from ..io import write_text_atomic
 from ..sim import RodParams
-
-#: Conditions of a synthetic trial ("before": the nominal cast; "after": a shaped trajectory).
-CONDITIONS = ("before", "after")
-
 
 @dataclass(frozen=True)
 class Perturbation:
@@ -55,13 +52,13 @@ class Perturbation:
         }
 
 
-def trial_seed(base_seed: int, cast: str, condition: str, index: int) -> int:
-    """A seed per synthetic trial, stable across runs and platforms.
+def trial_seed(base_seed: int, take: str) -> int:
+    """A seed per synthetic take, stable across runs and platforms.
 
-    Derived from a SHA-256 of ``base_seed/cast/condition/index`` (not Python's
-    ``hash``, which is salted per process), reduced to 31 bits.
+    Derived from a SHA-256 of ``base_seed/take`` (not Python's ``hash``, which
+    is salted per process), reduced to 31 bits.
     """
-    text = f"{int(base_seed)}/{cast}/{condition}/{int(index)}".encode()
+    text = f"{int(base_seed)}/{take}".encode()
     return int.from_bytes(hashlib.sha256(text).digest()[:4], "big") & 0x7FFFFFFF
 
 
@@ -132,8 +129,7 @@ def _export_kwargs(export: Mapping[str, Any]) -> dict[str, Any]:
 def make_trial(
     cfg: Mapping[str, Any],
     *,
-    cast: str,
-    condition: str,
+    take: str,
     seed: int,
     out_path: str | Path,
     trajectory: str | Path | None = None,
@@ -142,25 +138,23 @@ def make_trial(
     format_version: str = "1.25",
     units: str = "mm",
 ) -> dict[str, Any]:
-    """Simulate one cast with a perturbed rod and write it as a Motive CSV plus a JSON sidecar.
+    """Simulate one take with a perturbed rod and write it as a Motive CSV plus a JSON sidecar.
 
     Parameters
     ----------
     cfg : mapping
         Merged package config (``rod``, ``arm``, ``casts``, ``simulation``,
         ``export`` sections).
-    cast : str
-        Cast preset name (``cfg["casts"]``); used for the nominal trajectory
-        and as a label.
-    condition : {"before", "after"}
-        A label; "after" needs ``trajectory``.
+    take : str
+        The take's name (as the plan names it: its cast, iteration and
+        purpose); a label here.
     seed : int
         Seed of the rod perturbation and of the marker noise.
     out_path : str or Path
         The CSV to write; the sidecar is the same path with ``.json``.
     trajectory : str or Path, optional
-        A sampled trajectory CSV (``flycast shape`` output) to command instead
-        of the nominal cast.
+        The robot file the take plays (``flycast shape`` output); default: the
+        cast preset the take's name gives.
     perturbation_frac : float
         Half-width of the relative rod-parameter perturbation [-].
     noise_mm : float
@@ -176,17 +170,23 @@ def make_trial(
     Raises
     ------
     ConfigError
-        Unknown cast, bad condition, or "after" without a trajectory.
+        Unknown cast, or no trajectory for a take that is not the commanded cast's.
     """
     from ..io import export_motive_csv
+    from ..iteration import parse_take_name
     from ..sim import ArmParams, SampledTrajectory, cast_from_config, simulate_cast
 
-    require_choice(condition, "--condition", CONDITIONS)
-    if condition == "after" and trajectory is None:
-        raise ConfigError("an 'after' trial needs --trajectory (the shaped trajectory CSV)")
     noise = require_positive(noise_mm, "--noise-mm", allow_zero=True)
-    nominal = cast_from_config(cfg, cast)
-    traj = SampledTrajectory.from_csv(trajectory) if trajectory is not None else nominal
+    if trajectory is not None:
+        traj: Any = SampledTrajectory.from_csv(trajectory)
+    else:
+        parsed = parse_take_name(take)
+        if parsed is None or parsed.iteration != 0 or parsed.purpose != "repeat":
+            raise ConfigError(
+                f"take {take!r}: --trajectory is needed (only a repeat of iteration 0 plays the "
+                "cast preset its name gives)"
+            )
+        traj = cast_from_config(cfg, parsed.cast)
     rod, pert = perturb_rod(RodParams.from_config(cfg["rod"]), perturbation_frac, seed)
     arm = ArmParams.from_config(cfg["arm"])
     sim_cfg = cfg["simulation"]
@@ -206,11 +206,8 @@ def make_trial(
         **_export_kwargs(cfg.get("export", {}) or {}),
     )
     sidecar = {
-        "trial": out.stem,
-        "cast": cast,
-        "condition": condition,
+        "take": take,
         "trajectory": str(trajectory) if trajectory is not None else None,
-        "trajectory_kind": "sampled" if trajectory is not None else "nominal",
         "seed": int(seed),
         "perturbation_frac": float(perturbation_frac),
         "perturbation": pert.to_dict(),

@@ -21,6 +21,7 @@ The consumers checked:
 * ``shaping``: :meth:`flycast_analysis.shaping.ShapingSettings.from_config`
   with both terminal keys (``terminal`` and ``robot_terminal``);
 * ``limits``: :meth:`flycast_analysis.io.JointLimits.from_config`;
+* ``loop``: :meth:`flycast_analysis.iteration.LoopSettings.from_config`;
 * ``studies``: :func:`flycast_analysis.studies.study_settings`.
 
 A few keys are read as they are by the commands that use them (``shaping.n_max``
@@ -216,6 +217,12 @@ def _check_limits(cfg: Config) -> None:
     JointLimits.from_config(_section(cfg, "limits"))
 
 
+def _check_loop(cfg: Config) -> None:
+    from ..iteration import LoopSettings
+
+    LoopSettings.from_config(_section(cfg, "loop"))
+
+
 def _check_counts(cfg: Config) -> None:
     for key, least in _COUNT_KEYS.items():
         v = _get(cfg, key)
@@ -281,6 +288,7 @@ CHECKS: tuple[Callable[[Config], None], ...] = (
     _check_analysis,
     _check_shaping,
     _check_limits,
+    _check_loop,
     _check_counts,
     _check_sizes,
     _check_studies,

@@ -22,7 +22,7 @@ import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ._tables import TRIAL_NAME_RE
+from ._sheet import TRIAL_NAME_RE
 
 
 @dataclass(frozen=True)

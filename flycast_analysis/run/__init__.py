@@ -1,0 +1,47 @@
+"""The run: the whole configuration checked once, and the plan the workflow asks.
+
+A room above the stages: it reads every stage's settings (to check them all
+before any job) and plans which takes, iterations and files one workflow run
+makes; no stage imports it.
+
+* ``_check``: :func:`check_config`, every section's range checks on a merged config;
+* ``_resolve``: :func:`resolve_run_config` (Snakemake's ``config`` over the
+  package defaults, checked) and :func:`write_resolved_config`;
+* ``_takes``: :class:`TakeMeta`, a take's cast, iteration and purpose
+  (:func:`take_metadata`: the trials sheet, else the take's name);
+* ``_plan``: :class:`RunPlan`, the takes, where each cast's loop stands, the
+  files to design, the analysis batches and the targets.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from .._lazy import attach
+
+if TYPE_CHECKING:
+    from ._check import check_config
+    from ._housekeeping import package_fingerprint, remove_stale_temporaries, start_run
+    from ._plan import AUTO_BATCH_JOBS, SYNTHETIC_DIR, CastLoop, RunPlan
+    from ._resolve import RESOLVED_CONFIG, resolve_run_config, resolved_text, write_resolved_config
+    from ._takes import TakeMeta, take_metadata
+
+
+__all__ = [
+    "AUTO_BATCH_JOBS",
+    "RESOLVED_CONFIG",
+    "SYNTHETIC_DIR",
+    "CastLoop",
+    "RunPlan",
+    "TakeMeta",
+    "check_config",
+    "package_fingerprint",
+    "remove_stale_temporaries",
+    "start_run",
+    "resolve_run_config",
+    "resolved_text",
+    "take_metadata",
+    "write_resolved_config",
+]
+
+__getattr__, __dir__ = attach(__name__, __file__)

@@ -1,0 +1,25 @@
+# The loop: iteration k's robot file (and its probes) from the takes of iterations
+# 0 ... k-1 and the files they played (k = 0: the commanded cast). A step the loop
+# refuses (a calibration that does not fit, missing takes) leaves sidecars saying why
+# and no robot file (--refuse-log); the report and next_trials.csv show it.
+
+
+rule shape:
+    input:
+        unpack(step_inputs),
+    output:
+        csv="results/trajectories/{cast}_iter{iteration}.csv",
+        sidecar="results/trajectories/{cast}_iter{iteration}.json",
+        probes=probe_outputs(),
+    log:
+        "logs/shape/{cast}_iter{iteration}.log",
+    params:
+        config=CONFIG_FILE,
+        flags=step_flags,
+        sheet=sheet_flag(),
+        cfg_hash=ALL_HASH,
+        code=CODE,
+    shell:
+        "flycast shape --config {params.config:q} --cast {wildcards.cast}"
+        " --iteration {wildcards.iteration} {params.flags} {params.sheet}"
+        " --output {output.csv:q} --refuse-log {log:q} > {log:q} 2>&1"
