@@ -18,8 +18,16 @@ class ConfigError(FlycastError, ValueError):
     """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
-class MotiveFormatError(FlycastError, ValueError):
+class TakeFormatError(FlycastError, ValueError):
+    """A take file cannot be read: of no known format, or a broken file of its format."""
+
+
+class MotiveFormatError(TakeFormatError):
     """A file is not a readable OptiTrack Motive CSV export."""
+
+
+class C3DFormatError(TakeFormatError):
+    """A file is not a readable C3D take (broken, no 3-D points, every point invalid, bad units)."""
 
 
 class TrackError(FlycastError, ValueError):

@@ -1,4 +1,4 @@
-"""File formats: Motive CSV in, synthetic Motive CSV out, robot trajectories, atomic writes.
+"""File formats: Motive CSV and C3D in, synthetic takes out, robot trajectories, atomic writes.
 
 * :func:`read_motive_csv` reads a Motive export (format versions 1.21 to 1.25)
   into a take DataFrame in SI units and a :class:`MotiveMeta`
@@ -6,6 +6,9 @@
   :func:`read_motive_take` reads the same into a :class:`MotiveTake` of plain
   arrays, without pandas (``_motive_take``: also :func:`column_keys` and
   :func:`column_values`, which read either form).
+* :func:`read_c3d_take` (``_c3d``) reads a C3D file into the same
+  :class:`MotiveTake` and a :class:`C3DMeta`; :func:`read_take` (``_takes``)
+  chooses the reader by the file's suffix (:data:`TAKE_SUFFIXES`).
 * :func:`export_motive_csv` writes a simulated cast as a Motive export
   (``_synthetic_markers`` places the markers).
 * :func:`read_trajectory_csv`, :func:`write_trajectory_csv`: the robot's joint
@@ -24,6 +27,7 @@ from .._lazy import attach
 
 if TYPE_CHECKING:
     from ._atomic import atomic_open, atomic_path, write_text_atomic
+    from ._c3d import LABEL_SYNTAXES, C3DMeta, read_c3d_take
     from ._motive import (
         MotiveMeta,
         list_markers,
@@ -37,6 +41,7 @@ if TYPE_CHECKING:
     from ._run_lock import RUN_LOCK, RunLockedError, acquire_run_lock, release_run_lock
     from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
     from ._synthetic_markers import parse_stations
+    from ._takes import TAKE_SUFFIXES, read_take
     from ._trajectory import COLUMNS, read_trajectory_csv, write_trajectory_csv
     from ._trajectory_checks import (
         REST_ACCELERATION_DEG_S2,
@@ -50,9 +55,12 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COLUMNS",
+    "LABEL_SYNTAXES",
     "REST_ACCELERATION_DEG_S2",
     "REST_VELOCITY_DEG_S",
     "RUN_LOCK",
+    "TAKE_SUFFIXES",
+    "C3DMeta",
     "ExportInfo",
     "JointLimits",
     "MotiveMeta",
@@ -73,8 +81,10 @@ __all__ = [
     "parse_gaps",
     "parse_header",
     "parse_stations",
+    "read_c3d_take",
     "read_motive_csv",
     "read_motive_take",
+    "read_take",
     "read_trajectory_csv",
     "release_run_lock",
     "round_as_written",
