@@ -10,7 +10,8 @@
   :class:`MotiveTake` and a :class:`C3DMeta`; :func:`read_take` (``_takes``)
   chooses the reader by the file's suffix (:data:`TAKE_SUFFIXES`).
 * :func:`export_motive_csv` writes a simulated cast as a Motive export
-  (``_synthetic_markers`` places the markers).
+  (``_synthetic_markers`` places the markers); :func:`export_c3d`
+  (``_c3d_export``) writes the same markers as a C3D file.
 * :func:`read_trajectory_csv`, :func:`write_trajectory_csv`: the robot's joint
   trajectory CSV and its JSON sidecar; :func:`check_trajectory`
   (``_trajectory_checks``): what a trajectory must pass before it is written.
@@ -28,6 +29,7 @@ from .._lazy import attach
 if TYPE_CHECKING:
     from ._atomic import atomic_open, atomic_path, write_text_atomic
     from ._c3d import LABEL_SYNTAXES, C3DMeta, read_c3d_take
+    from ._c3d_export import C3DExportInfo, export_c3d
     from ._motive import (
         MotiveMeta,
         list_markers,
@@ -60,6 +62,7 @@ __all__ = [
     "REST_VELOCITY_DEG_S",
     "RUN_LOCK",
     "TAKE_SUFFIXES",
+    "C3DExportInfo",
     "C3DMeta",
     "ExportInfo",
     "JointLimits",
@@ -73,6 +76,7 @@ __all__ = [
     "column_keys",
     "column_values",
     "consistency_tolerances",
+    "export_c3d",
     "export_kwargs",
     "export_motive_csv",
     "list_markers",
