@@ -370,14 +370,38 @@ def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> Tri
 def analyze_file(
     path: str | Path, *, trial: str | None = None, settings: AnalysisSettings | None = None
 ) -> TrialAnalysis:
-    """Read a Motive CSV and analyse it (:func:`analyze_take`); trial defaults to the file stem.
+    """Read a take (Motive CSV or C3D) and analyse it (:func:`analyze_take`).
 
-    The take is read as arrays (:func:`flycast_analysis.io.read_motive_take`): no pandas.
+    The reader is chosen by the suffix (:func:`flycast_analysis.io.read_take`)
+    and reads arrays, without pandas. ``trial`` defaults to the file stem.
+
+    The up axis: a C3D file that states one (``POINT:Y_SCREEN``) is analysed
+    with it, over ``settings.up_axis`` (a reader warning says so when they
+    differ); ``TrackInfo.up_axis`` is the one used and, for a C3D take,
+    ``TrackInfo.choices`` says where it came from.
     """
-    from ..io import read_motive_take
+    from ..io import read_take
 
-    data, meta = read_motive_take(path)
-    return analyze_take(data, meta, trial=trial or Path(path).stem, settings=settings)
+    s = settings if settings is not None else AnalysisSettings()
+    data, meta = read_take(path, up_axis=s.up_axis)
+    file_up = (
+        getattr(meta, "up_axis", None) if getattr(meta, "up_axis_source", "") == "file" else None
+    )
+    if file_up is not None and file_up != s.up_axis:
+        s = replace(s, up_axis=file_up)
+    res = analyze_take(data, meta, trial=trial or Path(path).stem, settings=s)
+    source = getattr(meta, "up_axis_source", None)
+    if source is None:  # a Motive CSV: it states no up axis
+        return res
+    where = (
+        f"the file's POINT:Y_SCREEN {meta.screen_axes[1]}"  # type: ignore[union-attr]
+        if file_up is not None
+        else "tracks.up_axis; the file states none"
+    )
+    info = replace(
+        res.track_info, choices=f"{res.track_info.choices}; up axis = {s.up_axis} ({where})"
+    )
+    return replace(res, track_info=info)
 
 
 _TRACK_KEYS = (
