@@ -303,12 +303,10 @@ def read_c3d_take(path: str | Path, *, up_axis: str | None = None) -> tuple[Moti
     warnings_: list[str] = list(notes)
     raw, n_frames = _point_block(buf, lay, path_s, warnings_)
     labels, names, syntax, keep, skipped = _names(lay, path_s, warnings_)
-    scale_mag = abs(lay.scale)
-    if lay.scale > 0:
-        xyz = raw[:, keep, :3].astype(np.float64) * scale_mag
-    else:
+    with np.errstate(invalid="ignore", over="ignore"):  # NaN payloads of broken float words
         xyz = raw[:, keep, :3].astype(np.float64)
-    with np.errstate(invalid="ignore"):
+        if lay.scale > 0:
+            xyz *= lay.scale
         invalid = ~(raw[:, keep, 3].astype(np.float64) >= 0) | ~np.isfinite(xyz).all(axis=2)
     if invalid.all():
         raise _error(
@@ -443,7 +441,9 @@ def _layout(buf: bytes, processor: str, path_s: str) -> tuple[_Layout, list[str]
             raise
         except _LIBRARY_ERRORS as exc:
             text = " ".join(str(exc).split())[:160] or type(exc).__name__
-            raise _error(path_s, f"not a readable C3D file ({text})") from None
+            raise _error(
+                path_s, f"not a readable C3D file: broken header or parameters ({text})"
+            ) from None
     notes = []
     for w in caught:
         text = " ".join(str(w.message).split())
@@ -594,7 +594,8 @@ def _dec_floats(block: bytes) -> NDArray[np.float32]:
     """
     halves = np.frombuffer(block, dtype="<u2").reshape(-1, 2)[:, ::-1]
     ieee = np.ascontiguousarray(halves).view("<f4").ravel()
-    return np.asarray(ieee / np.float32(4.0), dtype=np.float32)
+    with np.errstate(invalid="ignore"):  # signalling NaN payloads of broken words
+        return np.asarray(ieee / np.float32(4.0), dtype=np.float32)
 
 
 def _names(
