@@ -510,10 +510,11 @@ def summary(res) -> dict[str, float]:
 
 
 #: Relative agreement of the C3D and CSV analyses. The C3D stores float32
-#: coordinates: at the take's ~4.4 m the rounding is up to 2.4e-7 m (measured:
-#: every coordinate within half a float32 step of the CSV's). Against that, the
-#: rod-straight time, f_d and the peak-to-peak agree to < 2e-7 and zeta (~0.01)
-#: to 1.2e-6 (noise 0) / 2.3e-6 (0.1 mm noise): zeta is held to 1e-5, the rest to 1e-6.
+#: coordinates: at the take's ~4.4 m the rounding is up to 2.4e-7 m (every
+#: coordinate within half a float32 step of the CSV's, test_positions_within_float32).
+#: Against that (benchmarks/diag_c3d_precision.py), the rod-straight time, f_d and
+#: the peak-to-peak agree to < 7e-8, zeta (~0.01) to 8e-8 with noise but 1.2e-6
+#: (120 Hz) and 2.0e-6 (107.527 Hz) exact: zeta is held to 1e-5, the rest to 1e-6.
 RTOL = {"rsp_time_s": 1e-6, "f_d_hz": 1e-6, "zeta": 1e-5, "peak_to_peak_m": 1e-6,
         "peak_to_peak_from_rsp_m": 1e-6}  # fmt: skip
 
