@@ -303,20 +303,23 @@ def read_c3d_take(path: str | Path, *, up_axis: str | None = None) -> tuple[Moti
     warnings_: list[str] = list(notes)
     raw, n_frames = _point_block(buf, lay, path_s, warnings_)
     labels, names, syntax, keep, skipped = _names(lay, path_s, warnings_)
+    points: slice | list[int] = slice(None) if len(keep) == lay.n_points else keep
     with np.errstate(invalid="ignore", over="ignore"):  # NaN payloads of broken float words
-        xyz = raw[:, keep, :3].astype(np.float64)
+        xyz = raw[:, points, :3].astype(np.float64)
         if lay.scale > 0:
             xyz *= lay.scale
-        invalid = ~(raw[:, keep, 3].astype(np.float64) >= 0) | ~np.isfinite(xyz).all(axis=2)
+        invalid = ~(raw[:, points, 3].astype(np.float64) >= 0) | ~np.isfinite(xyz).all(axis=2)
     if invalid.all():
         raise _error(
             path_s,
             f"every point of every frame is marked invalid (residual < 0; {len(keep)} "
             f"points x {n_frames} frames): no marker data",
         )
-    units, unit_scale, inferred = _length_units(lay.units, xyz[~invalid], path_s, warnings_)
-    xyz *= unit_scale
     xyz[invalid] = np.nan
+    flat = xyz.reshape(-1, 3)
+    extent = float(np.max(np.nanmax(flat, axis=0) - np.nanmin(flat, axis=0)))
+    units, unit_scale, inferred = _length_units(lay.units, extent, path_s, warnings_)
+    xyz *= unit_scale
     file_up, screen = _screen_up_axis(lay.screen, warnings_)
     if file_up is not None and up_axis is not None and file_up != up_axis:
         warnings_.append(
@@ -659,10 +662,12 @@ def _marker_names(labels: Sequence[str], numbers: Sequence[int]) -> tuple[str, l
 
 
 def _length_units(
-    text: str | None, valid_xyz: NDArray[np.float64], path_s: str, warnings_: list[str]
+    text: str | None, extent: float, path_s: str, warnings_: list[str]
 ) -> tuple[str, float, bool]:
-    """(``POINT:UNITS`` as in the file, metres per unit, inferred?) checked against the values."""
-    extent = float(np.max(np.ptp(valid_xyz, axis=0))) if valid_xyz.shape[0] else 0.0
+    """(``POINT:UNITS`` as in the file, metres per unit, inferred?), checked against ``extent``.
+
+    ``extent``: the largest (max - min) of one axis over the valid samples [file unit].
+    """
     if text:
         scale = LENGTH_SCALE_TO_M.get(text.lower())
         if scale is None:
