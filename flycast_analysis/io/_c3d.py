@@ -11,8 +11,8 @@ the frame count spread over the header, ``POINT:FRAMES``, ``POINT:LONG_FRAMES``
 and ``TRIAL``) are parsed by the ``c3d`` package (pure Python, imported inside
 :func:`read_c3d_take` only, so ``flycast --help`` and the CSV path never load
 it); the point block is sliced here with numpy in one pass (the package's
-frame-by-frame reader costs ~17 µs a frame: 1.2 s for a 10-minute 120 Hz take
-against ~0.03 s).
+frame-by-frame reader costs ~17 µs a frame: 1.3 s for a 10-minute 120 Hz take
+of 20 markers, against 0.13 s for this whole read; ``benchmarks/bench_c3d.py``).
 
 Quirks handled (Notes of :func:`read_c3d_take` give the rules)
 ---------------------------------------------------------------
