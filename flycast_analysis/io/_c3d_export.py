@@ -166,10 +166,12 @@ def export_c3d(
     Notes
     -----
     Frames are numbered from 1 (the C3D convention); frame k is at t = (k - 1)
-    / rate from the take start. A gap is a point with residual -1 and zero
-    coordinates. A valid point's residual word is round(noise / |scale|)
-    (at most 255; 0 for noise 0, "modelled data"); camera masks are 0 (none
-    known). No analog channels. ``MANUFACTURER:SOFTWARE`` is :data:`SOFTWARE`.
+    / rate from the take start. A gap is a point with residual -1 (the
+    package's writer then leaves the point's last written coordinates in the
+    file: readers go by the residual). A valid point's residual word is
+    round(noise / |scale|) (at most 255; 0 for noise 0, "modelled data");
+    camera masks are 0 (none known). No analog channels.
+    ``MANUFACTURER:SOFTWARE`` is :data:`SOFTWARE`.
     """
     import c3d  # here: only a C3D export pays its import
 
