@@ -1,4 +1,4 @@
-"""File formats: Motive CSV in, synthetic Motive CSV out, robot trajectories, atomic writes.
+"""File formats: Motive CSV and C3D in, synthetic takes out, robot trajectories, atomic writes.
 
 * :func:`read_motive_csv` reads a Motive export (format versions 1.21 to 1.25)
   into a take DataFrame in SI units and a :class:`MotiveMeta`
@@ -6,8 +6,12 @@
   :func:`read_motive_take` reads the same into a :class:`MotiveTake` of plain
   arrays, without pandas (``_motive_take``: also :func:`column_keys` and
   :func:`column_values`, which read either form).
+* :func:`read_c3d_take` (``_c3d``) reads a C3D file into the same
+  :class:`MotiveTake` and a :class:`C3DMeta`; :func:`read_take` (``_takes``)
+  chooses the reader by the file's suffix (:data:`TAKE_SUFFIXES`).
 * :func:`export_motive_csv` writes a simulated cast as a Motive export
-  (``_synthetic_markers`` places the markers).
+  (``_synthetic_markers`` places the markers); :func:`export_c3d`
+  (``_c3d_export``) writes the same markers as a C3D file.
 * :func:`read_trajectory_csv`, :func:`write_trajectory_csv`: the robot's joint
   trajectory CSV and its JSON sidecar; :func:`check_trajectory`
   (``_trajectory_checks``): what a trajectory must pass before it is written.
@@ -26,6 +30,8 @@ from .._lazy import attach
 
 if TYPE_CHECKING:
     from ._atomic import atomic_open, atomic_path, write_text_atomic
+    from ._c3d import LABEL_SYNTAXES, C3DMeta, read_c3d_take
+    from ._c3d_export import C3DExportInfo, export_c3d
     from ._motive import (
         MotiveMeta,
         list_markers,
@@ -41,6 +47,7 @@ if TYPE_CHECKING:
     from ._sheet import SHEET_COLUMNS, TRIAL_NAME_RE, read_trials_sheet, split_markers
     from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
     from ._synthetic_markers import parse_stations
+    from ._takes import TAKE_SUFFIXES, read_take
     from ._trajectory import COLUMNS, read_trajectory_csv, write_trajectory_csv
     from ._trajectory_checks import (
         REST_ACCELERATION_DEG_S2,
@@ -54,29 +61,30 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COLUMNS",
-    "SHEET_COLUMNS",
-    "TRIAL_NAME_RE",
-    "RawScan",
-    "classify_entry",
-    "printable_name",
-    "read_trials_sheet",
-    "scan_raw_dir",
-    "split_markers",
+    "LABEL_SYNTAXES",
     "REST_ACCELERATION_DEG_S2",
     "REST_VELOCITY_DEG_S",
     "RUN_LOCK",
+    "SHEET_COLUMNS",
+    "TAKE_SUFFIXES",
+    "TRIAL_NAME_RE",
+    "C3DExportInfo",
+    "C3DMeta",
     "ExportInfo",
     "JointLimits",
     "MotiveMeta",
     "MotiveTake",
+    "RawScan",
     "RunLockedError",
     "acquire_run_lock",
     "atomic_open",
     "atomic_path",
     "check_trajectory",
+    "classify_entry",
     "column_keys",
     "column_values",
     "consistency_tolerances",
+    "export_c3d",
     "export_kwargs",
     "export_motive_csv",
     "list_markers",
@@ -85,11 +93,17 @@ __all__ = [
     "parse_gaps",
     "parse_header",
     "parse_stations",
+    "printable_name",
+    "read_c3d_take",
     "read_motive_csv",
     "read_motive_take",
+    "read_take",
     "read_trajectory_csv",
+    "read_trials_sheet",
     "release_run_lock",
     "round_as_written",
+    "scan_raw_dir",
+    "split_markers",
     "write_text_atomic",
     "write_trajectory_csv",
 ]
