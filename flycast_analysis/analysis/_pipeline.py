@@ -121,6 +121,18 @@ class AnalysisSettings:
         return cls(**_settings_from_config(cfg))
 
 
+class _NoFit:
+    """The model's fields of a take whose model was not identified: NaN (None in JSON)."""
+
+    f_d_hz = f_n_hz = zeta = omega_n_rad_s = omega_d_rad_s = math.nan
+    L2_m = delta0 = delta_dot0 = alpha_1_s = math.nan
+    method = None
+    stderr: dict[str, float] = {}
+
+
+_NO_FIT = _NoFit()
+
+
 @dataclass(frozen=True)
 class TrialAnalysis:
     """Everything measured on one trial.
@@ -135,8 +147,10 @@ class TrialAnalysis:
         Rod straight position.
     rsp_frame : int
         Motive frame number of the sample nearest the RSP.
-    fit : SecondOrderFit
-        Identified first mode (t = 0 at the RSP).
+    fit : SecondOrderFit or None
+        Identified first mode (t = 0 at the RSP); None when the take's record
+        cannot identify it (a shaped cast leaves too little ringing): the take
+        still measures its peak-to-peak, and ``fit_error`` says why.
     fit_window_s : float
         Identification record actually used (clipped to the record) [s].
     arm_stop : ArmStopEvent
@@ -167,7 +181,7 @@ class TrialAnalysis:
     source_file: str
     rsp: RodStraightEvent
     rsp_frame: int
-    fit: SecondOrderFit
+    fit: SecondOrderFit | None
     fit_window_s: float
     arm_stop: ArmStopEvent
     peak_to_peak: PeakToPeak
@@ -179,10 +193,12 @@ class TrialAnalysis:
     rate_hz: float
     warnings: tuple[str, ...] = ()
     track: dict[str, NDArray[Any]] | None = field(default=None, repr=False, compare=False)
+    fit_error: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able summary with stable keys (NaN becomes None)."""
-        f = self.fit
+        """JSON-able summary with stable keys (NaN becomes None; the model's keys are
+        None when it was not identified, ``identification_error`` says why)."""
+        f = self.fit if self.fit is not None else _NO_FIT
         d: dict[str, Any] = {
             "trial": self.trial,
             "source_file": self.source_file,
@@ -208,6 +224,7 @@ class TrialAnalysis:
             "decay_rate_model_1_s": f.alpha_1_s,
             "window_s": self.window_s,
             "identification_method": f.method,
+            "identification_error": self.fit_error,
             "fit_window_s": self.fit_window_s,
             "n_frames": self.n_frames,
             "rate_hz": self.rate_hz,
@@ -216,7 +233,7 @@ class TrialAnalysis:
             "warnings": list(self.warnings),
             "details": {
                 "rsp": self.rsp.to_dict(),
-                "fit": f.to_dict(),
+                "fit": self.fit.to_dict() if self.fit is not None else None,
                 "arm_stop": self.arm_stop.to_dict(),
                 "peak_to_peak": self.peak_to_peak.to_dict(),
                 "peak_to_peak_from_rsp": self.peak_to_peak_from_rsp.to_dict(),
@@ -326,14 +343,26 @@ def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> Tri
         hold_s=s.arm_stop_hold_s,
         fallback_t_s=rsp.t_s + s.shaping_interval_s,
     )
-    if s.method == "free":
-        # the free decay from the arm stop to the record end; fit_window_s is that length
-        from ._sysid_free import fit_free_from_track  # loaded only by the runs that use it
+    fit: SecondOrderFit | None = None
+    fit_error: str | None = None
+    try:
+        if s.method == "free":
+            # the free decay from the arm stop to the record end; fit_window_s is that length
+            from ._sysid_free import fit_free_from_track  # loaded only by the runs that use it
 
-        fit = fit_free_from_track(track, rsp.t_s, stop.t_s, stop.method)
-        t_fit_end = rsp.t_s + (float(t[-1]) - stop.t_s)
-    else:
-        fit = identify_after(sig, rsp.t_s, t_fit_end, s.method)
+            fit = fit_free_from_track(track, rsp.t_s, stop.t_s, stop.method)
+            t_fit_end = rsp.t_s + (float(t[-1]) - stop.t_s)
+        else:
+            fit = identify_after(sig, rsp.t_s, t_fit_end, s.method)
+    except IdentificationError as exc:
+        # a take whose ringing is too small to identify (a well-shaped cast) still
+        # measures its residual: keep it, say why it has no model
+        fit_error = str(exc)
+        warnings.warn(
+            f"the model was not identified ({fit_error}); the take keeps its peak-to-peak",
+            DataQualityWarning,
+            stacklevel=2,
+        )
     if stop.method == "fallback":
         warnings.warn(
             f"the arm never stops by the speed test ({thr} rad/s); window starts at "
@@ -364,6 +393,7 @@ def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> Tri
         n_frames=int(t.size),
         rate_hz=float(info.rate_hz),
         track=track,
+        fit_error=fit_error,
     )
 
 

@@ -69,10 +69,18 @@ def run(args: argparse.Namespace) -> int:
     if args.track_out and res.track is not None:
         write_track_parquet(res.track, res.track_info, args.track_out)
     write_text_atomic(args.json_out, text)
-    f = res.fit
     print(
-        f"wrote {args.json_out}: RSP {res.rsp.t_s:.4f} s, f_d {f.f_d_hz:.4f} Hz, "
-        f"zeta {f.zeta:.4f}, peak-to-peak {res.peak_to_peak.value_m:.4f} m"
+        f"wrote {args.json_out}: {summary_line(res)}"
         + (f" ({len(res.warnings)} warnings)" if res.warnings else "")
     )
     return 0
+
+
+def summary_line(res: Any) -> str:
+    """What ``flycast analyze`` prints of a take: RSP, model (if identified), peak-to-peak."""
+    model = (
+        f"f_d {res.fit.f_d_hz:.4f} Hz, zeta {res.fit.zeta:.4f}"
+        if res.fit is not None
+        else "model not identified"
+    )
+    return f"RSP {res.rsp.t_s:.4f} s, {model}, peak-to-peak {res.peak_to_peak.value_m:.4f} m"

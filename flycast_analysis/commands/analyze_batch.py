@@ -61,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
 
     from ..analysis import AnalysisSettings, analyze_file, write_track_parquet
     from ..io import read_trials_sheet, split_markers, write_text_atomic
+    from .analyze import summary_line as _summary
     from .trials import write_empty_track
 
     base = AnalysisSettings.from_config(load_config(args.config))
@@ -97,10 +98,6 @@ def run(args: argparse.Namespace) -> int:
         if res.track is not None:
             write_track_parquet(res.track, res.track_info, track_out)
         write_text_atomic(json_out, res.to_json())
-        f = res.fit
-        print(
-            f"wrote {json_out}: RSP {res.rsp.t_s:.4f} s, f_d {f.f_d_hz:.4f} Hz, "
-            f"zeta {f.zeta:.4f}, peak-to-peak {res.peak_to_peak.value_m:.4f} m"
-        )
+        print(f"wrote {json_out}: {_summary(res)}")
     print(f"flycast analyze-batch: {len(args.takes) - n_bad} analysed, {n_bad} rejected")
     return 0

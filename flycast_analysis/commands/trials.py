@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import load_config
-from ..errors import EXIT_MACHINE_ERROR, MACHINE_ERROR_MARK
+from ..errors import EXIT_MACHINE_ERROR, MACHINE_ERROR_MARK, ConfigError
 from ..io import atomic_path, write_text_atomic
 
 
@@ -30,9 +30,15 @@ def register(sub: Any) -> None:
         "and write the take as a Motive CSV export plus a JSON sidecar (same path, .json).",
     )
     p.add_argument("--config", help="YAML config over the package defaults")
-    p.add_argument("--take", required=True, help="the take's name, as the plan names it")
-    p.add_argument("--seed", type=int, required=True, help="seed of perturbation and noise")
-    p.add_argument("--trajectory", help="the robot file the take plays (default: the cast preset)")
+    p.add_argument(
+        "--take",
+        nargs=3,
+        action="append",
+        required=True,
+        metavar=("NAME", "TRAJ.csv", "SEED"),
+        help="a take: its name (as the plan names it), the robot file it plays, the seed of its "
+        "rod perturbation and marker noise; repeat for several takes in one process",
+    )
     p.add_argument(
         "--perturbation-frac",
         type=float,
@@ -42,7 +48,7 @@ def register(sub: Any) -> None:
     p.add_argument("--noise-mm", type=float, default=0.1, help="marker noise sd [mm]")
     p.add_argument("--format-version", default="1.25", choices=("1.25", "1.23"))
     p.add_argument("--units", default="mm", choices=("mm", "m"))
-    p.add_argument("--out", required=True, help="the CSV to write")
+    p.add_argument("--out-dir", required=True, help="the folder of the takes (NAME.csv, NAME.json)")
     p.set_defaults(func=_make_trial)
 
     r = sub.add_parser(
@@ -66,17 +72,23 @@ def _make_trial(args: argparse.Namespace) -> int:
     from ..iteration import make_trial
 
     cfg = load_config(args.config)
-    make_trial(
-        cfg,
-        take=args.take,
-        seed=args.seed,
-        out_path=args.out,
-        trajectory=args.trajectory,
-        perturbation_frac=args.perturbation_frac,
-        noise_mm=args.noise_mm,
-        format_version=args.format_version,
-        units=args.units,
-    )
+    for name, trajectory, seed in args.take:
+        try:
+            seed_value = int(seed)
+        except ValueError:
+            raise ConfigError(f"--take {name}: the seed must be an integer, got {seed!r}") from None
+        make_trial(
+            cfg,
+            take=name,
+            seed=seed_value,
+            out_path=Path(args.out_dir) / f"{name}.csv",
+            trajectory=trajectory,
+            perturbation_frac=args.perturbation_frac,
+            noise_mm=args.noise_mm,
+            format_version=args.format_version,
+            units=args.units,
+        )
+        print(f"wrote {Path(args.out_dir) / name}.csv (plays {trajectory})")
     return 0
 
 

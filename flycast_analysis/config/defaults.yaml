@@ -251,25 +251,14 @@ studies:
   terminal_angle_scales_deg: [60.0, 70.0, 80.0, 90.0, 100.0, 110.0, 120.0]   # theta_w,scale, Fig. 9
   terminal_angle_n_max: 3      # shapings per terminal-angle case
   rebound_n_max: 3             # section 5.4: n_max = 3
-  robust_iteration: twin       # how shaping.design: robust iterates in the studies (issue 11):
-                               # ilc (the linear model's increment from the measured residual, one
-                               # trial per iteration) or twin (a nonlinear chain calibrated to three
-                               # measured casts; three trials per iteration; flycast_analysis.studies._twin)
-  twin:
-    model_error_pct: 15.0      # the twin starts from the rod section with masses, inertias and
-                               # stiffnesses off by +/- this alternately [%]: in a study the rod
-                               # section is the truth, and a lab's model never is (0: exact model)
-    period_multiple: 2.0       # correction length T in the twin's damped periods [1]
-                               # (SHAPING_NOTES: 1 period reaches 85 % nominal, 82-84 % at +-10 %;
-                               # 2 periods 93 % and 89-95 %)
-    band_pct: 10.0             # probes played 1 -/+ band/100 times as fast: rods off by -/+ band [%]
-    band_reading: stiffness    # what the design plays for the off-nominal members on the twin:
-                               # time (the probes' time scaling, as the trials) or stiffness
-                               # (twins whose first mode is off by -/+ band)
-    nominal_weight: 3.0        # weight of the trajectory itself against each probe [1]
-    design_evaluations: 30     # least-squares evaluations of the first design on the twin
-    update_evaluations: 10     # ... of each update on the twin
-    calibration_evaluations: 60  # ... of the twin's stiffness and damping fit
+  robust_iteration: twin       # how shaping.design: robust iterates in the studies: ilc (the
+                               # linear model's increment from the measured residual, one take per
+                               # iteration) or twin (a nonlinear chain calibrated to the takes; the
+                               # loop's twin update, flycast_analysis.iteration)
+  twin_model_error_pct: 15.0   # the studies' twin starts from the rod section with masses,
+                               # inertias and stiffnesses off by +/- this alternately [%]: in a
+                               # study the rod section is the truth, and a lab's model never is
+                               # (0: an exact model). The twin's own settings: loop.twin
   rebound_threshold_rad_s: 0.25  # least rise of the handle rate from its first minimum after
                                # the RSP to the next maximum that counts as a rebound [rad/s]
                                # (heuristic: 3 % of the 7.8 rad/s peak; round-off is ~1e-9)

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 from ..errors import FlycastError
-from ..sim import SampledTrajectory
+from ..sim import JointTrajectory, SampledTrajectory
 from ._history import Design, Iteration, LoopContext
 from ._take import Take
 
@@ -201,7 +201,7 @@ def loop_step(
         "verdicts": [v.to_dict() for v in verdicts],
         **design.record,
     }
-    return Design(design.trajectory, record)
+    return Design(design.trajectory, record, design.details)
 
 
 # ------------------------------------------------------------ the whole loop
@@ -243,10 +243,10 @@ class LoopResult:
 def play_iteration(
     plant: Plant,
     k: int,
-    trajectory: SampledTrajectory,
+    trajectory: JointTrajectory,
     update: Update,
     ctx: LoopContext,
-    record: dict[str, Any] | None = None,
+    design: Design | None = None,
 ) -> Iteration:
     """Play iteration k's takes (the plan: repeats, then the update's probes) on the plant."""
     from ._plan import iteration_takes
@@ -261,38 +261,48 @@ def play_iteration(
                 trajectory, probe_scale(row.purpose, ctx.settings.twin.band), ctx.dt_s
             )
         takes.append(plant.play(traj, name=row.take, purpose=row.purpose))
-    return Iteration(k, trajectory, tuple(takes), record or {})
+    record = design.record if design is not None else {}
+    details = design.details if design is not None else None
+    return Iteration(k, trajectory, tuple(takes), record, details)
 
 
 def iterate(
     plant: Plant,
     update: Update,
     ctx: LoopContext,
-    start: SampledTrajectory,
+    start: JointTrajectory,
     n_max: int,
     *,
     acceptance: Acceptance = "never_worse",
+    first: Iteration | None = None,
+    on_failure: Literal["raise", "stop"] = "stop",
     on_step: Callable[[Iteration], None] | None = None,
 ) -> LoopResult:
     """Run the loop on ``plant`` for iterations 0 ... ``n_max`` (module docstring).
 
-    Iteration 0 plays ``start``; each later iteration plays the file
-    :func:`loop_step` designed from the ones before. An update that cannot
-    design stops the loop (``stopped`` says why); the history so far is kept.
+    Iteration 0 plays ``start`` (or is ``first``, already played); each later
+    iteration plays the file :func:`loop_step` designed from the ones before.
+    An update that cannot design, or a take that cannot be measured, stops the
+    loop (``stopped`` says why, the history so far is kept) or, with
+    ``on_failure="raise"``, raises the error with the iteration in its message.
     """
     out = LoopResult()
-    traj, record = start, {}
+    traj: JointTrajectory = start
+    design: Design | None = None
     for k in range(int(n_max) + 1):
-        it = play_iteration(plant, k, traj, update, ctx, record)
-        out.history.append(it)
-        if on_step is not None:
-            on_step(it)
         try:
+            it = first if (k == 0 and first is not None) else play_iteration(plant, k, traj, update, ctx, design)
+            out.history.append(it)
+            if on_step is not None:
+                on_step(it)
             nxt = loop_step(out.history, update, ctx, acceptance=acceptance)
         except FlycastError as exc:
-            out.stopped = f"iteration {k + 1}: {exc}"
+            msg = f"iteration {k + 1 if len(out.history) > k else k}: {exc}"
+            if on_failure == "raise":
+                raise type(exc)(msg) from None
+            out.stopped = msg
             return out
         if k == n_max:
             out.next_design = nxt
-        traj, record = nxt.trajectory, nxt.record
+        traj, design = nxt.trajectory, nxt
     return out

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..io import JointLimits
 from ..shaping import ShapingSettings
-from ..sim import ArmParams, RodParams, SampledTrajectory
+from ..sim import ArmParams, JointTrajectory, RodParams, SampledTrajectory
 from ._settings import LoopSettings
 from ._take import Take, mean_peak_to_peak
 
@@ -38,12 +38,16 @@ class Iteration:
         Every take of this iteration's files.
     record : mapping
         The step record that designed the file (empty for iteration 0).
+    details : object, optional
+        What the step that designed the file made besides its record (the paper's
+        and the ILC's :class:`~flycast_analysis.shaping.ShapeStep`), in process only.
     """
 
     k: int
-    trajectory: SampledTrajectory
+    trajectory: JointTrajectory
     takes: tuple[Take, ...] = ()
     record: Mapping[str, Any] = field(default_factory=dict)
+    details: Any = None
 
     def of(self, purpose: str) -> tuple[Take, ...]:
         """The takes with ``purpose``."""
@@ -66,10 +70,11 @@ class Iteration:
 
 @dataclass(frozen=True)
 class Design:
-    """A step's output: the next robot file and the record that explains it."""
+    """A step's output: the next robot file, the record that explains it, and in-process details."""
 
     trajectory: SampledTrajectory
     record: dict[str, Any]
+    details: Any = None
 
 
 @dataclass(frozen=True)

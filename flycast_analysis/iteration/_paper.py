@@ -83,7 +83,7 @@ class PaperUpdate:
             "step": step.to_dict(),
             "commanded_trajectory": trajectory_to_dict(it.trajectory),
         }
-        return Design(step.trajectory, record)
+        return Design(step.trajectory, record, step)
 
     def blend(self, history: Sequence[Iteration], base: int, last: int, fraction: float) -> Design:
         traj = blend_trajectories(

@@ -26,22 +26,26 @@ import math
 import numpy as np
 
 from ..errors import ShapingError
-from ..shaping import sample_trajectory
 from ..sim import JointTrajectory, SampledTrajectory
 
 
 def time_scaled(traj: JointTrajectory, c: float, dt_s: float = 1e-3) -> SampledTrajectory:
     """``traj`` played ``c`` times slower: q~(t) = q(t / c) [rad], sampled every ``dt_s`` [s].
 
-    Rates are divided by c and accelerations by c^2 (the chain rule), so the
-    table is the exact time scaling of ``traj`` at its knots; c > 1 probes a
-    rod whose modes are c times higher, c < 1 one whose modes are lower.
+    Rates are divided by c and accelerations by c^2 (the chain rule). The
+    result is sampled on the controller's grid (every ``dt_s`` from 0 to the
+    first sample at or after c t_end), so a probe is a robot file like any
+    other; ``traj`` is evaluated between its own samples by its quintic
+    interpolation (exact for the polynomial corrections, ~1e-9 rad otherwise).
+    c > 1 probes a rod whose modes are c times higher, c < 1 one whose modes
+    are lower.
     """
     if not (math.isfinite(c) and c > 0):
         raise ShapingError(f"time scale c must be a finite number > 0, got {c!r}")
-    s = sample_trajectory(traj, dt_s)
-    t = np.asarray(s.t * c, dtype=np.float64)
-    return SampledTrajectory(t, s.q, s.qd / c, s.qdd / c**2, name=f"{s.name}_time_x{c:g}")
+    n = math.ceil(c * float(traj.t_end_s) / dt_s - 1e-9)
+    t = np.arange(n + 1, dtype=np.float64) * dt_s
+    q, qd, qdd = traj.evaluate(np.minimum(t / c, float(traj.t_end_s)))
+    return SampledTrajectory(t, q, qd / c, qdd / c**2, name=f"{traj.name}_time_x{c:g}")
 
 
 def probe_scale(purpose: str, band: float) -> float:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -104,6 +104,9 @@ class Take:
         RMS of measured minus commanded handle rate over the commanded peak rate [1].
     source : str
         Where the take came from (its file, or "simulator").
+    sim, measurement : object, optional
+        A simulated take's :class:`~flycast_analysis.sim.SimResult` and its
+        :class:`~flycast_analysis.analysis.SimMeasurement` (the studies read them).
     """
 
     name: str
@@ -121,6 +124,8 @@ class Take:
     time_offset_s: float = 0.0
     handle_mismatch: float = 0.0
     source: str = "simulator"
+    sim: Any = field(default=None, repr=False, compare=False)
+    measurement: Any = field(default=None, repr=False, compare=False)
 
     def tip_deviation(
         self, start_s: float, window_s: float, dt_s: float, scale: float = 1.0
@@ -381,6 +386,8 @@ def take_from_simulation(
         rsp_time_s=float(measurement.rsp.t_s),
         arm_stop_time_s=float(measurement.arm_stop_t_s),
         model=model,
+        sim=sim,
+        measurement=measurement,
     )
 
 

@@ -143,9 +143,8 @@ class TwinUpdate:
                 shape = WristPolynomial(float(rec["t_s"]), float(rec["T_s"]), int(rec["degree"]))
                 return cal, WristCorrector(cast, shape, ctx.dt_s), dict(rec)
         cal = self._calibrate(history[0])
-        handle = (
-            float(cast.q[-1, 2]) if ctx.arm.angle_reading == "absolute" else float(cast.q[-1].sum())
-        )
+        q_end = cast.evaluate(np.array([float(cast.t_end_s)]))[0][0]
+        handle = float(q_end[2] if ctx.arm.angle_reading == "absolute" else q_end.sum())
         mode = linear_modes(cal.rod, handle)[0]
         f_d = mode.f_n_hz * math.sqrt(max(0.0, 1.0 - mode.zeta**2))
         t_s = history[0].rsp_time_s

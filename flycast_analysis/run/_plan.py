@@ -207,33 +207,35 @@ class RunPlan:
             "history": [trajectory_path(cast, j) for j in range(k)],
         }
 
-    def analysis_batches(self) -> list[list[str]]:
-        """The takes in batches of ``workflow.analyze_batch``, each of one cast and iteration.
+    def iteration_groups(self) -> list[list[str]]:
+        """The takes grouped by cast and iteration, sorted.
 
         A take of iteration k may depend on the file of iteration k, which the
-        analyses of iterations < k design (synthetic takes): so a batch never
-        mixes iterations.
+        analyses of iterations < k design (synthetic takes): so a job (a batch of
+        analyses, a batch of synthetic takes) never mixes iterations.
         """
-        size = self._batch_size()
         groups: dict[tuple[str, int], list[str]] = {}
         for t, m in self.meta.items():
             groups.setdefault((m.cast, m.iteration), []).append(t)
-        return [
-            trials[i : i + size]
-            for key in sorted(groups)
-            for trials in [sorted(groups[key])]
-            for i in range(0, len(trials), size)
-        ]
+        return [sorted(groups[key]) for key in sorted(groups)]
 
-    def _batch_size(self) -> int:
-        setting = self.wf["analyze_batch"]
-        if setting == "auto":
-            return max(1, math.ceil(len(self.meta) / AUTO_BATCH_JOBS))
-        return int(setting)
+    def analysis_batches(self) -> list[list[str]]:
+        """The takes in batches of ``workflow.analyze_batch`` within each cast and iteration.
+
+        "auto": a whole iteration's takes per job (at most ``AUTO_BATCH_JOBS``), or,
+        for a folder of many takes, about that many jobs.
+        """
+        size = self.batch_size
+        return [g[i : i + size] for g in self.iteration_groups() for i in range(0, len(g), size)]
 
     @property
     def batch_size(self) -> int:
-        return self._batch_size()
+        """Takes per analysis job (``workflow.analyze_batch``; "auto": see :meth:`analysis_batches`)."""
+        setting = self.wf["analyze_batch"]
+        if setting == "auto":
+            biggest = max((len(g) for g in self.iteration_groups()), default=1)
+            return max(min(biggest, AUTO_BATCH_JOBS), math.ceil(len(self.meta) / AUTO_BATCH_JOBS))
+        return int(setting)
 
     def targets(self) -> list[str]:
         """The robot files, tables and plan the run makes (the report is added by the workflow)."""

@@ -27,7 +27,8 @@ import numpy as np
 from ..analysis import measure_sim
 from ..errors import DataQualityWarning, FlycastError
 from ..shaping import SHAPERS, shape_cast, shaper
-from ..sim import JointTrajectory, RodParams, linear_modes, simulate_cast
+from ..iteration import stiffness_scale_for
+from ..sim import JointTrajectory, RodParams, simulate_cast
 
 #: First-mode errors of the issue [%].
 OMEGA_ERRORS_PCT: tuple[float, ...] = (-20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0)
@@ -45,29 +46,6 @@ METHODS: tuple[str, ...] = (
     "zvd",
     "ei",
 )
-
-
-def stiffness_scale_for(rod: RodParams, error: float, handle_angle_rad: float) -> float:
-    """Factor on every k_i that moves the linear first mode by ``error`` (0.1 = +10 %) [1].
-
-    Without gravity it is (1 + error)^2 exactly; gravity adds a
-    stiffness-independent term, so a few secant steps on linear_modes refine it.
-    """
-    f0 = linear_modes(rod, handle_angle_rad)[0].f_n_hz
-    target = f0 * (1.0 + error)
-
-    def f(s: float) -> float:
-        r = replace(rod, stiffness=rod.stiffness * s)
-        return linear_modes(r, handle_angle_rad)[0].f_n_hz - target
-
-    s0, s1 = (1.0 + error) ** 2, (1.0 + error) ** 2 * 1.01
-    f0v, f1v = f(s0), f(s1)
-    for _ in range(20):
-        if abs(f1v) < 1e-9 * target or f1v == f0v:
-            break
-        s0, s1, f0v = s1, s1 - f1v * (s1 - s0) / (f1v - f0v), f1v
-        f1v = f(s1)
-    return float(s1)
 
 
 def tip_p2p(

@@ -1,31 +1,42 @@
 """What every simulation study shares: :class:`StudySettings` and :func:`study_settings`.
 
 The rod, arm and cast, the shaping parameters, the identification and the
-record, from the ``studies``, ``shaping`` and ``simulation`` config sections;
-:meth:`StudySettings.run` iterates a cast with them (the paper's and the ILC's
-:func:`~._iteration.shape_iteratively`, or the twin's
-:func:`~._twin.shape_with_twin`).
+record, from the ``studies``, ``shaping``, ``loop`` and ``simulation`` config
+sections; :meth:`StudySettings.run` plays the loop on the simulator with them
+(:func:`flycast_analysis.iteration.iterate`, the lab's own engine): the paper's
+update for ``shaping.design: paper`` (every iteration accepted, as Table 2
+reports them), the robust design's ``studies.robust_iteration`` ("ilc" or
+"twin") otherwise (never worse, as the lab's loop).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from typing import Any
 
 from .._validate import require_choice, require_positive
 from ..analysis import PEAK_TO_PEAK_READINGS
 from ..errors import ConfigError
+from ..io import JointLimits
+from ..iteration import (
+    Iteration,
+    LoopContext,
+    LoopSettings,
+    SimulatorPlant,
+    iterate,
+    make_update,
+    perturbed_model,
+)
 from ..shaping import ShapingSettings, trajectory_to_dict
 from ..sim import ArmParams, JointTrajectory, RodParams, cast_from_config
-from ._iteration import IterationRecord, IterativeResult, measure_trajectory, shape_iteratively
-from ._twin_model import TwinSettings
+from ._iteration import IterativeResult, result_from_loop
 
 #: How the robust design iterates (``studies.robust_iteration``).
 ROBUST_ITERATIONS: tuple[str, ...] = ("ilc", "twin")
-#: Shortest record of a twin iteration's trial [s]: t_s (~0.6 s) + T (2 periods,
-#: ~1.1 s) + W (1.2 s) + ~1.6 s of free decay for the identification.
-TWIN_RECORD_S = 4.5
+#: Record after a robust iteration's file ends [s]: the window W (1.2 s) and ~1.3 s
+#: of free decay for the free-decay identification the ILC reads.
+ROBUST_AFTER_END_S = 2.5
 
 
 @dataclass(frozen=True)
@@ -40,7 +51,7 @@ class StudySettings:
     shaping : ShapingSettings
         Designer parameters (``shaping`` section, simulation terminal).
     sysid_method : str
-        Identification method ("nls", "pencil", "paper").
+        Identification method ("nls", "pencil", "paper", "free").
     sysid_rate_hz : float or None
         Identification sample rate [Hz] (None: the simulator's 1 kHz).
     x0_source : str
@@ -56,16 +67,21 @@ class StudySettings:
     dt_s, duration_s : float
         Simulator step and record length [s].
     robust_iteration : str
-        How ``shaping.design: robust`` iterates: "ilc" (:mod:`._ilc`) or
-        "twin" (:func:`~._twin.shape_with_twin`).
-    twin : TwinSettings
-        The ``studies.twin`` section.
+        How ``shaping.design: robust`` iterates: "ilc" or "twin".
+    loop : LoopSettings
+        The ``loop`` section (the twin's settings, the step back).
+    limits : JointLimits
+        The arm's limits (constraints of the twin's design).
+    twin_model_error_pct : float
+        The model the twin starts from: the rod off by this [%] (:func:`perturbed_model`).
     """
 
     rod: RodParams
     arm: ArmParams
     cast: JointTrajectory
     shaping: ShapingSettings
+    loop: LoopSettings
+    limits: JointLimits
     sysid_method: str = "nls"
     sysid_rate_hz: float | None = 120.0
     x0_source: str = "fit"
@@ -76,7 +92,41 @@ class StudySettings:
     dt_s: float = 1e-3
     duration_s: float = 2.0
     robust_iteration: str = "twin"
-    twin: TwinSettings = field(default_factory=TwinSettings)
+    twin_model_error_pct: float = 15.0
+
+    def update_name(self, shaping: ShapingSettings | None = None) -> str:
+        """The loop's update for ``shaping`` (default: this study's)."""
+        shp = shaping if shaping is not None else self.shaping
+        return "paper" if shp.design.design == "paper" else self.robust_iteration
+
+    def plant(self, update: str = "paper") -> SimulatorPlant:
+        """The simulator playing the lab: this study's rod, record and identification.
+
+        The paper's iteration records ``duration_s`` (the paper's 2 s); a robust
+        update's takes also record the window and a free decay past each file's end.
+        """
+        robust = update != "paper"
+        return SimulatorPlant(
+            self.rod, self.arm, dt_s=self.dt_s, duration_s=self.duration_s,
+            after_end_s=ROBUST_AFTER_END_S if robust else 0.0, window_s=self.window_s,
+            sysid_method="free" if robust else self.sysid_method,
+            sysid_rate_hz=self.sysid_rate_hz, fit_start=self.fit_start,
+            fit_window_s=None if robust else self.fit_window_s,
+            x0_source="measured" if robust else self.x0_source,
+        )  # fmt: skip
+
+    def context(self, shaping: ShapingSettings, update: str) -> LoopContext:
+        """The loop's context: the twin starts from the rod off by ``twin_model_error_pct``."""
+        model = perturbed_model(self.rod, self.twin_model_error_pct) if update == "twin" else self.rod
+        return LoopContext(
+            model, self.arm, self.limits, self.loop, shaping, self.window_s, self.dt_s,
+            getattr(self.cast, "name", "cast"),
+        )  # fmt: skip
+
+    def nominal(self) -> Iteration:
+        """Iteration 0 of this study's cast, played once (a sweep shares it across its cells)."""
+        take = self.plant().play(self.cast, name="nominal", purpose="repeat")
+        return Iteration(0, self.cast, (take,))
 
     def run(
         self,
@@ -84,59 +134,32 @@ class StudySettings:
         *,
         cast: JointTrajectory | None = None,
         shaping: ShapingSettings | None = None,
-        nominal: IterationRecord | None = None,
+        nominal: Iteration | None = None,
         on_failure: str = "raise",
     ) -> IterativeResult:
-        """:func:`shape_iteratively` (or, robust with a twin, :func:`shape_with_twin`)."""
+        """The loop on the simulator for iterations 0 ... n_max (module docstring)."""
         shaping = shaping if shaping is not None else self.shaping
-        if shaping.design.design == "robust" and self.robust_iteration == "twin":
-            if shaping.robust_band_pct:
-                raise ConfigError(
-                    f"shaping.robust_band_pct = {shaping.robust_band_pct:g} is the ILC's band; "
-                    "with studies.robust_iteration: twin the band is studies.twin.band_pct "
-                    "(set robust_band_pct: 0, or robust_iteration: ilc)"
-                )
-            cast = cast if cast is not None else self.cast
-            return self._run_twin(n_max, cast, shaping, on_failure)
-        return shape_iteratively(
-            self.rod,
-            self.arm,
-            cast if cast is not None else self.cast,
-            n_max=n_max,
-            settings=shaping,
-            sysid_method=self.sysid_method,
-            dt_s=self.dt_s,
-            duration_s=self.duration_s,
-            window_s=self.window_s,
-            sysid_rate_hz=self.sysid_rate_hz,
-            x0_source=self.x0_source,
-            fit_start=self.fit_start,
-            fit_window_s=self.fit_window_s,
-            nominal=nominal,
+        cast = cast if cast is not None else self.cast
+        update = self.update_name(shaping)
+        acceptance = "all" if update == "paper" else "never_worse"
+        if update == "twin" and shaping.robust_band_pct:
+            raise ConfigError(
+                f"shaping.robust_band_pct = {shaping.robust_band_pct:g} is the ILC's band; the "
+                "twin's band is loop.twin.band_pct (set robust_band_pct: 0, or robust_iteration: ilc)"
+            )
+        ctx = self.context(shaping, update)
+        loop = replace(self.loop, repeats=1)  # one take per file: the study's rod is the truth
+        ctx = replace(ctx, settings=loop)
+        res = iterate(
+            self.plant(update), make_update(update, ctx), ctx, cast, n_max,
+            acceptance=acceptance,  # type: ignore[arg-type]
+            first=nominal if update == "paper" else None,
             on_failure=on_failure,  # type: ignore[arg-type]
-        )
-
-    def _run_twin(
-        self, n_max: int, cast: JointTrajectory, shaping: ShapingSettings, on_failure: str
-    ) -> IterativeResult:
-        from ._twin import shape_with_twin
-
-        # the record holds the 2-period correction, the window and a free decay to fit
-        duration = max(self.duration_s, TWIN_RECORD_S)
-
-        def measure(traj: JointTrajectory, n: int) -> IterationRecord:
-            return measure_trajectory(
-                self.rod, self.arm, traj, n,
-                sysid_method=self.sysid_method, dt_s=self.dt_s, duration_s=duration,
-                window_s=self.window_s, sysid_rate_hz=self.sysid_rate_hz,
-                fit_start=self.fit_start, fit_window_s=self.fit_window_s,
-            )  # fmt: skip
-
-        return shape_with_twin(
-            self.rod, self.arm, cast, n_max=n_max, twin=self.twin, settings=shaping,
-            measure=measure, dt_s=self.dt_s, window_s=self.window_s,
-            sysid_method=self.sysid_method, x0_source=self.x0_source,
-            fit_start=self.fit_start, on_failure=on_failure,
+        )  # fmt: skip
+        return result_from_loop(
+            res, shaping, update=update, worse_by_points=loop.worse_by_points,
+            acceptance=acceptance, sysid_method=self.plant(update).sysid_method,
+            x0_source=self.plant(update).x0_source, fit_start=self.fit_start,
         )  # fmt: skip
 
     def to_dict(self) -> dict[str, Any]:
@@ -154,7 +177,8 @@ class StudySettings:
             "dt_s": self.dt_s,
             "duration_s": self.duration_s,
             "robust_iteration": self.robust_iteration,
-            "twin": self.twin.to_dict(),
+            "twin_model_error_pct": self.twin_model_error_pct,
+            "loop": self.loop.to_dict(),
         }
 
 
@@ -221,5 +245,9 @@ def study_settings(
         dt_s=require_positive(sim.get("dt_s", 1e-3), "simulation.dt_s"),
         duration_s=require_positive(sim.get("duration_s", 2.0), "simulation.duration_s"),
         robust_iteration=robust_iteration,
-        twin=TwinSettings.from_config(st.get("twin") or {}),
+        loop=LoopSettings.from_config(cfg["loop"]),
+        limits=JointLimits.from_config(cfg["limits"]),
+        twin_model_error_pct=require_positive(
+            st["twin_model_error_pct"], "studies.twin_model_error_pct", allow_zero=True
+        ),
     )

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ._iteration import IterationRecord, measure_trajectory
+from ..iteration import Iteration
 from ._study_settings import StudySettings
 
 #: A progress callback: (cases done, cases in all).
@@ -111,7 +111,7 @@ def _other(reading: str) -> str:
     return "rsp" if reading == "arm_stop" else "arm_stop"
 
 
-def _init_worker(settings: StudySettings, nominal: IterationRecord, n_max: int) -> None:
+def _init_worker(settings: StudySettings, nominal: Iteration, n_max: int) -> None:
     _WORKER.update(settings=settings, nominal=nominal, n_max=n_max)
 
 
@@ -213,19 +213,7 @@ def sweep_cases(
         raise ConfigError(f"sweep: beta values must be finite, got {list(betas)!r}")
     if isinstance(workers, bool) or int(workers) != workers or workers < 1:
         raise ConfigError(f"sweep: workers must be an integer >= 1, got {workers!r}")
-    nominal = measure_trajectory(
-        settings.rod,
-        settings.arm,
-        settings.cast,
-        0,
-        sysid_method=settings.sysid_method,
-        dt_s=settings.dt_s,
-        duration_s=settings.duration_s,
-        window_s=settings.window_s,
-        sysid_rate_hz=settings.sysid_rate_hz,
-        fit_start=settings.fit_start,
-        fit_window_s=settings.fit_window_s,
-    )
+    nominal = settings.nominal()
     nb = len(betas)
     tasks = [(k // nb, k % nb, float(gammas[k // nb]), float(betas[k % nb])) for k in cells]
     total = len(tasks)
@@ -252,4 +240,4 @@ def sweep_cases(
             else:
                 pool.close()
             pool.join()
-    return nominal.measurement.peak_to_peak_m(settings.reading), out
+    return nominal.takes[0].measurement.peak_to_peak_m(settings.reading), out

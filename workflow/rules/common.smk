@@ -56,13 +56,12 @@ def take_file(wildcards):
     return PLAN.take_file(wildcards.trial)
 
 
-def take_trajectory(wildcards):
-    """The robot file a synthetic take plays."""
-    return PLAN.take_trajectory(wildcards.trial)
-
-
-def take_seed(wildcards):
-    return trial_seed(SYN["seed"], wildcards.trial)
+def synthetic_take_flags(takes):
+    """`--take NAME FILE SEED` per synthetic take (a param: a change reruns the group)."""
+    seed = SYN["seed"]
+    return shlex.join(
+        [w for t in takes for w in ("--take", t, PLAN.take_trajectory(t), str(trial_seed(seed, t)))]
+    )
 
 
 def step_inputs(wildcards):

@@ -1,28 +1,32 @@
 # The bundled simulator playing the lab (only with an empty raw folder): each take of
 # the plan plays its robot file on a rod with its own seeded perturbation and marker
-# noise, and is written as a Motive CSV export, as a lab's take would be.
+# noise, and is written as a Motive CSV export, as a lab's take would be. One job per
+# cast and iteration (the takes of one iteration need the file the iteration before
+# designed; one process pays the start-up once for all of them).
 
+if PLAN.synthetic:
+    for _g, _takes in enumerate(PLAN.iteration_groups()):
 
-rule make_take:
-    input:
-        trajectory=take_trajectory,
-    output:
-        csv="results/synthetic/{trial}.csv",
-        sidecar="results/synthetic/{trial}.json",
-    log:
-        "logs/make_take/{trial}.log",
-    params:
-        config=CONFIG_FILE,
-        seed=take_seed,
-        frac=SYN["rod_perturbation_frac"],
-        noise=SYN["noise_mm"],
-        version=SYN["format_version"],
-        units=SYN["units"],
-        cfg_hash=TAKE_HASH,
-        code=CODE,
-    shell:
-        "flycast make-trial --config {params.config:q} --take {wildcards.trial}"
-        " --trajectory {input.trajectory:q} --seed {params.seed}"
-        " --perturbation-frac {params.frac} --noise-mm {params.noise}"
-        " --format-version {params.version} --units {params.units}"
-        " --out {output.csv:q} > {log:q} 2>&1"
+        rule:
+            name:
+                f"make_takes_{_g}"
+            input:
+                trajectories=sorted({PLAN.take_trajectory(t) for t in _takes}),
+            output:
+                csv=[PLAN.take_file(t) for t in _takes],
+            log:
+                f"logs/make_takes/group_{_g}.log",
+            params:
+                config=CONFIG_FILE,
+                takes=synthetic_take_flags(_takes),
+                frac=SYN["rod_perturbation_frac"],
+                noise=SYN["noise_mm"],
+                version=SYN["format_version"],
+                units=SYN["units"],
+                cfg_hash=TAKE_HASH,
+                code=CODE,
+            shell:
+                "flycast make-trial --config {params.config:q} {params.takes}"
+                " --perturbation-frac {params.frac} --noise-mm {params.noise}"
+                " --format-version {params.version} --units {params.units}"
+                " --out-dir results/synthetic > {log:q} 2>&1"
