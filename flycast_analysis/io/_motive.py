@@ -102,6 +102,10 @@ class MotiveMeta:
     assets: tuple[MotiveAsset, ...]
     extra: dict[str, str]  #: other line-1 keys
     warnings: tuple[str, ...]
+    #: frames per second of the Time column: 1 / (least-squares slope of Time on
+    #: Frame) [Hz]; NaN with fewer than two finite Time values (the analysis
+    #: refuses a take whose Export Frame Rate disagrees with it)
+    time_column_rate_hz: float = math.nan
 
     @property
     def duration_s(self) -> float:
@@ -121,7 +125,7 @@ class MotiveMeta:
         out["frame_gaps"] = [list(g) for g in self.frame_gaps]
         out["warnings"] = list(self.warnings)
         out["assets"] = [dict(a, fields=list(a["fields"])) for a in out["assets"]]
-        for key in ("capture_rate_hz", "time_column_max_error_s"):
+        for key in ("capture_rate_hz", "time_column_max_error_s", "time_column_rate_hz"):
             if not math.isfinite(out[key]):
                 out[key] = None
         return out
@@ -283,6 +287,7 @@ def read_motive_take(
         time_column_max_error_s=time_err,
         assets=layout.assets,
         warnings=tuple(warnings),
+        time_column_rate_hz=_time_column_rate(values[:, 1], frames),
     )
 
 
@@ -422,6 +427,25 @@ def _time_error(time_col: NDArray[np.float64], t: NDArray[np.float64]) -> float:
     err = np.abs(time_col - t)
     err = err[np.isfinite(err)]
     return float(err.max()) if err.size else math.nan
+
+
+def _time_column_rate(time_col: NDArray[np.float64], frames: NDArray[np.int64]) -> float:
+    """Frames per second of the Time column [Hz]: 1 / the least-squares slope of Time on Frame.
+
+    A fit, not the first and last rows, so that a Time column rounded to 1 ms
+    (late 1.23 files) still gives the rate of a short take closely. NaN with
+    fewer than two finite values or a Time column that does not increase.
+    """
+    ok = np.isfinite(time_col)
+    if ok.sum() < 2:
+        return math.nan
+    f = frames[ok].astype(np.float64)
+    f -= f.mean()
+    with np.errstate(all="ignore"):  # absurd Time values (1e300) give NaN, not a warning
+        den = float(f @ f)
+        slope = float(f @ (time_col[ok] - time_col[ok].mean())) / den if den > 0 else math.nan
+        rate = 1.0 / slope if slope > 0 else math.nan
+    return rate if math.isfinite(rate) else math.nan
 
 
 def _optional_int(md: dict[str, str], key: str, warnings: list[str]) -> int | None:
