@@ -54,8 +54,13 @@ def test_tipless_take_rejected_by_default(takes, tmp_path, capsys):
 
 def test_farthest_fallback_flags_the_trial_and_the_cast(takes, tmp_path, capsys):
     cfg = tmp_path / "c.yaml"
-    # J2 bends the chord less (1.7 deg) than the tip does: a lower min_bend lets it pass
-    cfg.write_text("tracks:\n  tip_fallback: farthest\nanalysis:\n  min_bend_deg: 1.0\n")
+    # J2 bends the chord less (1.7 deg) than the tip does: a lower min_bend lets it pass;
+    # it is half the rod from the butt, which the rod-length check refuses (tolerance 0.2):
+    # 0.6 lets this implausible take through to test the fallback's flags
+    cfg.write_text(
+        "tracks:\n  tip_fallback: farthest\n"
+        "analysis:\n  min_bend_deg: 1.0\n  rod_length_tolerance: 0.6\n"
+    )
     jsons = []
     for take in takes:
         out = tmp_path / f"{take.stem}.json"
@@ -116,7 +121,8 @@ def test_real_take_without_rod_markers(tmp_path, capsys, name):
 def test_sheet_tip_marker_still_wins(takes, tmp_path):
     _, no_tip = takes
     cfg = tmp_path / "c.yaml"
-    cfg.write_text("analysis:\n  min_bend_deg: 1.0\n")
+    # J2 is half the rod from the butt: a tolerance of 0.6 lets the rod-length check pass it
+    cfg.write_text("analysis:\n  min_bend_deg: 1.0\n  rod_length_tolerance: 0.6\n")
     out = tmp_path / "o.json"
     assert main(["analyze", str(no_tip), "--config", str(cfg), "--tip-marker", "Rod:J2",
                  "--json", str(out)]) == 0  # fmt: skip

@@ -6,6 +6,9 @@ The stages, in the order a take goes through them:
   track as arrays without pandas; marker choice in ``_tracks_choice``,
   rigid-body axes and the track Parquet file in ``_tracks_io``): the rod in its
   casting plane, tip and handle axis [m], [rad];
+* ``_plausibility`` (:func:`check_plausibility`): is the take a plausible single
+  cast of the configured rod (up axis, length unit, frame rate, tip marker,
+  one cast)? Refused with the fix if not;
 * ``_events`` (:func:`detect_rod_straight`, :func:`detect_arm_stop`): the RSP
   and the arm stop;
 * ``_sysid`` (:func:`fit_second_order`; the estimators in ``_sysid_methods``):
@@ -66,6 +69,7 @@ if TYPE_CHECKING:
         analyze_file,
         analyze_take,
     )
+    from ._plausibility import Plausibility, check_plausibility
     from ._signals import RodSignals, detect_rsp, identify_after
     from ._sim_measure import (
         PEAK_TO_PEAK_READINGS,
@@ -107,6 +111,7 @@ __all__ = [
     "Method",
     "PeakToPeak",
     "PeakToPeakReading",
+    "Plausibility",
     "RodSignals",
     "RodStraightEvent",
     "SecondOrderFit",
@@ -119,6 +124,7 @@ __all__ = [
     "analyze_take",
     "angular_speed",
     "butter_lowpass_sos",
+    "check_plausibility",
     "decay_rate",
     "deflection_stats",
     "detect_arm_stop",

@@ -1,11 +1,13 @@
 """The per-trial pipeline: take -> track -> RSP -> second-order model -> metrics.
 
-:func:`analyze_take` runs :mod:`._tracks`, :mod:`._events`, :mod:`._sysid` and
-:mod:`._metrics` on one Motive take and returns a :class:`TrialAnalysis`;
+:func:`analyze_take` runs :mod:`._tracks`, :mod:`._plausibility` (a take that is
+not a plausible single cast of the configured rod is refused here),
+:mod:`._events`, :mod:`._sysid` and :mod:`._metrics` on one Motive take and
+returns a :class:`TrialAnalysis`;
 :func:`analyze_file` reads the CSV first. Every setting of the pipeline is one
 frozen :class:`AnalysisSettings`, built once from the ``tracks`` and
-``analysis`` config sections (:meth:`AnalysisSettings.from_config`, used by the
-CLI and the config check).
+``analysis`` config sections and the rod's ``rod.length_mm``
+(:meth:`AnalysisSettings.from_config`, used by the CLI and the config check).
 
 Windows (t in the take's time [s]):
 
@@ -42,6 +44,16 @@ from ._metrics import (
     PeakToPeak,
     deflection_stats,
     residual_peak_to_peak,
+)
+from ._plausibility import (
+    HANDLE_LENGTH_M,
+    MAX_OUT_OF_PLANE_M,
+    MAX_RATE_MISMATCH,
+    MAX_STROKE_PAUSE_S,
+    ROD_LENGTH_M,
+    ROD_LENGTH_TOLERANCE,
+    Plausibility,
+    check_plausibility,
 )
 from ._signals import RodSignals, detect_rsp, identify_after
 from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, nan_to_none
@@ -91,6 +103,20 @@ class AnalysisSettings:
     arm_stop_threshold_rad_s, arm_stop_smooth_s, arm_stop_hold_s : float
         Passed to :func:`flycast_analysis.analysis.detect_arm_stop` [rad/s], [s],
         [s] (hold None: its default).
+    max_rate_mismatch : float
+        Largest |Export Frame Rate / Time-column rate - 1| [-].
+    rod_length_tolerance : float
+        Relative tolerance of the measured rod length, in (0, 1) [-].
+    max_out_of_plane_m : float
+        Largest RMS distance of the rod markers from the casting plane [m].
+    max_stroke_pause_s : float
+        Longest pause of the handle inside one cast [s].
+    rod_length_m, handle_length_m : float
+        The configured rod, ``sum(rod.length_mm)`` and ``rod.length_mm[0]``
+        [m] (defaults: the Table 1 rod of the default config).
+
+    The last six are the thresholds of
+    :func:`flycast_analysis.analysis.check_plausibility` (``_plausibility``).
     """
 
     tip_marker: str | None = None
@@ -108,10 +134,16 @@ class AnalysisSettings:
     arm_stop_threshold_rad_s: float = ARM_STOP_THRESHOLD_RAD_S
     arm_stop_smooth_s: float = ARM_STOP_SMOOTH_S
     arm_stop_hold_s: float | None = None
+    max_rate_mismatch: float = MAX_RATE_MISMATCH
+    rod_length_tolerance: float = ROD_LENGTH_TOLERANCE
+    max_out_of_plane_m: float = MAX_OUT_OF_PLANE_M
+    max_stroke_pause_s: float = MAX_STROKE_PAUSE_S
+    rod_length_m: float = ROD_LENGTH_M
+    handle_length_m: float = HANDLE_LENGTH_M
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> AnalysisSettings:
-        """The settings from the ``tracks`` and ``analysis`` sections of a merged config.
+        """The settings from the ``tracks`` and ``analysis`` sections (and ``rod.length_mm``).
 
         Raises
         ------
@@ -157,6 +189,8 @@ class TrialAnalysis:
         Frame rate [Hz].
     warnings : tuple of str
         Data-quality notes (reader, track, sysid, metrics).
+    plausibility : Plausibility or None
+        What the plausibility checks measured (the take passed them).
     track : dict of str to ndarray
         The 2-D track: the columns of :func:`flycast_analysis.analysis.extract_track`'s
         DataFrame, in its order (``pandas.DataFrame(track)`` is that DataFrame; not
@@ -178,6 +212,7 @@ class TrialAnalysis:
     n_frames: int
     rate_hz: float
     warnings: tuple[str, ...] = ()
+    plausibility: Plausibility | None = None
     track: dict[str, NDArray[Any]] | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict[str, Any]:
@@ -222,6 +257,9 @@ class TrialAnalysis:
                 "peak_to_peak_from_rsp": self.peak_to_peak_from_rsp.to_dict(),
                 "deflection": self.deflection.to_dict(),
                 "track": self.track_info.to_dict(),
+                "plausibility": (
+                    self.plausibility.to_dict() if self.plausibility is not None else None
+                ),
             },
         }
         return nan_to_none(d)
@@ -257,7 +295,10 @@ def analyze_take(
     Raises
     ------
     TrackError, EventNotFound, IdentificationError
-        The messages are prefixed with the take's file.
+        The messages are prefixed with the take's file. A take that is not a
+        plausible single cast of the configured rod (wrong up axis, length
+        unit or frame rate, a tip marker on the handle, two casts) is a
+        TrackError of :func:`flycast_analysis.analysis.check_plausibility`.
 
     Warns
     -----
@@ -304,6 +345,8 @@ def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> Tri
         up_axis=s.up_axis,
         tip_fallback=s.tip_fallback,
     )
+    # before any event: a wrong axis, unit or rate, or two casts, would make every event wrong
+    plausibility = check_plausibility(data, meta, track, info, s)
     fit_window_s, window_s = s.fit_window_s, s.window_s
     thr = s.arm_stop_threshold_rad_s
     sig = RodSignals.from_track(track)
@@ -363,6 +406,7 @@ def _run(data: Any, meta: Any, src: str, trial: str, s: AnalysisSettings) -> Tri
         track_info=info,
         n_frames=int(t.size),
         rate_hz=float(info.rate_hz),
+        plausibility=plausibility,
         track=track,
     )
 
@@ -398,6 +442,10 @@ _ANALYSIS_KEYS = (
     "arm_stop_threshold_rad_s",
     "arm_stop_smooth_s",
     "arm_stop_hold_s",
+    "max_rate_mismatch",
+    "rod_length_tolerance",
+    "max_out_of_plane_m",
+    "max_stroke_pause_s",
 )
 
 
@@ -443,10 +491,35 @@ def _settings_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     out["arm_stop_hold_s"] = (
         None if hold is None else require_positive(hold, "analysis.arm_stop_hold_s")
     )
+    for key, default in (
+        ("max_out_of_plane_m", MAX_OUT_OF_PLANE_M),
+        ("max_stroke_pause_s", MAX_STROKE_PAUSE_S),
+    ):
+        out[key] = require_positive(an.get(key, default), f"analysis.{key}")
+    for key, default in (
+        ("max_rate_mismatch", MAX_RATE_MISMATCH),
+        ("rod_length_tolerance", ROD_LENGTH_TOLERANCE),
+    ):
+        v = require_positive(an.get(key, default), f"analysis.{key}")
+        if not v < 1:  # a relative tolerance of 1 or more lets a zero or absent length pass
+            raise ConfigError(f"analysis.{key} must be in (0, 1), got {an.get(key)!r}")
+        out[key] = v
+    out["rod_length_m"], out["handle_length_m"] = _rod_lengths(cfg.get("rod") or {})
     unknown = sorted(set(tr) - set(_TRACK_KEYS)) + sorted(set(an) - set(_ANALYSIS_KEYS))
     if unknown:
         raise ConfigError(f"unknown tracks/analysis config key {unknown[0]!r}")
     return out
+
+
+def _rod_lengths(rod: Mapping[str, Any]) -> tuple[float, float]:
+    """(sum of ``rod.length_mm``, its first link) [m]; the Table 1 rod when absent."""
+    lengths = rod.get("length_mm")
+    if lengths is None:
+        return ROD_LENGTH_M, HANDLE_LENGTH_M
+    if not (isinstance(lengths, list | tuple) and lengths):
+        raise ConfigError(f"rod.length_mm must be a list of link lengths [mm], got {lengths!r}")
+    mm = [require_positive(v, f"rod.length_mm[{i}]") for i, v in enumerate(lengths)]
+    return math.fsum(mm) / 1000.0, mm[0] / 1000.0
 
 
 __all__ = [

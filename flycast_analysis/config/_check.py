@@ -17,7 +17,8 @@ The consumers checked:
 * ``simulation``: :meth:`flycast_analysis.sim.SimulationSettings.from_config`
   (and its ``cast`` must be a known cast);
 * ``export``: :func:`flycast_analysis.io.export_kwargs`;
-* ``tracks``, ``analysis``: :meth:`flycast_analysis.analysis.AnalysisSettings.from_config`;
+* ``tracks``, ``analysis`` (with ``rod.length_mm``, the rod a take is checked against):
+  :meth:`flycast_analysis.analysis.AnalysisSettings.from_config`;
 * ``shaping``: :meth:`flycast_analysis.shaping.ShapingSettings.from_config`
   with both terminal keys (``terminal`` and ``robot_terminal``);
 * ``limits``: :meth:`flycast_analysis.io.JointLimits.from_config`;
@@ -73,6 +74,8 @@ _UPPER: dict[str, tuple[float, str]] = {
     "analysis.shaping_interval_s": (60.0, "s"),
     "analysis.arm_stop_smooth_s": (60.0, "s"),
     "analysis.arm_stop_hold_s": (60.0, "s"),
+    "analysis.max_stroke_pause_s": (60.0, "s"),
+    "analysis.max_out_of_plane_m": (100.0, "m"),
     "tracks.max_gap_s": (60.0, "s"),
     "tracks.lowpass_hz": (10_000.0, "Hz"),
     "shaping.t_end_s": (60.0, "s"),

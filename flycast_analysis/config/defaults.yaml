@@ -100,6 +100,31 @@ analysis:
                            #   13x the 3.8e-3 rad/s noise sd of 0.1 mm marker noise (analysis/_events.py)
   arm_stop_smooth_s: 0.1   # Savitzky-Golay derivative span of that speed [s] (our choice)
   arm_stop_hold_s: null    # the speed must stay low this long [s]; null: until the record end
+  # Plausibility of a take (analysis/_plausibility.py): each check refuses the take (a rejected
+  # trial) naming the measured value, the key and the likely fix; none corrects it silently.
+  max_rate_mismatch: 0.01  # largest |Export Frame Rate / Time-column rate - 1| [-]: the Time
+                           #   column, even rounded to 1 ms (1.23), gives the rate to 3e-6 on a 2 s
+                           #   take, 4e-5 on 0.5 s; the closest standard rates, 240/250 Hz, differ
+                           #   by 4 %. Measured: 100 Hz in the header of 120 Hz data gives f_d
+                           #   1.50 Hz for 1.80
+  rod_length_tolerance: 0.2  # relative tolerance of the rod measured when straight (95th
+                           #   percentile of the butt-to-tip chord) against rod.length_mm [-], and
+                           #   of the handle (rod.length_mm[0]) that holds the handle markers.
+                           #   Simulated casts (nominal, shaped) give 0.9995-1.0001 of the rod;
+                           #   0.2 leaves room for markers set off the butt or the tip, and still
+                           #   refuses a unit error (x 10 to x 1000) and a tip marker mid-rod
+                           #   (0.5) or on the handle (0.12)
+  max_out_of_plane_m: 0.05 # largest RMS distance of the rod markers from the vertical casting
+                           #   plane [m]: 0.1 mm marker noise gives 0.0001 m; the wrong up axis
+                           #   0.61-0.70 cos(yaw) m (0.54-0.65 m at the export's 30 deg yaw;
+                           #   within 4 deg of yaw 90 it passes, and moves the numbers < 0.3 %);
+                           #   a plane tilted 1 deg from vertical 0.013-0.015 m, so 0.05 admits
+                           #   ~3.5 deg (benchmarks/diag_plausibility.py prints these numbers)
+  max_stroke_pause_s: 0.15 # longest pause of the handle inside one cast (its speed below
+                           #   arm_stop_threshold_rad_s) [s]; two strokes with a longer pause are
+                           #   two casts. Measured: a shaped cast's wrist correction (the rebound)
+                           #   pauses <= 0.025 s (18 flycast shape --simulate files); a forward
+                           #   and a back cast back to back pause 0.32 s
 
 shaping:
   # Trajectory shaping of section 4 (flycast_analysis.shaping).
