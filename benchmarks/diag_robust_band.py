@@ -15,6 +15,7 @@ import math
 import warnings
 
 import numpy as np
+from flycast_analysis.studies._ilc import _modal_states, _Mode
 
 from flycast_analysis.analysis import measure_sim
 from flycast_analysis.config import load_config
@@ -27,7 +28,6 @@ from flycast_analysis.studies import (
     study_settings,
     time_scaled,
 )
-from flycast_analysis.studies._ilc import _modal_states, _Mode
 
 ERRORS = (-0.1, -0.05, 0.0, 0.05, 0.1)
 

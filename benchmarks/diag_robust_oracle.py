@@ -23,6 +23,7 @@ import warnings
 
 import numpy as np
 import scipy.linalg
+from flycast_analysis.studies._ilc import _modal_states, _Mode
 
 from flycast_analysis import shaping
 from flycast_analysis.analysis import measure_sim
@@ -31,7 +32,6 @@ from flycast_analysis.errors import FlycastError
 from flycast_analysis.shaping import Correction, basis_integrals, bernstein_basis, sample_on_grid
 from flycast_analysis.sim import SampledTrajectory, simulate_cast
 from flycast_analysis.studies import ROBUST_RECORD_S, stiffness_scale_for, study_settings
-from flycast_analysis.studies._ilc import _modal_states, _Mode
 from flycast_analysis.studies._robustness import tip_p2p
 
 

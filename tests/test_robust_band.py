@@ -84,8 +84,9 @@ def test_solve_weighted_is_the_constrained_least_squares() -> None:
 
 
 def _ilc_with(cfg, band: tuple[float, ...]):
-    from flycast_analysis.studies import ModalIlc
     from flycast_analysis.studies._ilc import _Mode
+
+    from flycast_analysis.studies import ModalIlc
 
     sec = {**cfg["shaping"], "design": "robust"}
     st = ShapingSettings.from_config(sec)

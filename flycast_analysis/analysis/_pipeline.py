@@ -126,7 +126,7 @@ class AnalysisSettings:
     lowpass_hz: float | None = None
     up_axis: str = "Y"
     tip_fallback: str = "refuse"
-    method: Method = "nls"
+    method: Method = "free"
     fit_window_s: float = FIT_WINDOW_S
     window_s: float = WINDOW_S
     shaping_interval_s: float = SHAPING_INTERVAL_S

@@ -32,7 +32,11 @@ def register(sub: Any) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--handle-markers", metavar="A,B", help="handle butt and far-end markers")
     g.add_argument("--handle-rigid-body", metavar="NAME", help="rigid body of the handle")
-    p.add_argument("--method", choices=("nls", "pencil", "paper"), help="identification method")
+    p.add_argument(
+        "--method",
+        choices=("free", "nls", "pencil", "paper"),
+        help="identification method (default: analysis.method of the config, free)",
+    )
     p.add_argument("--track-out", metavar="FILE.parquet", help="also write the 2-D track")
     p.set_defaults(func=run)
 

@@ -51,7 +51,11 @@ def register(sub: Any) -> None:
     p.add_argument("--takes", nargs="*", default=[], metavar="ANALYSIS.json", help="take analyses")
     p.add_argument("--tracks", nargs="*", default=[], metavar="TRACK.parquet", help="their tracks")
     p.add_argument(
-        "--history", nargs="*", default=[], metavar="ITER.csv", help="the files of iterations 0...K-1"
+        "--history",
+        nargs="*",
+        default=[],
+        metavar="ITER.csv",
+        help="the files of iterations 0...K-1",
     )
     p.add_argument("--sheet", metavar="TSV", help="the trials sheet (takes' cast and iteration)")
     p.add_argument(
@@ -72,8 +76,8 @@ def register(sub: Any) -> None:
 
 
 def _context(cfg: dict[str, Any], cast: str, model: Any = None) -> Any:
-    from ..iteration import LoopContext, LoopSettings
     from ..io import JointLimits
+    from ..iteration import LoopContext, LoopSettings
     from ..shaping import ShapingSettings
     from ..sim import ArmParams, RodParams
 
@@ -128,7 +132,12 @@ def _commanded(cfg: dict[str, Any], args: argparse.Namespace, dt: float) -> Any:
     else:
         traj = sample_trajectory(cast_from_config(cfg, args.cast), dt, name=f"{args.cast}_iter0")
         source = {"kind": "preset", "cast": args.cast}
-    record = {"update": cfg["loop"]["update"], "iteration": 0, "kind": "commanded", "source": source}
+    record = {
+        "update": cfg["loop"]["update"],
+        "iteration": 0,
+        "kind": "commanded",
+        "source": source,
+    }
     return Design(traj, record)
 
 
@@ -144,7 +153,9 @@ def _takes(args: argparse.Namespace) -> list[Any]:
     for a in args.takes:
         name = Path(a).stem
         if name not in tracks:
-            raise ConfigError(f"{a}: no track given for take {name!r} (--tracks .../{name}.parquet)")
+            raise ConfigError(
+                f"{a}: no track given for take {name!r} (--tracks .../{name}.parquet)"
+            )
         m = take_metadata(name, sheet, args.sheet or "")
         if m.cast != args.cast:
             continue
@@ -154,7 +165,14 @@ def _takes(args: argparse.Namespace) -> list[Any]:
 
 def run_shape(args: argparse.Namespace) -> int:
     """``flycast shape``: one step of the loop (module docstring)."""
-    from ..iteration import UPDATES, load_history, loop_step, make_update, write_iteration, write_refused
+    from ..iteration import (
+        UPDATES,
+        load_history,
+        loop_step,
+        make_update,
+        write_iteration,
+        write_refused,
+    )
 
     cfg = load_config(args.config)
     out = Path(args.output)
@@ -192,7 +210,9 @@ def run_shape(args: argparse.Namespace) -> int:
     return 0
 
 
-def _simulated_loop(cfg: dict[str, Any], args: argparse.Namespace, k: int) -> tuple[Any, Any, dict[str, Any]]:
+def _simulated_loop(
+    cfg: dict[str, Any], args: argparse.Namespace, k: int
+) -> tuple[Any, Any, dict[str, Any]]:
     """``--simulate``: the loop on the configured rod, to the file of iteration k."""
     from ..iteration import SimulatorPlant, iterate, make_update, perturbed_model
     from ..shaping import sample_trajectory

@@ -99,7 +99,9 @@ def register(sub: Any) -> None:
     ta.add_argument("--n-max", type=int, help="shapings (default studies.terminal_angle_n_max)")
     ta.set_defaults(func=run_terminal_angle)
 
-    ro = ss.add_parser("robustness", help="issue 11: reduction vs model error, per method")
+    ro = ss.add_parser(
+        "robustness", help="reduction against the rod's model error, per shaping method"
+    )
     _common(ro)
     ro.add_argument("--n", type=int, default=3, help="iterations of paper_n / robust_n (3)")
     ro.set_defaults(func=run_robustness)
@@ -368,7 +370,7 @@ def run_rebound(args: argparse.Namespace) -> int:
 
 
 def run_robustness(args: argparse.Namespace) -> int:
-    """``flycast study robustness``: the issue-11 table, JSON and a sensitivity figure."""
+    """``flycast study robustness``: the reductions per method and rod, JSON and a figure."""
     from dataclasses import replace
 
     from ..report import robustness_sensitivity
@@ -382,13 +384,10 @@ def run_robustness(args: argparse.Namespace) -> int:
         cfg, cast=args.cast, sysid_method="free", x0_source="measured"
     ).shaping
     robust_sh = replace(robust_sh, design=replace(robust_sh.design, design="robust"))
-    # the robust interval is 3 periods (1.7 s): the record must hold it, the free decay and W
-    from ..studies import ROBUST_RECORD_S
-
+    # a robust update's takes record the window and a free decay past each file's end
     robust = replace(
-        st, shaping=robust_sh, sysid_method="free", x0_source="measured",
-        duration_s=max(st.duration_s, ROBUST_RECORD_S), robust_iteration="ilc",
-    )  # fmt: skip
+        st, shaping=robust_sh, sysid_method="free", x0_source="measured", robust_iteration="ilc"
+    )
     twin = replace(robust, robust_iteration="twin")
     study = robustness_study(paper, robust, twin, n=int(args.n))
     stem = out_json.stem

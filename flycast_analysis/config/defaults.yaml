@@ -90,9 +90,12 @@ tracks:
 
 analysis:
   # flycast analyze: RSP, second-order model, residual-vibration metrics (analysis/_pipeline.py).
-  method: nls              # identification: nls (default), pencil, or paper (section 4.2 reading)
-  fit_window_s: 1.0        # identification record after the RSP [s]: ~1.8 cycles of the 1.8 Hz
-                           #   first mode of the Table 1 rod (our choice)
+  method: free             # identification: free (the free decay after the arm stop, the default:
+                           #   it reads the rod's zeta on shaped takes too, 0.0108-0.0122 against the
+                           #   rod's 0.011), nls, pencil or paper (a record after the RSP, section
+                           #   4.2; the nominal take's zeta 0.0099, or 0.0225 on a 2.8 s take)
+  fit_window_s: 1.0        # identification record after the RSP for nls, pencil, paper [s]: ~1.8
+                           #   cycles of the 1.8 Hz first mode of the Table 1 rod (our choice)
   window_s: 1.2            # peak-to-peak window W [s]: 2 s recorded - 0.8 s cast (paper 6.2; our reading)
   shaping_interval_s: 0.5  # T of the arm-stop fallback t_RSP + T [s]: ~1 damped period (our choice)
   min_bend_deg: 3.0        # a cast must bend the rod at least this much [deg] (our choice)

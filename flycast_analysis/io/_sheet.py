@@ -155,8 +155,6 @@ def _inside_project(path: str) -> bool:
     )
 
 
-
-
 def split_markers(text: str) -> tuple[str, ...]:
     """Marker names of a comma-separated cell."""
     return tuple(s.strip() for s in text.split(",") if s.strip())

@@ -291,7 +291,11 @@ def iterate(
     design: Design | None = None
     for k in range(int(n_max) + 1):
         try:
-            it = first if (k == 0 and first is not None) else play_iteration(plant, k, traj, update, ctx, design)
+            it = (
+                first
+                if (k == 0 and first is not None)
+                else play_iteration(plant, k, traj, update, ctx, design)
+            )
             out.history.append(it)
             if on_step is not None:
                 on_step(it)

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import FlycastError, LoopError, TakeError
-from ..io import JointLimits, read_trajectory_csv, write_text_atomic, write_trajectory_csv
+from ..io import read_trajectory_csv, write_text_atomic, write_trajectory_csv
 from ..sim import JointTrajectory, SampledTrajectory
 from ._history import Design, Iteration, LoopContext
 from ._probes import probe_scale, time_scaled
@@ -93,12 +93,16 @@ def write_iteration(
         if purpose != "repeat":
             side["time_scale"] = probe_scale(purpose, ctx.settings.twin.band)
         written.append(
-            write_trajectory_csv(p, traj.t, traj.q, traj.qd, traj.qdd, side, ctx.limits, start=start)
+            write_trajectory_csv(
+                p, traj.t, traj.q, traj.qd, traj.qdd, side, ctx.limits, start=start
+            )
         )
     return written
 
 
-def write_refused(path: str | Path, reason: str, *, probes: Sequence[str], provenance: Mapping[str, Any]) -> None:
+def write_refused(
+    path: str | Path, reason: str, *, probes: Sequence[str], provenance: Mapping[str, Any]
+) -> None:
     """A refused step's outputs: sidecars saying why, CSVs every reader refuses (module doc)."""
     for p, purpose in [(Path(path), "repeat")] + [(probe_path(path, pr), pr) for pr in probes]:
         side = {**provenance, "purpose": purpose, "status": "refused", "refused": reason}
@@ -174,7 +178,9 @@ def load_history(
         for tf in sorted((t for t in takes if t.iteration == j), key=lambda t: t.name):
             played: JointTrajectory = traj
             if tf.purpose != "repeat":
-                played = time_scaled(traj, probe_scale(tf.purpose, ctx.settings.twin.band), ctx.dt_s)
+                played = time_scaled(
+                    traj, probe_scale(tf.purpose, ctx.settings.twin.band), ctx.dt_s
+                )
             try:
                 loaded.append(load_take(tf, played, ctx))
             except FlycastError as exc:

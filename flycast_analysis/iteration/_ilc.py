@@ -185,15 +185,21 @@ class IlcUpdate:
     def design(self, history: Sequence[Iteration], base: int) -> Design:
         if len(history) == 1:
             out = self._paper.design(history, 0)
-            return Design(out.trajectory, {**out.record, "ilc": "first: the robust KKT design"}, out.details)
+            return Design(
+                out.trajectory, {**out.record, "ilc": "first: the robust KKT design"}, out.details
+            )
         step0 = history[1].record.get("step") or {}
         t_s, T = float(step0.get("t_s", math.nan)), float(step0.get("T_s", math.nan))
         if not (math.isfinite(t_s) and math.isfinite(T)):
-            raise LoopError("iteration 1's record has no correction interval (t_s, T_s) for the ILC")
+            raise LoopError(
+                "iteration 1's record has no correction interval (t_s, T_s) for the ILC"
+            )
         t_ref = t_s + T
         mode = first_mode(history[1].repeats[0]) if history[1].repeats else None
         if mode is None:
-            raise LoopError("the ILC reads its mode from a repeat of iteration 1; none was accepted")
+            raise LoopError(
+                "the ILC reads its mode from a repeat of iteration 1; none was accepted"
+            )
         kappa, pairs = self._gain(history, mode, t_ref, t_s, T)
         z = mean_z(history[base].repeats, mode, t_ref)
         target = mode.from_z(-z / kappa) * ILC_GAIN
@@ -264,7 +270,9 @@ def increment(
     rows: list[_F64] = [(w * g) @ Phi, (w * h) @ Phi]
     rhs: list[float] = [float(target[0]), float(target[1])]
     names = ["mode1_delta", "mode1_delta_rate"]
-    for j, (dg, dh) in enumerate(sensitivity_kernels(mode.model(), T - t_rel, st.design.robust_order)):
+    for j, (dg, dh) in enumerate(
+        sensitivity_kernels(mode.model(), T - t_rel, st.design.robust_order)
+    ):
         rows += [(w * dg) @ Phi, (w * dh) @ Phi]
         rhs += [0.0, 0.0]
         sfx = "domega" if j == 0 else "domega2"
@@ -280,7 +288,9 @@ def increment(
         rhs.append(0.0)
         names.append("u_corr_slope_T")
     if len(rows) > m + 1:
-        raise ShapingError(f"ILC: {len(rows)} rows for m + 1 = {m + 1} coefficients; raise shaping.m")
+        raise ShapingError(
+            f"ILC: {len(rows)} rows for m + 1 = {m + 1} coefficients; raise shaping.m"
+        )
     C, d = np.vstack(rows), np.asarray(rhs)
     a, nu, cond = solve_kkt(Q, C, d)
     u = Phi @ a

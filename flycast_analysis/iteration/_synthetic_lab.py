@@ -27,6 +27,7 @@ from ..errors import ConfigError
 from ..io import write_text_atomic
 from ..sim import RodParams
 
+
 @dataclass(frozen=True)
 class Perturbation:
     """Relative factors applied to the rod of one synthetic trial.

@@ -145,7 +145,9 @@ def build_tables(
             rejected.append({"trial": trial, "error": excluded[trial]})
         else:
             accepted.append((meta, rec))
-    accepted.sort(key=lambda mr: (mr[0].cast, mr[0].iteration, mr[0].purpose != "repeat", mr[0].trial))
+    accepted.sort(
+        key=lambda mr: (mr[0].cast, mr[0].iteration, mr[0].purpose != "repeat", mr[0].trial)
+    )
     peak = [
         {
             "trial": m.trial,
@@ -244,12 +246,16 @@ def next_takes(
             if side.get("status") == "refused":
                 if k >= 1:
                     have = loop.takes.get(k - 1, [])
-                    todo = iteration_takes(cast, k - 1, plan.repeats, plan.probes, have=have, accepted=ok & set(have))
+                    todo = iteration_takes(
+                        cast, k - 1, plan.repeats, plan.probes, have=have, accepted=ok & set(have)
+                    )
                     rows += [r.to_row() for r in todo]
                 break
             if k == loop.next_iteration:
                 have = loop.takes.get(k, [])
-                todo = iteration_takes(cast, k, plan.repeats, plan.probes, have=have, accepted=ok & set(have))
+                todo = iteration_takes(
+                    cast, k, plan.repeats, plan.probes, have=have, accepted=ok & set(have)
+                )
                 rows += [r.to_row() for r in todo]
     return rows
 
@@ -303,7 +309,9 @@ def write_tables(
         records, metas, worse_by_points=float(cfg["loop"]["worse_by_points"]), excluded=excluded
     )
     rej = sorted(rej + [{"trial": e, "error": r} for e, r in refused], key=lambda r: r["trial"])
-    accepted = [str(r["trial"]) for r in records if not is_rejected(r) and str(r["trial"]) not in excluded]
+    accepted = [
+        str(r["trial"]) for r in records if not is_rejected(r) and str(r["trial"]) not in excluded
+    ]
     todo = next_takes(plan, accepted)
     write_text_atomic(peak_to_peak, to_csv_text(peak, PEAK_TO_PEAK_COLUMNS))
     write_text_atomic(summary, to_csv_text(summ, SUMMARY_COLUMNS))

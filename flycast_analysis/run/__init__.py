@@ -37,9 +37,9 @@ __all__ = [
     "check_config",
     "package_fingerprint",
     "remove_stale_temporaries",
-    "start_run",
     "resolve_run_config",
     "resolved_text",
+    "start_run",
     "take_metadata",
     "write_resolved_config",
 ]

@@ -40,11 +40,7 @@ def remove_stale_temporaries(tops: Iterable[str] = ("results", "reports")) -> in
     the outputs anew. Safe because the run lock makes the run the folders' owner.
     """
     stale = [
-        p
-        for top in tops
-        if Path(top).is_dir()
-        for p in Path(top).rglob(".*.tmp")
-        if p.is_file()
+        p for top in tops if Path(top).is_dir() for p in Path(top).rglob(".*.tmp") if p.is_file()
     ]
     for p in stale:
         p.unlink(missing_ok=True)

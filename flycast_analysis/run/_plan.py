@@ -166,7 +166,9 @@ class RunPlan:
     def _complete(self, loop: CastLoop, k: int) -> bool:
         """All of iteration k's planned takes are present (by name; refusals show later)."""
         have = loop.takes.get(k, [])
-        return bool(have) and not iteration_takes(loop.cast, k, self.repeats, self.probes, have=have)
+        return bool(have) and not iteration_takes(
+            loop.cast, k, self.repeats, self.probes, have=have
+        )
 
     # ------------------------------------------------------------- queries
     @property

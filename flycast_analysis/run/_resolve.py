@@ -23,8 +23,8 @@ from typing import Any
 
 import yaml
 
-from ..io import write_text_atomic
 from ..config import check_document_size, default_config, merge_config
+from ..io import write_text_atomic
 from ._check import check_config
 
 #: Where the workflow writes the resolved configuration (relative to the workdir).

@@ -77,7 +77,9 @@ class TakeMeta:
         }
 
 
-def take_metadata(trial: str, sheet: Mapping[str, Mapping[str, str]], sheet_file: str = "") -> TakeMeta:
+def take_metadata(
+    trial: str, sheet: Mapping[str, Mapping[str, str]], sheet_file: str = ""
+) -> TakeMeta:
     """The metadata of take ``trial`` (module docstring).
 
     Raises

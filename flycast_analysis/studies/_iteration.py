@@ -164,8 +164,12 @@ def result_from_loop(
         step = hist[i + 1].details if i + 1 < len(hist) else None
         records.append(
             IterationRecord(
-                it.k, it.trajectory, tk.sim, tk.measurement,
-                step if isinstance(step, ShapeStep) else None, verdicts.get(it.k, "accepted"),
+                it.k,
+                it.trajectory,
+                tk.sim,
+                tk.measurement,
+                step if isinstance(step, ShapeStep) else None,
+                verdicts.get(it.k, "accepted"),
             )  # fmt: skip
         )
     details = None

@@ -26,8 +26,8 @@ import numpy as np
 
 from ..analysis import measure_sim
 from ..errors import DataQualityWarning, FlycastError
-from ..shaping import SHAPERS, shape_cast, shaper
 from ..iteration import stiffness_scale_for
+from ..shaping import SHAPERS, shape_cast, shaper
 from ..sim import JointTrajectory, RodParams, simulate_cast
 
 #: First-mode errors of the issue [%].

@@ -117,7 +117,9 @@ class StudySettings:
 
     def context(self, shaping: ShapingSettings, update: str) -> LoopContext:
         """The loop's context: the twin starts from the rod off by ``twin_model_error_pct``."""
-        model = perturbed_model(self.rod, self.twin_model_error_pct) if update == "twin" else self.rod
+        model = (
+            perturbed_model(self.rod, self.twin_model_error_pct) if update == "twin" else self.rod
+        )
         return LoopContext(
             model, self.arm, self.limits, self.loop, shaping, self.window_s, self.dt_s,
             getattr(self.cast, "name", "cast"),

@@ -46,7 +46,7 @@ CONFIG_FILE = RESOLVED_CONFIG
 CODE = package_fingerprint()
 ALL_HASH = sections_hash(CFG)
 TAKE_HASH = sections_hash(CFG, ("rod", "arm", "casts", "simulation", "export"))
-ANALYZE_HASH = sections_hash(CFG, ("tracks", "analysis"))
+ANALYZE_HASH = sections_hash(CFG, ("tracks", "analysis", "rod"))
 for _entry, _reason in PLAN.refused:
     logger.warning(f"not a take: {_reason}")
 
