@@ -9,8 +9,9 @@
 workflow:
   raw_dir: data/raw               # the lab's takes: every *.csv here is one Motive take
   trials_sheet: config/trials.tsv # optional per-take metadata (tab-separated)
+  casts: [forward, back]          # the casts the lab runs (section 6.1)
   synthetic:                      # the bundled simulator playing the lab, when raw_dir is empty
-    casts: [forward, back]        # section 6.1 casts
+    enabled_when_no_raw: true     # false: an empty raw folder plans the lab's first takes
   synthetic_iterations: 3         # the loop's iterations the simulator plays (takes of files 0...3)
   studies: true                   # the simulation studies (Table 2, Figs. 6-10, robustness)
 

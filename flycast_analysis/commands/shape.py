@@ -181,6 +181,7 @@ def run_shape(args: argparse.Namespace) -> int:
         raise ConfigError(f"--iteration must be >= 0, got {k}")
     probes = UPDATES[cfg["loop"]["update"]].probes
     prov = _provenance(cfg, args)
+    excluded: dict[str, str] = {}
     try:
         if args.simulate:
             ctx, design, extra = _simulated_loop(cfg, args, k)
@@ -203,7 +204,8 @@ def run_shape(args: argparse.Namespace) -> int:
     except FlycastError as exc:
         if not args.refuse_log:
             raise
-        write_refused(out, str(exc), probes=probes, provenance=prov)
+        # the takes the step left out, so that the tables list them and the plan replaces them
+        write_refused(out, str(exc), probes=probes, provenance={**prov, "loop": {"takes_excluded": excluded}})
         print(f"flycast shape: refused: {out}: {exc}", file=sys.stderr)
         return 0
     print(_summary_line(written[0], design))

@@ -106,6 +106,18 @@ def register(sub: Any) -> None:
     ro.add_argument("--n", type=int, default=3, help="iterations of paper_n / robust_n (3)")
     ro.set_defaults(func=run_robustness)
 
+    bu = ss.add_parser(
+        "budget", help="reduction against a bound on the wrist correction (the twin's design)"
+    )
+    _common(bu)
+    bu.add_argument(
+        "--bounds-deg",
+        type=float,
+        nargs="+",
+        help="bounds on the correction's angle [deg] (default: none, 90, 60, 45, 30, 20, 10)",
+    )
+    bu.set_defaults(func=run_budget)
+
     rb = ss.add_parser("rebound", help="Fig. 10: link angular velocities and the rebound")
     _common(rb)
     rb.add_argument("--n-max", type=int, help="shapings (default studies.rebound_n_max)")
@@ -396,3 +408,18 @@ def run_robustness(args: argparse.Namespace) -> int:
     write_json(out_json, study.to_dict())
     print(robustness_table(study))
     return _done(out_json, files)
+
+
+def run_budget(args: argparse.Namespace) -> int:
+    """``flycast study budget``: reduction against the correction's bound, JSON and a figure."""
+    from ..report import budget_figure
+    from ..studies import BOUNDS_DEG, budget_study
+
+    cfg, st, out_json, out_dir = _setup(args)
+    bounds = tuple(args.bounds_deg) if args.bounds_deg else BOUNDS_DEG
+    study = budget_study(st, bounds)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = _figure(lambda: budget_figure(study.to_dict()), out_dir / f"{out_json.stem}_budget")
+    write_json(out_json, study.to_dict())
+    return _done(out_json, files)
+

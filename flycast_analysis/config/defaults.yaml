@@ -296,9 +296,9 @@ workflow:
   # against workflow/schemas/config.schema.yaml (types) after it is merged over these defaults.
   raw_dir: data/raw               # the lab's takes: every *.csv here is one Motive take
   trials_sheet: config/trials.tsv # optional per-take metadata (tab-separated); missing: none
+  casts: [forward, back]          # the casts the lab runs (presets of the casts section; section 6.1)
   synthetic:                      # the bundled simulator playing the lab, when raw_dir is empty
-    enabled_when_no_raw: true
-    casts: [forward, back]        # section 6.1 casts
+    enabled_when_no_raw: true     # false: an empty raw folder plans the lab's first takes instead
     seed: 2026                    # base seed of each take's rod perturbation and marker noise
     rod_perturbation_frac: 0.02   # +-2 % on each k, c, m per take [-]: a rig's take-to-take variation
     noise_mm: 0.1                 # marker noise sd [mm] (the paper's stated accuracy)

@@ -92,6 +92,7 @@ def correction_bounds(
     *,
     correction_max_rad: float = math.inf,
     correction_rate_max_rad_s: float = math.inf,
+    fastest_scale: float = 1.0,
 ) -> CorrectionBounds:
     """The wrist's joint limits and the correction's own bounds on ``corrector``'s grid.
 
@@ -99,7 +100,13 @@ def correction_bounds(
     correction's start on; the angle also after its end, where the terminal
     shift holds). The jerk rows bound the change of the acceleration from one
     row to the next by ``jerk_max h``, as the trajectory check does.
+
+    ``fastest_scale`` c <= 1 is the time scale of the fastest file played from
+    this one (the fast probe, played c times as long): its rates are the file's
+    / c, accelerations / c^2 and jerks / c^3, so the file's own bounds are
+    tightened by c, c^2 and c^3 for that probe to keep the limits too.
     """
+    c = float(fastest_scale)
     t = corrector.t
     q, qd, qdd = corrector.cast_samples()
     b0, b1, b2 = corrector.basis()
@@ -136,11 +143,13 @@ def correction_bounds(
     lo, hi = float(limits.angle_min_rad[w]), float(limits.angle_max_rad[w])
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * LIMIT_USE
     add(on, b0, q[:, w], mid - half, mid + half, "wrist angle")
-    v = float(limits.velocity_max_rad_s[w]) * LIMIT_USE
+    v = float(limits.velocity_max_rad_s[w]) * LIMIT_USE * c
     add(inside, b1, qd[:, w], -v, v, "wrist rate")
-    a = float(limits.acceleration_max_rad_s2[w]) * LIMIT_USE
+    a = float(limits.acceleration_max_rad_s2[w]) * LIMIT_USE * c**2
     add(inside, b2, qdd[:, w], -a, a, "wrist acceleration")
-    j = float(limits.jerk_max_rad_s3[w]) * h * LIMIT_USE
+    # the jerk check reads the acceleration change between rows: a probe played
+    # c times as long has rows h apart in its own time, jerks / c^3
+    j = float(limits.jerk_max_rad_s3[w]) * h * LIMIT_USE * c**3
     dmask = inside[1:] | inside[:-1]
     add(dmask, np.diff(b2, axis=0), np.diff(qdd[:, w]), -j, j, "wrist jerk", t[1:])
     zero = np.zeros(t.size)

@@ -214,6 +214,7 @@ class TwinUpdate:
             self.ctx.limits,
             correction_max_rad=s.correction_max_rad,
             correction_rate_max_rad_s=s.correction_rate_max_rad_s,
+            fastest_scale=min(c for _, c, _ in self.members),
         )
 
     def _search(

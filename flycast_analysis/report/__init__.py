@@ -24,6 +24,7 @@ if TYPE_CHECKING:
     from ._model import FigureItem, Table, Text
     from ._pdf import layout_pages, write_pdf
     from ._study_figures import (
+        budget_figure,
         fig6_model_comparison,
         fig7_tip_paths,
         fig8_sweep,
@@ -50,6 +51,7 @@ __all__ = [
     "Table",
     "Text",
     "build_content",
+    "budget_figure",
     "build_tables",
     "excluded_takes",
     "fig6_model_comparison",

@@ -10,8 +10,9 @@ angles are drawn in degrees.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -216,3 +217,36 @@ def robustness_sensitivity(study: RobustnessStudy) -> Figure:
     ax.legend(fontsize=8, ncol=2)
     fig.tight_layout()
     return fig
+
+
+def budget_figure(study: Mapping[str, Any]) -> Figure:
+    """The budget study (its JSON): reduction against the bound on the wrist correction, per rod.
+
+    "Only the joint limits" (no bound) is drawn at the unbounded design's own peak correction.
+    """
+    bounds, peaks = study["bounds_deg"], study["peak_correction_deg"]
+    x = [
+        b if b is not None else (p if p is not None else math.nan)
+        for b, p in zip(bounds, peaks, strict=True)
+    ]
+    names = {
+        "omega-10": "rod with its first mode -10 %",
+        "omega+0": "the configured rod",
+        "omega+10": "rod with its first mode +10 %",
+    }
+    fig = Figure(figsize=(6.4, 3.6))
+    ax = fig.add_subplot()
+    values = []
+    for label, red in study["reduction"].items():
+        y = [100.0 * v if v is not None else math.nan for v in red]
+        values += [v for v in y if math.isfinite(v)]
+        ax.plot(x, y, "o-", label=names.get(label, label))
+    ax.set_xlabel("bound on the wrist correction |θ_w − θ_w,commanded| [deg]")
+    ax.set_ylabel("reduction of the peak-to-peak [%]")
+    lo = min(values, default=90.0)
+    ax.set_ylim(max(0.0, lo - 5.0), 100.5)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return fig
+

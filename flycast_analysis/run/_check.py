@@ -271,14 +271,11 @@ def _check_studies(cfg: Config) -> None:
 
 
 def _check_workflow_casts(cfg: Config) -> None:
-    """Each workflow.synthetic.casts entry must be a preset of ``casts`` (if given)."""
+    """Each workflow.casts entry must be a preset of ``casts``."""
     wf = cfg.get("workflow")
-    if not isinstance(wf, Mapping):
-        return
-    syn = wf.get("synthetic")
-    if isinstance(syn, Mapping) and isinstance(syn.get("casts"), list):
-        for name in syn["casts"]:
-            _known_cast(cfg, "workflow.synthetic.casts", name)
+    if isinstance(wf, Mapping) and isinstance(wf.get("casts"), list):
+        for name in wf["casts"]:
+            _known_cast(cfg, "workflow.casts", name)
 
 
 #: Every check, in the order of the sections in the defaults.

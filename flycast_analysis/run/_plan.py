@@ -97,7 +97,7 @@ class RunPlan:
         self.meta: dict[str, TakeMeta] = {}
         self.casts: dict[str, CastLoop] = {}
         if self.synthetic:
-            self._plan_synthetic(list(syn["casts"]), int(wf["synthetic_iterations"]))
+            self._plan_synthetic(list(wf["casts"]), int(wf["synthetic_iterations"]))
         else:
             self._plan_raw()
 
@@ -131,6 +131,10 @@ class RunPlan:
                 )  # fmt: skip
                 continue
             metas[trial] = m
+        # every cast the lab runs has a loop, with takes or not (its first plan asks
+        # for iteration 0's takes); a configured cast with takes has one too
+        for cast in self.wf["casts"]:
+            self.casts.setdefault(cast, CastLoop(cast))
         for m in metas.values():
             loop = self.casts.setdefault(m.cast, CastLoop(m.cast))
             loop.takes.setdefault(m.iteration, []).append(m.trial)

@@ -11,7 +11,8 @@ with the simulator as the plant; none keeps a copy of the loop.
 * ``_sweep``: the gamma_in x beta sweep of Fig. 8; ``_sweep_chunks`` runs it in
   chunks of cells (one Snakemake job each) and gathers them;
 * ``_robustness``: every method's trajectory played unchanged on rods whose
-  first mode or damping is off.
+  first mode or damping is off;
+* ``_budget``: the twin's first design against a bound on the wrist correction.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import TYPE_CHECKING
 from .._lazy import attach
 
 if TYPE_CHECKING:
+    from ._budget import BOUNDS_DEG, BudgetStudy, budget_study
     from ._iteration import IterationRecord, IterativeResult, result_from_loop
     from ._robustness import RobustnessStudy, robustness_study, robustness_table, tip_p2p
     from ._studies import (
@@ -40,6 +42,9 @@ if TYPE_CHECKING:
 
 
 __all__ = [
+    "BOUNDS_DEG",
+    "BudgetStudy",
+    "budget_study",
     "ROBUST_ITERATIONS",
     "IterationRecord",
     "IterationsStudy",

@@ -29,6 +29,15 @@ properties:
           notes). A missing file is an empty sheet.
         type: string
         minLength: 1
+      casts:
+        description: >
+          The casts the lab runs (presets of the `casts` section): each has a loop
+          (with an empty raw folder, the simulator plays it, or the plan asks for
+          its first takes).
+        type: array
+        items: {type: string, pattern: "^[A-Za-z0-9-]+$"}
+        minItems: 1
+        uniqueItems: true
       synthetic:
         description: The embedded default, synthetic trials made with the bundled simulator.
         type: object
@@ -39,12 +48,6 @@ properties:
               Make synthetic trials when `raw_dir` holds no trial (false: an
               empty raw folder gives empty tables and a report saying so).
             type: boolean
-          casts:
-            description: Casts to simulate (presets of the `casts` section), one set of trials each.
-            type: array
-            items: {type: string, enum: [forward, back]}
-            minItems: 1
-            uniqueItems: true
           seed:
             description: >
               Base seed; each trial's seed (rod perturbation and marker noise)
