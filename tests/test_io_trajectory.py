@@ -1,8 +1,10 @@
-"""Tests of flycast_analysis.io: robot trajectory CSV + JSON sidecar."""
+"""Tests of flycast_analysis.io: robot trajectory CSV + JSON sidecar, what it states, bounds."""
 
 from __future__ import annotations
 
 import json
+import os
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -11,12 +13,20 @@ from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, TrajectoryError
 from flycast_analysis.io import (
     COLUMNS,
+    CONVENTION_MEANS,
+    MAX_SIDECAR_BYTES,
+    MAX_TRAJECTORY_BYTES,
+    MAX_TRAJECTORY_ROWS,
     REST_ACCELERATION_DEG_S2,
     REST_VELOCITY_DEG_S,
+    UNITS,
     JointLimits,
+    TrajectoryFile,
     check_trajectory,
     consistency_tolerances,
+    read_commanded_trajectory,
     read_trajectory_csv,
+    require_stated_format,
     round_as_written,
     write_trajectory_csv,
 )
@@ -276,7 +286,9 @@ class TestJerkAndConsistency:
 class TestWriteTrajectoryCsv:
     def test_round_trip(self, tmp_path, limits):
         t, q, qd, qdd = _traj()
-        out = write_trajectory_csv(tmp_path / "cast.csv", t, q, qd, qdd, _sidecar(), limits)
+        out = write_trajectory_csv(
+            tmp_path / "cast.csv", t, q, qd, qdd, _sidecar(), limits, angle_convention="link"
+        )
         assert out == tmp_path / "cast.csv"
         assert out.read_text().splitlines()[0] == ",".join(COLUMNS)
         t2, q2, qd2, qdd2, side = read_trajectory_csv(out)
@@ -296,8 +308,8 @@ class TestWriteTrajectoryCsv:
     def test_overwrite(self, tmp_path):
         t, q, qd, qdd = _traj()
         p = tmp_path / "cast.csv"
-        write_trajectory_csv(p, t, q, qd, qdd, {"run": 1})
-        write_trajectory_csv(p, t, q + 0.01, qd, qdd, {"run": 2})
+        write_trajectory_csv(p, t, q, qd, qdd, {"run": 1}, angle_convention="link")
+        write_trajectory_csv(p, t, q + 0.01, qd, qdd, {"run": 2}, angle_convention="link")
         assert read_trajectory_csv(p)[4]["run"] == 2
         assert sorted(x.name for x in tmp_path.iterdir()) == ["cast.csv", "cast.json"]
 
@@ -316,7 +328,9 @@ class TestWriteTrajectoryCsv:
         else:
             side["bad"] = object()
         with pytest.raises(TrajectoryError, match=r"cast\.csv: .*nothing written"):
-            write_trajectory_csv(tmp_path / "cast.csv", t, q, qd, qdd, side, limits)
+            write_trajectory_csv(
+                tmp_path / "cast.csv", t, q, qd, qdd, side, limits, angle_convention="link"
+            )
         assert list(tmp_path.iterdir()) == []  # no CSV, no sidecar, no temporary file
 
     def test_message_names_row_and_joint(self, tmp_path, limits):
@@ -327,11 +341,13 @@ class TestWriteTrajectoryCsv:
             match=r"row 124 \(t = 0\.123 s\): elbow acceleration 25000 deg/s\^2 is beyond "
             r"the limit \+-20000",
         ):
-            write_trajectory_csv(tmp_path / "c.csv", t, q, qd, qdd, {}, limits)
+            write_trajectory_csv(
+                tmp_path / "c.csv", t, q, qd, qdd, {}, limits, angle_convention="link"
+            )
 
     def test_json_suffix(self, tmp_path):
         with pytest.raises(TrajectoryError, match=r"may not end in \.json"):
-            write_trajectory_csv(tmp_path / "c.json", *_traj(), {})
+            write_trajectory_csv(tmp_path / "c.json", *_traj(), {}, angle_convention="link")
 
 
 class TestReadTrajectoryCsv:
@@ -341,7 +357,7 @@ class TestReadTrajectoryCsv:
         return p
 
     def _good_text(self, tmp_path):
-        p = write_trajectory_csv(tmp_path / "ref.csv", *_traj(5), {})
+        p = write_trajectory_csv(tmp_path / "ref.csv", *_traj(5), {}, angle_convention="link")
         p.with_suffix(".json").unlink()
         return p.read_text()
 
@@ -393,7 +409,7 @@ class TestReadTrajectoryCsv:
             read_trajectory_csv(self._write(tmp_path, "\n".join(lines)))
 
     def test_stale_sidecar(self, tmp_path):
-        p = write_trajectory_csv(tmp_path / "c.csv", *_traj(5), {})
+        p = write_trajectory_csv(tmp_path / "c.csv", *_traj(5), {}, angle_convention="link")
         p.write_text(p.read_text().replace("0.001,", "0.0010,", 1))
         with pytest.raises(TrajectoryError, match="sha256 mismatch"):
             read_trajectory_csv(p)
@@ -407,6 +423,278 @@ class TestReadTrajectoryCsv:
             read_trajectory_csv(p)
 
     def test_sidecar_json_shape(self, tmp_path):
-        p = write_trajectory_csv(tmp_path / "c.csv", *_traj(5), {"x": [1, 2]})
+        p = write_trajectory_csv(
+            tmp_path / "c.csv", *_traj(5), {"x": [1, 2]}, angle_convention="link"
+        )
         side = json.loads(p.with_suffix(".json").read_text())
         assert side["x"] == [1, 2] and side["trajectory"]["columns"] == list(COLUMNS)
+
+
+# ------------------------------------------------ what the file states, bounded reads
+class TestStatedFormat:
+    """The sidecar states the angle convention, units and rate; the reader checks them."""
+
+    def _pair(self, tmp_path, n=801, sidecar=None, convention="link"):
+        p = tmp_path / "c.csv"
+        t, q, qd, qdd = _traj(n)
+        write_trajectory_csv(
+            p,
+            t,
+            q,
+            qd,
+            qdd,
+            sidecar or {},
+            JointLimits.from_config(LIMITS_CFG),
+            angle_convention=convention,
+        )
+        return p
+
+    def _edit(self, p, fn):
+        side = json.loads(p.with_suffix(".json").read_text())
+        fn(side)
+        p.with_suffix(".json").write_text(json.dumps(side))
+
+    @pytest.mark.parametrize("convention", ["link", "joint"])
+    def test_written_and_returned(self, tmp_path, convention):
+        p = self._pair(tmp_path, convention=convention)
+        block = json.loads(p.with_suffix(".json").read_text())["trajectory"]
+        assert block["angle_convention"] == convention
+        assert block["angle_convention_means"] == CONVENTION_MEANS[convention]
+        traj = read_trajectory_csv(p)
+        assert isinstance(traj, TrajectoryFile) and len(traj) == 5
+        t, q, _, _, side = traj  # still unpacks as five values
+        assert t.size == q.shape[0] == 801 and side["trajectory"]["n_rows"] == 801
+        assert traj.angle_convention == convention and traj.controller_rate_hz == 1000.0
+        assert traj.units == UNITS and UNITS["theta_w_rad"] == "rad"
+
+    @pytest.mark.parametrize(
+        ("reading", "convention"), [("absolute", "link"), ("relative", "joint")]
+    )
+    def test_older_sidecar_angle_reading(self, tmp_path, reading, convention):
+        """A sidecar from before the convention was stated gives arm.angle_reading."""
+        p = self._pair(tmp_path, sidecar={"angle_reading": reading}, convention=convention)
+        self._edit(p, lambda s: s["trajectory"].pop("angle_convention"))
+        assert read_trajectory_csv(p).angle_convention == convention
+
+    def test_no_sidecar_states_nothing(self, tmp_path):
+        p = self._pair(tmp_path)
+        p.with_suffix(".json").unlink()
+        traj = read_trajectory_csv(p)
+        assert traj.angle_convention is None and traj.controller_rate_hz is None
+
+    @pytest.mark.parametrize(
+        ("edit", "match"),
+        [
+            (
+                lambda s: s["trajectory"].update(controller_rate_hz=50),
+                r"c\.csv: row 2 \(line 3\), column t_s: time step 0\.001 s, but the sidecar states "
+                r"50 Hz \(a step of 0\.02 s\) \(and 799 more steps\)",
+            ),
+            (
+                lambda s: s.update(controller_rate_hz=500.0),
+                r"c\.json: controller_rate_hz 500 Hz contradicts trajectory\.controller_rate_hz "
+                r"1000 Hz",
+            ),
+            (
+                lambda s: s["trajectory"].update(controller_rate_hz="fast"),
+                r"trajectory\.controller_rate_hz must be a rate > 0 \[Hz\], got 'fast'",
+            ),
+            (lambda s: s["trajectory"].update(controller_rate_hz=True), r"got True"),
+            (lambda s: s["trajectory"].update(controller_rate_hz=-1000), r"got -1000"),
+            (
+                lambda s: s["trajectory"].update(angle_convention="polar"),
+                r"trajectory\.angle_convention must be one of link, joint, got 'polar'",
+            ),
+            (
+                lambda s: s.update(angle_reading="relative"),
+                r"angle_reading 'relative' \(joint angles\) contradicts "
+                r"trajectory\.angle_convention 'link'",
+            ),
+            (lambda s: s.update(angle_reading=["absolute"]), r"angle_reading must be one of"),
+            (
+                lambda s: s["trajectory"]["units"].update(theta_s_rad="deg"),
+                r"trajectory\.units states theta_s_rad in 'deg'; the column is in rad",
+            ),
+            (lambda s: s.update(trajectory=[1, 2]), r"sidecar key trajectory must be an object"),
+        ],
+        ids=[
+            "rate-untrue",
+            "rates-contradict",
+            "rate-text",
+            "rate-bool",
+            "rate-negative",
+            "convention-unknown",
+            "conventions-contradict",
+            "reading-list",
+            "units",
+            "block-list",
+        ],
+    )
+    def test_edited_sidecar_refused(self, tmp_path, edit, match):
+        p = self._pair(tmp_path)
+        self._edit(p, edit)
+        with pytest.raises(TrajectoryError, match=match) as info:
+            read_trajectory_csv(p)
+        assert "\n" not in str(info.value)
+
+    def test_writer_refuses_contradictions(self, tmp_path):
+        t, q, qd, qdd = _traj(5)
+        with pytest.raises(TrajectoryError, match=r"angle_reading 'relative' contradicts "):
+            write_trajectory_csv(
+                tmp_path / "c.csv",
+                t,
+                q,
+                qd,
+                qdd,
+                {"angle_reading": "relative"},
+                angle_convention="link",
+            )
+        with pytest.raises(TrajectoryError, match=r"controller_rate_hz 50 contradicts"):
+            write_trajectory_csv(
+                tmp_path / "c.csv",
+                t,
+                q,
+                qd,
+                qdd,
+                {"controller_rate_hz": 50},
+                JointLimits.from_config(LIMITS_CFG),
+                angle_convention="link",
+            )
+        with pytest.raises(TrajectoryError, match=r"angle_convention must be one of"):
+            write_trajectory_csv(tmp_path / "c.csv", t, q, qd, qdd, {}, angle_convention="deg")
+        assert list(tmp_path.iterdir()) == []
+
+
+class TestBoundedRead:
+    def test_too_many_rows_refused_before_parsing(self, tmp_path):
+        p = tmp_path / "big.csv"
+        row = ",".join(["0"] * len(COLUMNS)) + "\n"
+        p.write_text(",".join(COLUMNS) + "\n" + row * (MAX_TRAJECTORY_ROWS + 1))
+        tracemalloc.start()
+        with pytest.raises(
+            TrajectoryError,
+            match=rf"big\.csv: {MAX_TRAJECTORY_ROWS + 1} data rows, "
+            rf"above the bound of {MAX_TRAJECTORY_ROWS} rows \(MAX_TRAJECTORY_ROWS\)",
+        ):
+            read_trajectory_csv(p)
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        assert peak < 3 * p.stat().st_size  # the bytes, not a parsed table
+
+    def test_too_many_bytes_refused_unread(self, tmp_path):
+        p = tmp_path / "wide.csv"
+        with p.open("wb") as fh:
+            fh.truncate(MAX_TRAJECTORY_BYTES + 1)  # sparse: nothing to read
+        with pytest.raises(
+            TrajectoryError,
+            match=r"wide\.csv: trajectory file of 67108865 bytes, "
+            r"above the bound of 67108864 bytes \(MAX_TRAJECTORY_BYTES\)",
+        ):
+            read_trajectory_csv(p)
+
+    def test_sidecar_bound(self, tmp_path):
+        p = write_trajectory_csv(tmp_path / "c.csv", *_traj(5), {}, angle_convention="link")
+        p.with_suffix(".json").write_text('{"x": "' + " " * MAX_SIDECAR_BYTES + '"}')
+        with pytest.raises(
+            TrajectoryError,
+            match=r"c\.json: sidecar file of \d+ bytes, above the "
+            r"bound of 4194304 bytes \(MAX_SIDECAR_BYTES\)",
+        ):
+            read_trajectory_csv(p)
+
+    def test_deep_sidecar(self, tmp_path):
+        p = write_trajectory_csv(tmp_path / "c.csv", *_traj(5), {}, angle_convention="link")
+        p.with_suffix(".json").write_text("[" * 100_000 + "]" * 100_000)
+        with pytest.raises(TrajectoryError, match=r"c\.json: sidecar is nested too deeply"):
+            read_trajectory_csv(p)
+
+    def test_not_a_regular_file(self, tmp_path):
+        fifo = tmp_path / "pipe.csv"
+        os.mkfifo(fifo)  # opening it would block: refused from its stat
+        with pytest.raises(
+            TrajectoryError,
+            match=r"pipe\.csv: cannot read trajectory: not a "
+            r"regular file",
+        ):
+            read_trajectory_csv(fifo)
+
+    @pytest.mark.parametrize(
+        ("edit", "match"),
+        [
+            (lambda ls: [*ls[:3], "", *ls[3:]], r"row 3 \(line 4\): 0 fields, the header has 10"),
+            (lambda ls: ["\r".join(ls)], r"c\.csv: line 1: unreadable header"),
+            (lambda ls: [*ls[:2], ls[2].replace("0.001", '"0.001"', 1), *ls[3:]], None),
+            (lambda ls: ["\ufeff" + ls[0], *ls[1:]], None),
+            (lambda ls: [ln + "\r" for ln in ls], None),
+        ],
+        ids=["blank-line", "cr-only", "quoted-number", "bom", "crlf"],
+    )
+    def test_careful_path(self, tmp_path, edit, match):
+        p = write_trajectory_csv(tmp_path / "ref.csv", *_traj(5), {}, angle_convention="link")
+        p.with_suffix(".json").unlink()
+        lines = p.read_text().splitlines()
+        q = tmp_path / "c.csv"
+        q.write_text("\n".join(edit(lines)) + "\n", newline="")
+        if match is None:
+            np.testing.assert_allclose(read_trajectory_csv(q).t, np.arange(5) / RATE)
+        else:
+            with pytest.raises(TrajectoryError, match=match):
+                read_trajectory_csv(q)
+
+
+class TestReadCommandedTrajectory:
+    def test_accepted(self, tmp_path, limits):
+        p = write_trajectory_csv(tmp_path / "c.csv", *_traj(), {}, limits, angle_convention="link")
+        assert read_commanded_trajectory(p, limits, "link").t.size == 801
+
+    def test_too_few_rows(self, tmp_path):
+        t, q, qd, qdd = _traj(801)
+        lim = JointLimits.from_config(LIMITS_CFG)
+        p = write_trajectory_csv(
+            tmp_path / "c.csv", t[:10], q[:10], qd[:10], qdd[:10], {}, lim, angle_convention="link"
+        )
+        with pytest.raises(
+            TrajectoryError,
+            match=r"c\.csv: 10 rows \(0\.009 s, last row 10 at t = "
+            r"0\.009 s\): a commanded cast lasts at least 0\.1 s \(101 rows at "
+            r"1000 Hz\)",
+        ):
+            read_commanded_trajectory(p, lim, "link")
+
+    def test_starts_moving(self, tmp_path, limits):
+        t, q, qd, qdd = (a[300:] for a in _traj())
+        p = write_trajectory_csv(
+            tmp_path / "c.csv",
+            t,
+            q,
+            qd,
+            qdd,
+            {},
+            limits,
+            angle_convention="link",
+            start=(q[0], qd[0], qdd[0]),
+        )
+        with pytest.raises(
+            TrajectoryError,
+            match=r"c\.csv: not a commanded cast \(rest to rest, "
+            r"within the limits\): row 1 \(t = 0\.3 s\): shoulder velocity [\d.]+ "
+            r"deg/s at the first row, not at rest",
+        ):
+            read_commanded_trajectory(p, limits, "link")
+
+    def test_stated_rate_and_convention(self, tmp_path, limits):
+        p = write_trajectory_csv(tmp_path / "c.csv", *_traj(), {}, limits, angle_convention="link")
+        traj = read_trajectory_csv(p)
+        with pytest.raises(
+            TrajectoryError,
+            match=r"c\.csv: the sidecar states controller_rate_hz "
+            r"1000 Hz, the config's limits\.controller_rate_hz is 500 Hz",
+        ):
+            require_stated_format(traj, p, rate_hz=500.0, angle_convention="link")
+        with pytest.raises(
+            TrajectoryError,
+            match=r"c\.csv: the file holds link angles .* but the "
+            r"config's arm\.angle_reading reads joint angles",
+        ):
+            require_stated_format(traj, p, rate_hz=1000.0, angle_convention="joint")
+        require_stated_format(traj, p, rate_hz=1000.0, angle_convention="link")

@@ -12,16 +12,25 @@ Every file is checked against the joint limits before anything is written.
 (the configured rod, the twin started from a model off by
 ``studies.twin_model_error_pct``) and writes the file of iteration K.
 
+The lab's base ``--trajectory BASE.csv`` must be a whole cast
+(:func:`flycast_analysis.io.read_commanded_trajectory`): at the configured
+rate and angle convention if its sidecar states them, at least
+``MIN_COMMANDED_S`` long, within the limits, first and last rows at rest; a
+fragment or a file starting mid-swing is refused, naming the row and value.
+The sidecar of every file written states ``arm.angle_reading`` (so the file
+states its angle convention, :data:`flycast_analysis.io.CONVENTION_OF_READING`).
+
 ``flycast check-trajectory TRAJ.csv`` re-reads a robot file and checks it
-(:func:`flycast_analysis.io.check_trajectory`): time at the controller rate,
-the joint limits including jerk, first and last rows at rest, continuity, and
-the angle, velocity and acceleration columns consistent.
+(:func:`flycast_analysis.io.check_trajectory`): time at the configured
+``limits.controller_rate_hz`` (a sidecar stating another rate, or another
+angle convention than ``arm.angle_reading``'s, is refused with both), the
+joint limits including jerk, first and last rows at rest, continuity, and the
+angle, velocity and acceleration columns consistent.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -30,7 +39,7 @@ import numpy as np
 
 from .. import __version__
 from ..config import config_hash, load_config
-from ..errors import ConfigError, FlycastError, TrajectoryError
+from ..errors import ConfigError, FlycastError
 
 USAGE = "write the loop's next robot file (from the takes, or on the simulator)"
 
@@ -110,6 +119,8 @@ def _provenance(cfg: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]
         "cast": args.cast,
         "iteration": int(args.iteration),
         "update": cfg["loop"]["update"],
+        # the file's angle convention (write_trajectory_csv states it from this)
+        "angle_reading": cfg["arm"]["angle_reading"],
     }
 
 
@@ -120,9 +131,10 @@ def _commanded(cfg: dict[str, Any], args: argparse.Namespace, dt: float) -> Any:
     from ..sim import SampledTrajectory, cast_from_config
 
     if args.trajectory:
-        from ..io import read_trajectory_csv
+        from ..io import JointLimits, read_commanded_trajectory
 
-        t, q, qd, qdd, _ = read_trajectory_csv(args.trajectory)
+        limits = JointLimits.from_config(cfg["limits"])
+        t, q, qd, qdd, _ = read_commanded_trajectory(args.trajectory, limits, _convention(cfg))
         traj = SampledTrajectory(t, q, qd, qdd, name=f"{args.cast}_iter0", source=args.trajectory)
         source = {"kind": "file", "path": args.trajectory}
     else:
@@ -130,6 +142,14 @@ def _commanded(cfg: dict[str, Any], args: argparse.Namespace, dt: float) -> Any:
         source = {"kind": "preset", "cast": args.cast}
     record = {"update": cfg["loop"]["update"], "iteration": 0, "kind": "commanded", "source": source}
     return Design(traj, record)
+
+
+def _convention(cfg: dict[str, Any]) -> Any:
+    """The angle convention (``link`` or ``joint``) of the configured arm reading."""
+    from ..io import CONVENTION_OF_READING
+    from ..sim import ArmParams
+
+    return CONVENTION_OF_READING[ArmParams.from_config(cfg["arm"]).angle_reading]
 
 
 def _takes(args: argparse.Namespace) -> list[Any]:
@@ -237,29 +257,30 @@ def _summary_line(out: Path, design: Any) -> str:
 
 
 def run_check(args: argparse.Namespace) -> int:
-    """``flycast check-trajectory``: 0 and "OK", or 1 and the problems (row and joint)."""
-    from ..io import JointLimits, check_trajectory, read_trajectory_csv
+    """``flycast check-trajectory``: 0 and "OK", or 1 and the problems (row and joint).
+
+    The rate is the config's ``limits.controller_rate_hz``; a sidecar that
+    states another rate (or another angle convention than the config's
+    ``arm.angle_reading``) is refused, naming both.
+    """
+    from ..io import JointLimits, check_trajectory, read_trajectory_csv, require_stated_format
 
     cfg = load_config(args.config)
     limits = JointLimits.from_config(cfg["limits"])
-    t, q, qd, qdd, side = read_trajectory_csv(args.path)
     rate = limits.controller_rate_hz
-    stated = side.get("controller_rate_hz")
-    if stated is not None and not (
-        isinstance(stated, int | float) and math.isclose(float(stated), rate, rel_tol=1e-9)
-    ):
-        raise TrajectoryError(
-            f"{args.path}: the sidecar states controller_rate_hz {stated!r}, the config's "
-            f"limits.controller_rate_hz is {rate:g}: the file is checked at the config's rate"
-        )
+    traj = read_trajectory_csv(args.path)
+    require_stated_format(traj, args.path, rate_hz=rate, angle_convention=_convention(cfg))
+    t, q, qd, qdd, _ = traj
     problems = check_trajectory(t, q, qd, qdd, limits, rate)
     if problems:
         for line in problems:
             print(f"{args.path}: {line}", file=sys.stderr)
         return 1
     v_end, a_end = (float(np.rad2deg(np.abs(a[-1]).max())) for a in (qd, qdd))
+    stated = traj.angle_convention
     print(
-        f"{args.path}: OK ({t.size} rows at {rate:g} Hz; last row max |velocity| "
+        f"{args.path}: OK ({t.size} rows at {rate:g} Hz, "
+        f"{stated + ' angles' if stated else 'convention not stated'}; last row max |velocity| "
         f"{v_end:.3g} deg/s, |acceleration| {a_end:.3g} deg/s^2)"
     )
     return 0

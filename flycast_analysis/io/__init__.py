@@ -13,8 +13,11 @@
   (``_synthetic_markers`` places the markers); :func:`export_c3d`
   (``_c3d_export``) writes the same markers as a C3D file.
 * :func:`read_trajectory_csv`, :func:`write_trajectory_csv`: the robot's joint
-  trajectory CSV and its JSON sidecar; :func:`check_trajectory`
-  (``_trajectory_checks``): what a trajectory must pass before it is written.
+  trajectory CSV and its JSON sidecar, which states the angle convention, units
+  and rate (:class:`TrajectoryFile`); reads are bounded (``_numeric_csv``);
+  :func:`read_commanded_trajectory` refuses a file that is not a whole cast;
+  :func:`check_trajectory` (``_trajectory_checks``): what a trajectory must
+  pass before it is written.
 * :func:`atomic_path`, :func:`atomic_open`, :func:`write_text_atomic`: every
   output is written to a temporary file, then renamed.
 * :func:`acquire_run_lock` (``_run_lock``): the workflow's one-live-run lock.
@@ -48,7 +51,23 @@ if TYPE_CHECKING:
     from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
     from ._synthetic_markers import parse_stations
     from ._takes import TAKE_SUFFIXES, read_take
-    from ._trajectory import COLUMNS, read_trajectory_csv, write_trajectory_csv
+    from ._trajectory import (
+        ANGLE_CONVENTIONS,
+        COLUMNS,
+        CONVENTION_MEANS,
+        CONVENTION_OF_READING,
+        MAX_SIDECAR_BYTES,
+        MAX_TRAJECTORY_BYTES,
+        MAX_TRAJECTORY_ROWS,
+        MIN_COMMANDED_S,
+        UNITS,
+        AngleConvention,
+        TrajectoryFile,
+        read_commanded_trajectory,
+        read_trajectory_csv,
+        require_stated_format,
+        write_trajectory_csv,
+    )
     from ._trajectory_checks import (
         REST_ACCELERATION_DEG_S2,
         REST_VELOCITY_DEG_S,
@@ -60,14 +79,23 @@ if TYPE_CHECKING:
 
 
 __all__ = [
+    "ANGLE_CONVENTIONS",
     "COLUMNS",
+    "CONVENTION_MEANS",
+    "CONVENTION_OF_READING",
     "LABEL_SYNTAXES",
+    "MAX_SIDECAR_BYTES",
+    "MAX_TRAJECTORY_BYTES",
+    "MAX_TRAJECTORY_ROWS",
+    "MIN_COMMANDED_S",
     "REST_ACCELERATION_DEG_S2",
     "REST_VELOCITY_DEG_S",
     "RUN_LOCK",
     "SHEET_COLUMNS",
     "TAKE_SUFFIXES",
     "TRIAL_NAME_RE",
+    "UNITS",
+    "AngleConvention",
     "C3DExportInfo",
     "C3DMeta",
     "ExportInfo",
@@ -76,6 +104,7 @@ __all__ = [
     "MotiveTake",
     "RawScan",
     "RunLockedError",
+    "TrajectoryFile",
     "acquire_run_lock",
     "atomic_open",
     "atomic_path",
@@ -95,12 +124,14 @@ __all__ = [
     "parse_stations",
     "printable_name",
     "read_c3d_take",
+    "read_commanded_trajectory",
     "read_motive_csv",
     "read_motive_take",
     "read_take",
     "read_trajectory_csv",
     "read_trials_sheet",
     "release_run_lock",
+    "require_stated_format",
     "round_as_written",
     "scan_raw_dir",
     "split_markers",
