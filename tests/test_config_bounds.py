@@ -46,6 +46,8 @@ def _with(dotted: str, value):
         ("tracks.max_gap_s", 1e6, "60"),
         ("export.rate_hz", 1e9, "10000"),
         ("limits.controller_rate_hz", 1e12, "100000"),
+        ("robot.rate_hz", 1e9, "100000"),
+        ("robot.move_to_start_s", 1e6, "60"),
         ("shaping.grid_dt_s", 1e-12, "1e-06"),
         ("casts.forward.t_end_s", 1e5, "60"),
     ],

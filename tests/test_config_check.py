@@ -104,6 +104,17 @@ BAD = {
     "studies-cast-unknown": ({"studies": {"cast": "sidearm"}}, r"studies\.cast.*sidearm"),
     "workflow-cast-unknown": ({"workflow": {"synthetic": {"casts": ["sidearm"]}}},
                               r"workflow\.synthetic\.casts.*sidearm"),
+    "robot-sign": ({"robot": {"signs": [1, 2, 1]}}, r"robot\.signs\[1\].*got 2"),
+    "robot-convention": ({"robot": {"convention": "polar"}}, r"robot\.convention.*polar"),
+    "robot-names": ({"robot": {"joint_names": ["a", "a", "b"]}}, r"robot\.joint_names"),
+    "robot-offset": ({"robot": {"zero_offsets_deg": [0, 400, 0]}},
+                     r"robot\.zero_offsets_deg\[1\].*400"),
+    "robot-rate-zero": ({"robot": {"rate_hz": 0}}, r"robot\.rate_hz.*got 0"),
+    "robot-move-negative": ({"robot": {"move_to_start_s": -1.0}},
+                            r"robot\.move_to_start_s.*-1\.0"),
+    "robot-home-outside": ({"robot": {"home_deg": [-90, 0, 0], "move_to_start_s": 1.0}},
+                           r"robot\.home_deg .*shoulder at -90 deg \(link angles\), outside "
+                           r"limits\.shoulder"),
 }  # fmt: skip
 
 

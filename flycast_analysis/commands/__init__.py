@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "flycast_analysis.commands.report",  # tables, report
     "flycast_analysis.commands.config",  # check-config
     "flycast_analysis.commands.analyze_batch",  # analyze-batch (workflow.analyze_batch)
+    "flycast_analysis.commands.export_trajectory",  # export-trajectory (robot controller files)
 )
 
 #: subcommand -> (module, one-line help). The help is repeated here so that the
@@ -61,5 +62,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "analyze-batch": (
         COMMAND_MODULES[9],
         "analyse many Motive CSV takes in one process (one JSON and track per trial)",
+    ),
+    "export-trajectory": (
+        COMMAND_MODULES[10],
+        "write a trajectory as the robot controller takes it (CSV or ROS 2 YAML)",
     ),
 }

@@ -250,6 +250,23 @@ limits:
     acceleration_max_deg_s2: 36000.0
     jerk_max_deg_s3: 1.0e+6
 
+robot:
+  # flycast export-trajectory: a trajectory file as the robot controller takes it
+  # (flycast_analysis/io/_robot_export.py). The file holds, per joint,
+  #   controller angle = sign * (angle - zero_offset)     [rad; rates, accelerations: sign * rate]
+  # with the angle in `convention` (converted from the file's own, arm.angle_reading). Our
+  # defaults: a controller of joint angles, zero where the package's angles are zero, same sense.
+  joint_names: [shoulder, elbow, wrist]   # the controller's joint names, shoulder first (ROS 2
+                           #   joint names: a letter or _, then letters, digits, _ . / -)
+  convention: joint        # joint: relative joint angles (elbow from the upper arm, wrist from the
+                           #   forearm); link: absolute link angles from the horizontal
+  zero_offsets_deg: [0.0, 0.0, 0.0]   # angle in `convention` at which the controller reads 0 [deg]
+  signs: [1, 1, 1]         # 1: counter-clockwise positive (as the package), -1: the other way
+  rate_hz: null            # controller sample rate to resample to [Hz]; null: limits.controller_rate_hz
+  home_deg: [0.0, 0.0, 0.0]   # the controller's angles at home [deg], start of the move-to-start
+  move_to_start_s: 0.0     # smooth rest-to-rest move from home to the first row [s]; 0: none. A
+                           #   duration too short for the limits is lengthened (and said so)
+
 studies:
   # Simulation studies of section 5 (flycast_analysis.studies, flycast study ...).
   cast: table1                 # the Table 1 lifting cast (section 5.1)

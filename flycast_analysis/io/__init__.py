@@ -18,6 +18,11 @@
   :func:`read_commanded_trajectory` refuses a file that is not a whole cast;
   :func:`check_trajectory` (``_trajectory_checks``): what a trajectory must
   pass before it is written.
+* :func:`export_robot_trajectory` (``_robot_export``): a trajectory in the
+  controller's convention, zeros, signs and rate, with a move-to-start
+  segment (:class:`RobotSettings`, the ``robot`` config section);
+  :func:`write_robot_trajectory`, :func:`read_robot_trajectory`
+  (``_robot_formats``): it as a plain CSV or ROS 2 ``JointTrajectory`` YAML.
 * :func:`atomic_path`, :func:`atomic_open`, :func:`write_text_atomic`: every
   output is written to a temporary file, then renamed.
 * :func:`acquire_run_lock` (``_run_lock``): the workflow's one-live-run lock.
@@ -46,6 +51,36 @@ if TYPE_CHECKING:
     from ._motive_header import parse_header
     from ._motive_take import MotiveTake, column_keys, column_values
     from ._raw_folder import RawScan, classify_entry, printable_name, scan_raw_dir
+    from ._robot_export import (
+        ROUND_TRIP_TOL,
+        KnotTrajectory,
+        MoveToStart,
+        RobotExport,
+        RobotSettings,
+        RobotTrajectory,
+        check_robot_trajectory,
+        controller_limits,
+        convention_matrix,
+        export_robot_trajectory,
+        from_controller,
+        home_within_limits,
+        move_to_start,
+        round_trip_error,
+        to_controller,
+    )
+    from ._robot_formats import (
+        MAX_ROBOT_FILE_BYTES,
+        MAX_ROS2_BYTES,
+        MAX_ROS2_POINTS,
+        MAX_ROS2_TOKENS,
+        ROBOT_FORMATS,
+        RobotFormat,
+        csv_columns,
+        parse_robot_trajectory,
+        read_robot_trajectory,
+        render_robot_trajectory,
+        write_robot_trajectory,
+    )
     from ._run_lock import RUN_LOCK, RunLockedError, acquire_run_lock, release_run_lock
     from ._sheet import SHEET_COLUMNS, TRIAL_NAME_RE, read_trials_sheet, split_markers
     from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
@@ -84,12 +119,18 @@ __all__ = [
     "CONVENTION_MEANS",
     "CONVENTION_OF_READING",
     "LABEL_SYNTAXES",
+    "MAX_ROBOT_FILE_BYTES",
+    "MAX_ROS2_BYTES",
+    "MAX_ROS2_POINTS",
+    "MAX_ROS2_TOKENS",
     "MAX_SIDECAR_BYTES",
     "MAX_TRAJECTORY_BYTES",
     "MAX_TRAJECTORY_ROWS",
     "MIN_COMMANDED_S",
     "REST_ACCELERATION_DEG_S2",
     "REST_VELOCITY_DEG_S",
+    "ROBOT_FORMATS",
+    "ROUND_TRIP_TOL",
     "RUN_LOCK",
     "SHEET_COLUMNS",
     "TAKE_SUFFIXES",
@@ -100,41 +141,61 @@ __all__ = [
     "C3DMeta",
     "ExportInfo",
     "JointLimits",
+    "KnotTrajectory",
     "MotiveMeta",
     "MotiveTake",
+    "MoveToStart",
     "RawScan",
+    "RobotExport",
+    "RobotFormat",
+    "RobotSettings",
+    "RobotTrajectory",
     "RunLockedError",
     "TrajectoryFile",
     "acquire_run_lock",
     "atomic_open",
     "atomic_path",
+    "check_robot_trajectory",
     "check_trajectory",
     "classify_entry",
     "column_keys",
     "column_values",
     "consistency_tolerances",
+    "controller_limits",
+    "convention_matrix",
+    "csv_columns",
     "export_c3d",
     "export_kwargs",
     "export_motive_csv",
+    "export_robot_trajectory",
+    "from_controller",
+    "home_within_limits",
     "list_markers",
     "marker_positions",
+    "move_to_start",
     "parse_capture_start",
     "parse_gaps",
     "parse_header",
+    "parse_robot_trajectory",
     "parse_stations",
     "printable_name",
     "read_c3d_take",
     "read_commanded_trajectory",
     "read_motive_csv",
     "read_motive_take",
+    "read_robot_trajectory",
     "read_take",
     "read_trajectory_csv",
     "read_trials_sheet",
     "release_run_lock",
+    "render_robot_trajectory",
     "require_stated_format",
     "round_as_written",
+    "round_trip_error",
     "scan_raw_dir",
     "split_markers",
+    "to_controller",
+    "write_robot_trajectory",
     "write_text_atomic",
     "write_trajectory_csv",
 ]

@@ -23,6 +23,9 @@ The consumers checked:
   with both terminal keys (``terminal`` and ``robot_terminal``);
 * ``limits``: :meth:`flycast_analysis.io.JointLimits.from_config`;
 * ``loop``: :meth:`flycast_analysis.iteration.LoopSettings.from_config`;
+* ``robot``: :meth:`flycast_analysis.io.RobotSettings.from_config`, and with a
+  move-to-start segment its home within the joint limits
+  (:func:`flycast_analysis.io.home_within_limits`, in the arm's reading);
 * ``studies``: :func:`flycast_analysis.studies.study_settings`.
 
 A few keys are read as they are by the commands that use them (``shaping.n_max``
@@ -84,6 +87,8 @@ _UPPER: dict[str, tuple[float, str]] = {
     "shaping.period_multiple": (20.0, "damped periods"),
     "export.rate_hz": (10_000.0, "Hz"),
     "limits.controller_rate_hz": (100_000.0, "Hz"),
+    "robot.rate_hz": (100_000.0, "Hz"),
+    "robot.move_to_start_s": (60.0, "s"),
     "studies.peak_to_peak_window_s": (60.0, "s"),
     "studies.fit_window_s": (60.0, "s"),
     "studies.sysid_rate_hz": (10_000.0, "Hz"),
@@ -226,6 +231,17 @@ def _check_loop(cfg: Config) -> None:
     LoopSettings.from_config(_section(cfg, "loop"))
 
 
+def _check_robot(cfg: Config) -> None:
+    from ..io import CONVENTION_OF_READING, JointLimits, RobotSettings, home_within_limits
+    from ..sim import ArmParams
+
+    settings = RobotSettings.from_config(_section(cfg, "robot"))
+    if settings.move_to_start_s > 0:
+        reading = ArmParams.from_config(_section(cfg, "arm")).angle_reading
+        limits = JointLimits.from_config(_section(cfg, "limits"))
+        home_within_limits(settings, limits, CONVENTION_OF_READING[reading])
+
+
 def _check_counts(cfg: Config) -> None:
     for key, least in _COUNT_KEYS.items():
         v = _get(cfg, key)
@@ -292,6 +308,7 @@ CHECKS: tuple[Callable[[Config], None], ...] = (
     _check_shaping,
     _check_limits,
     _check_loop,
+    _check_robot,
     _check_counts,
     _check_sizes,
     _check_studies,
