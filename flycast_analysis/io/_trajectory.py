@@ -99,7 +99,8 @@ CONVENTION_MEANS: dict[str, str] = {
 
 #: Most data rows of a trajectory file: 200 s at 1 kHz, 87 times the 2.3 s of the
 #: longest file the package writes (the robust design's T = 3 damped periods).
-#: Our choice: reading the bound takes ~0.2 s and ~0.1 GB (benchmarks/bench_trajectory_read.py).
+#: Our choice: a file at the bound reads in 0.3 s and 0.15 GB (benchmarks/bench_trajectory_read.py;
+#: an unbounded read of 1,000,000 rows took 6.5 s and 1.5 GB on the same machine).
 MAX_TRAJECTORY_ROWS = 200_000
 #: Largest trajectory CSV [bytes]: 200,000 rows of 10 fields of up to 24 characters
 #: (``%.17g``) and more, so the row bound is the one that bites on a real file.
