@@ -625,6 +625,28 @@ class TestFormats:
             write_robot_trajectory("x.yaml", ex, "ros2", source="m.csv")
 
 
+@pytest.mark.parametrize("source", ["link", "joint"])
+@pytest.mark.parametrize("target", ["link", "joint"])
+@pytest.mark.parametrize("fmt", ["csv", "ros2"])
+def test_every_convention_pair_round_trips(tmp_path, source, target, fmt):
+    """Sources in either convention (arm.angle_reading), controllers in either: within 1e-9 rad.
+
+    The joint-angle source's limits are the link limits' (a small move well inside both)."""
+    lim = JointLimits.from_config(LIMITS_CFG)
+    src = _move(301)
+    kw = {"convention": target, "zero_offsets_deg": [5, -5, 10], "signs": [-1, -1, 1]}
+    # home: the controller's reading 3 deg (per joint, source convention) from the first row
+    home, _, _ = to_controller(_settings(**kw), source, src.q[0] + D(3.0), src.q[0], src.q[0])
+    st = _settings(**kw, home_deg=np.rad2deg(home).tolist(), move_to_start_s=0.1)
+    ex = export_robot_trajectory(src, st, lim, source)
+    back = write_robot_trajectory(tmp_path / "r", ex, fmt, source="m.csv")
+    assert check_robot_trajectory(read_robot_trajectory(tmp_path / "r", fmt), ex) == []
+    assert max(round_trip_error(back, ex).values()) <= ROUND_TRIP_TOL
+    q, *_ = from_controller(st, source, back.positions, back.velocities, back.accelerations)
+    m = ex.first_source_row
+    assert np.abs(q[m : m + 301] - src.q).max() <= 1e-9
+
+
 class TestExportRefusals:
     def test_rows_bound(self, limits):
         src = _move(2501)  # 2.5 s at 100 kHz: 250,001 rows

@@ -13,8 +13,8 @@ deadline (2 s per example). The huge-file cases also bound the memory
 with one-line messages.
 
 Profiles (registered here, as tests/test_io_motive_fuzz.py does): ``trajectory-ci``
-(default, about 2,000 examples, well under 60 s) and ``trajectory-slow`` (20x more,
-for the ``slow``-marked variants).
+(default, about 2,800 examples, ~12 s) and ``trajectory-slow`` (20x more, for the
+``slow``-marked variants).
 """
 
 from __future__ import annotations
