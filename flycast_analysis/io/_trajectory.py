@@ -58,6 +58,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._validate import is_number
 from ..errors import TrajectoryError
 from ._atomic import atomic_path
 from ._numeric_csv import count_rows, parse_rows, read_capped, split_header
@@ -450,8 +451,7 @@ def _check_statements(p: Path, t: _F64, side: Mapping[str, Any]) -> None:
                 )
     rates = _stated_rates(side)
     for key, v in rates.items():
-        number = isinstance(v, int | float) and not isinstance(v, bool)
-        if not (number and math.isfinite(v) and v > 0):
+        if not (is_number(v) and math.isfinite(v) and v > 0):
             raise TrajectoryError(f"{where}: {key} must be a rate > 0 [Hz], got {v!r:.60}")
     if len(set(rates.values())) > 1:
         (k1, v1), (k2, v2) = rates.items()
