@@ -122,3 +122,4 @@ properties:
   limits: {type: object, description: "Robot joint limits; checked by the package."}
   studies: {type: object, description: "Simulation study options; checked by the package."}
   loop: {type: object, description: "The lab's loop (update, repeats, bounds, twin); checked by the package."}
+  robot: {type: object, description: "The controller's joint names, convention, offsets, signs and rate; checked by the package."}
