@@ -20,9 +20,10 @@ import importlib
 import os
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from . import __version__
-from .commands import COMMANDS
+from .commands import COMMANDS, PIPELINE
 from .errors import (
     EXIT_MACHINE_ERROR,
     MACHINE_ERROR_MARK,
@@ -31,12 +32,15 @@ from .errors import (
 )
 
 
-def _chosen_command(argv: Sequence[str]) -> str | None:
-    """The subcommand named in ``argv`` (its first word not starting with ``-``), if known."""
-    for word in argv:
-        if not word.startswith("-"):
-            return word if word in COMMANDS else None
-    return None
+def _chosen_command(argv: Sequence[str]) -> tuple[str | None, str | None]:
+    """(the subcommand ``argv`` names, the pipeline step if it is ``pipeline``), each if known."""
+    words = [w for w in argv if not w.startswith("-")]
+    if not words:
+        return None, None
+    if words[0] == "pipeline":
+        step = words[1] if len(words) > 1 and words[1] in PIPELINE else None
+        return "pipeline", step
+    return (words[0] if words[0] in COMMANDS else None), None
 
 
 def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
@@ -46,26 +50,39 @@ def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
     complete parser, for documentation and tests). With ``argv``, the module of
     the subcommand ``argv`` names registers its subparsers; every other
     subcommand is a placeholder with its name and help, enough for the top-level
-    ``--help`` listing and for argparse's "invalid choice" message.
+    ``--help`` listing and for argparse's "invalid choice" message. The
+    workflow's own steps are under ``flycast pipeline`` (:data:`PIPELINE`).
     """
     parser = argparse.ArgumentParser(
         prog="flycast",
-        description="Fly-casting rod-tip analysis and trajectory shaping.",
+        description="Fly-casting rod-tip analysis and the lab's shaping loop.",
     )
     parser.add_argument("--version", action="version", version=f"flycast {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    chosen = _chosen_command(argv) if argv is not None else None
+    chosen, step = _chosen_command(argv) if argv is not None else (None, None)
     full = argv is None
+    _add(sub, COMMANDS, chosen if not full else None, full)
+    pipe = sub.add_parser(
+        "pipeline",
+        help="the workflow's own steps (tables, report, synthetic takes, ...)",
+        description="The steps the Snakemake workflow runs; a user rarely calls them.",
+    )
+    pipe_sub = pipe.add_subparsers(dest="step", metavar="STEP", required=True)
+    if full or chosen == "pipeline":
+        _add(pipe_sub, PIPELINE, step, full)
+    return parser
+
+
+def _add(sub: Any, table: dict[str, tuple[str, str]], chosen: str | None, full: bool) -> None:
     registered: set[str] = set()
-    for command, (module, help_text) in COMMANDS.items():
+    for command, (module, help_text) in table.items():
         if module in registered:
             continue
-        if full or (chosen is not None and COMMANDS[chosen][0] == module):
+        if full or (chosen in table and table[chosen][0] == module):
             importlib.import_module(module).register(sub)
             registered.add(module)
         else:
             sub.add_parser(command, help=help_text)
-    return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -82,7 +99,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except FlycastError as exc:
-        print(f"flycast {args.command}: error: {exc}", file=sys.stderr)
+        print(f"flycast {_name(args)}: error: {exc}", file=sys.stderr)
         return 1
     except (OSError, MemoryError) as exc:
         fname = getattr(exc, "filename", None)
@@ -90,13 +107,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         what = getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
         if is_machine_error(exc):
             # disk full, I/O error, ...: fail the step, never reject the trial
-            print(f"flycast {args.command}: {MACHINE_ERROR_MARK}: {where}{what}", file=sys.stderr)
+            print(f"flycast {_name(args)}: {MACHINE_ERROR_MARK}: {where}{what}", file=sys.stderr)
             return EXIT_MACHINE_ERROR
-        print(f"flycast {args.command}: error: {where}{what}", file=sys.stderr)
+        print(f"flycast {_name(args)}: error: {where}{what}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"flycast {args.command}: interrupted", file=sys.stderr)
+        print(f"flycast {_name(args)}: interrupted", file=sys.stderr)
         return 130
+
+
+def _name(args: argparse.Namespace) -> str:
+    """The command's name in a message: ``analyze``, or ``pipeline tables``."""
+    step = getattr(args, "step", None)
+    return f"{args.command} {step}" if args.command == "pipeline" and step else str(args.command)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,12 +1,22 @@
 """Fixtures shared by the test modules.
 
-Helpers that tests call directly are plain modules beside this file (pytest puts
-``tests/`` on ``sys.path``): ``synthetic_takes`` (synthetic Motive takes of a
+The tests live in ``tests/<area>/test_<module>.py`` (the area is the package's
+stage: io, sim, analysis, shaping, iteration, run, studies, report, commands,
+workflow). Helpers that tests call directly are plain modules beside this file
+(put on ``sys.path`` here): ``paths`` (the repository, the data, the shared
+folder), ``synthetic_takes`` (synthetic Motive takes of a
 3-link rod), ``closed_form_cast`` (a smooth closed-form handle motion),
 ``mujoco_chain`` (the MuJoCo oracle of the rod dynamics) and ``fuzz_inputs``.
 """
 
 from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+# The helper modules live beside this file; the tests live in subfolders by area
+# (tests/<area>/test_<module>.py), so put this folder on the path for all of them.
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
 import pytest

@@ -125,3 +125,25 @@ def cast_signals(duration_s=2.5, *, t_max=0.3, f_d=1.8, zeta=0.05, amp=0.08):
     s = np.clip(t / 0.3, 0, 1)
     theta = 1.2 + 0.6 * (3 * s**2 - 2 * s**3)
     return t, theta, bend
+
+
+def sim_like(duration_s=2.5, f_d=1.8, zeta=0.05, t_max=0.3, amp=0.08):
+    """A simulator-convention frame at 1 kHz (3-link rod, J0 ... J3) with a known cast."""
+    t = np.arange(int(duration_s * 1000) + 1) / 1000
+    wd = 2 * math.pi * f_d
+    al = zeta * wd / math.sqrt(1 - zeta**2)
+    tau = t - t_max
+    bend = -np.where(  # negative: the rod lags the counter-clockwise handle
+        t < t_max,
+        amp * np.sin(0.5 * math.pi * np.clip(t / t_max, 0, 1)) ** 2,
+        amp * np.exp(-al * tau) * np.cos(wd * tau),
+    )
+    s = np.clip(t / 0.3, 0, 1)
+    theta = 1.2 + 0.6 * (3 * s**2 - 2 * s**3)
+    pos = make_rod(t, theta, bend, names=("J0", "J1", "J2", "J3"))
+    cols = {"t": t}
+    for k in range(4):
+        cols[f"x_J{k}"] = pos[f"J{k}"][:, 0]
+        cols[f"y_J{k}"] = pos[f"J{k}"][:, 1]
+    cols["handle_angle"] = theta
+    return pd.DataFrame(cols)

@@ -1,21 +1,16 @@
-# Small config of the workflow test (tests/test_workflow.py): one cast, one
-# synthetic trial per condition, no simulation studies.
+# Small config of the workflow tests (tests/workflow/): one cast, the simulator playing
+# the lab for one iteration (one repeat and the twin's two probes per iteration), no
+# simulation studies.
 workflow:
   raw_dir: data/raw
   trials_sheet: config/trials.tsv
+  casts: [forward]
   synthetic:
-    enabled_when_no_raw: true
-    casts: [forward]
-    trials_per_condition: 1
     seed: 7
-    rod_perturbation_frac: 0.02
-    noise_mm: 0.1
-    format_version: "1.25"
-    units: mm
-  shaping: true
+  synthetic_iterations: 1
   studies: false
-# as config/config.yaml: records long enough for the robust design's longer interval
+# as config/config.yaml: records long enough for the shaped files and their window
 simulation:
   duration_s: 4.0
-analysis:
-  method: free
+loop:
+  repeats: 1

@@ -2,69 +2,62 @@
 
 Each module defines ``register(subparsers)``, which adds its subparsers and
 sets ``func`` (a callable ``args -> int``) on each. :mod:`flycast_analysis.cli`
-imports only the module of the subcommand being run (``COMMANDS`` maps each
-subcommand to its module and its one-line help), so that ``flycast --help`` and
-``flycast analyze`` do not pay for scipy.signal, matplotlib or numba at start.
+imports only the module of the subcommand being run (:data:`COMMANDS` maps each
+user command to its module and its one-line help, :data:`PIPELINE` each of the
+workflow's own steps, listed under ``flycast pipeline``), so that ``flycast
+--help`` and ``flycast analyze`` do not pay for scipy.signal, matplotlib or numba
+at start.
 """
 
-COMMAND_MODULES = (
-    "flycast_analysis.commands.sim",  # simulate, modes
-    "flycast_analysis.commands.export",  # export-motive
-    "flycast_analysis.commands.motive",  # inspect
-    "flycast_analysis.commands.analyze",  # analyze
-    "flycast_analysis.commands.shape",  # shape, check-trajectory
-    "flycast_analysis.commands.study",  # study iterations|sweep|terminal-angle|rebound|...
-    "flycast_analysis.commands.trials",  # make-trial, reject (workflow helpers)
-    "flycast_analysis.commands.report",  # tables, report
-    "flycast_analysis.commands.config",  # check-config
-    "flycast_analysis.commands.analyze_batch",  # analyze-batch (workflow.analyze_batch)
-    "flycast_analysis.commands.export_trajectory",  # export-trajectory (robot controller files)
-)
+#: module -> the group its subcommands belong to ("user" or "pipeline").
+COMMAND_MODULES: dict[str, str] = {
+    "flycast_analysis.commands.analyze": "user",  # analyze
+    "flycast_analysis.commands.shape": "user",  # shape, check-trajectory
+    "flycast_analysis.commands.export_trajectory": "user",  # export-trajectory
+    "flycast_analysis.commands.study": "user",  # study iterations|sweep|...
+    "flycast_analysis.commands.motive": "user",  # inspect
+    "flycast_analysis.commands.sim": "user",  # simulate, modes
+    "flycast_analysis.commands.export": "user",  # export-motive
+    "flycast_analysis.commands.config": "user",  # check-config
+    "flycast_analysis.commands.analyze_batch": "pipeline",  # analyze-batch
+    "flycast_analysis.commands.synthetic": "pipeline",  # make-takes
+    "flycast_analysis.commands.report": "pipeline",  # tables, report
+}
 
-#: subcommand -> (module, one-line help). The help is repeated here so that the
+_M = "flycast_analysis.commands."
+
+#: User command -> (module, one-line help). The help is repeated here so that the
 #: top-level parser lists every subcommand without importing its module;
-#: tests/test_cli_startup.py checks it against each module's own help.
+#: tests/commands/test_startup.py checks it against each module's own help.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "simulate": (COMMAND_MODULES[0], "simulate one cast and write the rod motion as Parquet"),
-    "modes": (COMMAND_MODULES[0], "linear modes of the rod clamped at the handle"),
-    "export-motive": (
-        COMMAND_MODULES[1],
-        "write a simulation as a synthetic Motive CSV export",
-    ),
-    "inspect": (
-        COMMAND_MODULES[2],
-        "summarise a Motive CSV export (assets, frames, rate, units, gaps)",
-    ),
-    "analyze": (
-        COMMAND_MODULES[3],
-        "analyse one Motive CSV take (RSP, second-order model, peak-to-peak)",
-    ),
-    "shape": (
-        COMMAND_MODULES[4],
-        "write a shaped joint trajectory for the robot (from trials or the simulator)",
-    ),
-    "check-trajectory": (COMMAND_MODULES[4], "check a robot trajectory file"),
-    "study": (COMMAND_MODULES[5], "simulation studies of the paper (Table 2, Figs. 6-10)"),
-    "make-trial": (
-        COMMAND_MODULES[6],
-        "simulate one synthetic trial (perturbed rod, noisy markers) as a Motive CSV",
-    ),
-    "reject": (COMMAND_MODULES[6], "write the result JSON of a trial (or study) that failed"),
-    "tables": (
-        COMMAND_MODULES[7],
-        "peak-to-peak, summary and rejected tables from per-trial analysis JSONs",
-    ),
-    "report": (COMMAND_MODULES[7], "the summary report: one self-contained HTML file and a PDF"),
-    "check-config": (
-        COMMAND_MODULES[8],
-        "check a config file (keys, types, ranges) without running anything",
-    ),
-    "analyze-batch": (
-        COMMAND_MODULES[9],
-        "analyse many Motive CSV takes in one process (one JSON and track per trial)",
-    ),
+    "analyze": (_M + "analyze", "analyse one take (RSP, second-order model, peak-to-peak)"),
+    "shape": (_M + "shape", "write the loop's next robot file (from the takes, or on the simulator)"),
+    "check-trajectory": (_M + "shape", "check a robot trajectory file against the limits"),
     "export-trajectory": (
-        COMMAND_MODULES[10],
+        _M + "export_trajectory",
         "write a trajectory as the robot controller takes it (CSV or ROS 2 YAML)",
     ),
+    "study": (_M + "study", "simulation studies (Table 2, Figs. 6-10, robustness, budget)"),
+    "inspect": (_M + "motive", "summarise a Motive CSV export (assets, frames, rate, units, gaps)"),
+    "simulate": (_M + "sim", "simulate one cast and write the rod motion as Parquet"),
+    "modes": (_M + "sim", "linear modes of the rod clamped at the handle"),
+    "export-motive": (_M + "export", "write a simulation as a synthetic Motive CSV export"),
+    "check-config": (
+        _M + "config",
+        "check a config file (keys, types, ranges) without running anything",
+    ),
+}
+
+#: The workflow's own steps (``flycast pipeline STEP``) -> (module, one-line help).
+PIPELINE: dict[str, tuple[str, str]] = {
+    "analyze-batch": (
+        _M + "analyze_batch",
+        "analyse many takes in one process (one JSON and track per take)",
+    ),
+    "make-takes": (
+        _M + "synthetic",
+        "simulate synthetic takes (perturbed rod, noisy markers) as Motive CSVs",
+    ),
+    "tables": (_M + "report", "the result tables and the plan of the next takes"),
+    "report": (_M + "report", "the summary report: one self-contained HTML file and a PDF"),
 }

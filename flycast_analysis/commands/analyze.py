@@ -1,4 +1,4 @@
-"""``flycast analyze``: one Motive CSV -> RSP, omega_n, zeta, peak-to-peak as JSON."""
+"""``flycast analyze``: one take -> RSP, omega_n, zeta, peak-to-peak (a line, or JSON)."""
 
 from __future__ import annotations
 
@@ -17,15 +17,17 @@ def register(sub: Any) -> None:
     """Add the ``analyze`` subparser to ``sub``."""
     p = sub.add_parser(
         "analyze",
-        help="analyse one Motive CSV take (RSP, second-order model, peak-to-peak)",
+        help="analyse one take (RSP, second-order model, peak-to-peak)",
         description=(
-            "Track the rod of a Motive CSV take in its casting plane, find the rod straight "
-            "position, identify the second-order model after it and measure the residual "
-            "vibration. Writes OUT.json (atomically, only on success)."
+            "Track the rod of a take (a Motive CSV export or a C3D file) in its casting plane, "
+            "find the rod straight position, identify the second-order model and measure the "
+            "residual vibration. Prints one line, or the result as JSON with --json; -o writes "
+            "it to a file (atomically, only on success)."
         ),
     )
-    p.add_argument("trial_csv", metavar="TRIAL.csv", help="Motive CSV export")
-    p.add_argument("--json", dest="json_out", metavar="OUT.json", required=True, help="result file")
+    p.add_argument("trial_csv", metavar="TAKE", help="a take: Motive CSV export (.csv) or C3D (.c3d)")
+    p.add_argument("-o", "--output", dest="json_out", metavar="OUT.json", help="write the result JSON here ('-': standard output)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON on standard output")
     p.add_argument("--config", metavar="FILE", help="YAML config over the built-in defaults")
     p.add_argument("--trial", metavar="NAME", help="trial name (default: the file stem)")
     p.add_argument("--tip-marker", metavar="NAME", help="tip marker (default: automatic)")
@@ -46,9 +48,9 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis import AnalysisSettings, analyze_file, write_track_parquet
     from ..io import write_text_atomic
 
-    for flag, out in (("--json", args.json_out), ("--track-out", args.track_out)):
+    for flag, out in (("--output", args.json_out), ("--track-out", args.track_out)):
         # an output goes into an existing folder: a typo must not create directories
-        if out and not Path(out).resolve().parent.is_dir():
+        if out and out != "-" and not Path(out).resolve().parent.is_dir():
             raise ConfigError(f"{flag} {out}: the folder {Path(out).parent} does not exist")
     settings = AnalysisSettings.from_config(load_config(args.config))
     kwargs: dict[str, Any] = {}
@@ -72,11 +74,16 @@ def run(args: argparse.Namespace) -> int:
     text = res.to_json()
     if args.track_out and res.track is not None:
         write_track_parquet(res.track, res.track_info, args.track_out)
-    write_text_atomic(args.json_out, text)
-    print(
-        f"wrote {args.json_out}: {summary_line(res)}"
-        + (f" ({len(res.warnings)} warnings)" if res.warnings else "")
-    )
+    if args.json or args.json_out == "-":
+        sys.stdout.write(text)
+    if args.json_out and args.json_out != "-":
+        write_text_atomic(args.json_out, text)
+    if not args.json and args.json_out != "-":
+        where = f"wrote {args.json_out}: " if args.json_out else f"{args.trial_csv}: "
+        print(
+            where + summary_line(res)
+            + (f" ({len(res.warnings)} warnings)" if res.warnings else "")
+        )  # fmt: skip
     return 0
 
 

@@ -28,7 +28,7 @@ def register(sub: Any) -> None:
     """Add the ``analyze-batch`` subparser to ``sub``."""
     p = sub.add_parser(
         "analyze-batch",
-        help="analyse many Motive CSV takes in one process (one JSON and track per trial)",
+        help="analyse many takes in one process (one JSON and track per take)",
         description=(
             "Analyse each TRIAL.csv as `flycast analyze` does (trial name: the file stem) and "
             "write OUT_DIR/TRIAL.json and TRACK_DIR/TRIAL.parquet; a take that fails gets the "
@@ -62,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis import AnalysisSettings, analyze_file, write_track_parquet
     from ..io import read_trials_sheet, split_markers, write_text_atomic
     from .analyze import summary_line as _summary
-    from .trials import write_empty_track
+    from .synthetic import write_empty_track
 
     base = AnalysisSettings.from_config(load_config(args.config))
     sheet = read_trials_sheet(args.sheet) if args.sheet else {}

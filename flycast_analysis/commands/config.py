@@ -2,7 +2,7 @@
 
 Loads the file over the defaults (:func:`flycast_analysis.config.load_config`:
 unknown keys, wrong types) and runs every range check
-(:func:`flycast_analysis.config.check_config`). Prints ``OK`` and exits
+(:func:`flycast_analysis.run.check_config`). Prints ``OK`` and exits
 0, or exits 1 with one line naming the dotted key and the bad value.
 """
 
@@ -11,7 +11,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from ..config import check_config, load_config
+from ..config import load_config
+from ..run import check_config
 
 
 def register(sub: Any) -> None:

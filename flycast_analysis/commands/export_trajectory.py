@@ -30,7 +30,13 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "export-trajectory",
         help="write a trajectory as the robot controller takes it (CSV or ROS 2 YAML)",
-        description=__doc__.split("\n\n")[1],
+        description="Read a robot file (a whole cast at the configured rate and angle "
+        "convention), resample it at the controller rate (robot.rate_hz), map it to the "
+        "controller's convention, zero offsets and signs (the robot section), put the "
+        "move-to-start segment from robot.home_deg before it, check the result in both "
+        "conventions and write it as a plain CSV or a ROS 2 trajectory_msgs/msg/JointTrajectory "
+        "YAML (-o -: standard output). Nothing is written unless the file read back passes the "
+        "checks and maps back to the source within 1e-9 rad; --check OUT checks an exported file.",
     )
     p.add_argument("path", metavar="TRAJ.csv", help="a trajectory CSV (flycast shape)")
     p.add_argument("--format", required=True, choices=("csv", "ros2"), help="file format")

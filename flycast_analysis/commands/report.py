@@ -12,7 +12,7 @@ def register(sub: Any) -> None:
     """Add ``tables`` and ``report``."""
     t = sub.add_parser(
         "tables",
-        help="the result tables and the plan of the next takes (next_trials.csv)",
+        help="the result tables and the plan of the next takes",
         description="Build results/tables/*.csv from the takes' analyses and the loop's files: "
         "one row per take, one per cast and iteration, the rejections, and the takes to "
         "record next. The takes' cast and iteration come from their names or the sheet.",

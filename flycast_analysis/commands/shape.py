@@ -42,11 +42,19 @@ from ..config import config_hash, load_config
 from ..errors import ConfigError, FlycastError
 
 USAGE = "write the loop's next robot file (from the takes, or on the simulator)"
+DESCRIPTION = (
+    "Write iteration K's robot file (and its probes). K = 0 is the commanded cast (the preset, "
+    "or --trajectory, the lab's own); K >= 1 is designed from the takes of iterations 0 ... K-1 "
+    "(--takes, --tracks) and the files they played (--history), by the update loop.update, from "
+    "the best iteration so far or a step back from it after a worse one. Every file is checked "
+    "against the joint limits before anything is written. --simulate runs the same loop with the "
+    "bundled simulator playing the lab."
+)
 
 
 def register(sub: Any) -> None:
     """Add ``shape`` and ``check-trajectory``."""
-    p = sub.add_parser("shape", help=USAGE, description=__doc__.split("\n\n")[1])
+    p = sub.add_parser("shape", help=USAGE, description=DESCRIPTION)
     p.add_argument("--config", metavar="FILE", help="YAML config over the defaults")
     p.add_argument("--cast", required=True, metavar="NAME", help="the cast (a preset name)")
     p.add_argument(
@@ -72,13 +80,22 @@ def register(sub: Any) -> None:
     )
     p.add_argument("-o", "--output", required=True, metavar="TRAJ.csv", help="the file to write")
     p.add_argument(
-        "--refuse-log",
-        metavar="LOG",
-        help="on a refused step, write the refusal's outputs (sidecars saying why) and exit 0",
+        "--record-refusal",
+        action="store_true",
+        help="when the loop refuses the step (a calibration that does not fit, missing takes), "
+        "write the refusal's outputs (sidecars saying why; no robot file) and exit 0",
     )
+    p.add_argument("--json", action="store_true", help="print the step's record as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress on standard error")
     p.set_defaults(func=run_shape)
 
-    c = sub.add_parser("check-trajectory", help="check a robot trajectory file against the limits")
+    c = sub.add_parser(
+        "check-trajectory",
+        help="check a robot trajectory file against the limits",
+        description="Re-read a robot file and check it: time at the controller rate "
+        "(limits.controller_rate_hz), the joint limits including jerk, first and last rows at "
+        "rest, continuity, and the angle, velocity and acceleration columns consistent.",
+    )
     c.add_argument("path", metavar="TRAJ.csv")
     c.add_argument("--config", metavar="FILE", help="YAML config (joint limits, controller rate)")
     c.set_defaults(func=run_check)
@@ -222,13 +239,18 @@ def run_shape(args: argparse.Namespace) -> int:
                 }
         written = write_iteration(out, design, probes=probes, ctx=ctx, provenance={**prov, **extra})
     except FlycastError as exc:
-        if not args.refuse_log:
+        if not args.record_refusal:
             raise
         # the takes the step left out, so that the tables list them and the plan replaces them
         write_refused(out, str(exc), probes=probes, provenance={**prov, "loop": {"takes_excluded": excluded}})
         print(f"flycast shape: refused: {out}: {exc}", file=sys.stderr)
         return 0
-    print(_summary_line(written[0], design))
+    if args.json:
+        import json
+
+        print(json.dumps(design.record, indent=1, sort_keys=True, default=str))
+    else:
+        print(_summary_line(written[0], design))
     return 0
 
 
@@ -250,7 +272,13 @@ def _simulated_loop(
         sysid_method="free", x0_source="measured",
     )  # fmt: skip
     start = sample_trajectory(cast_from_config(cfg, args.cast), ctx.dt_s, name=f"{args.cast}_iter0")
-    res = iterate(plant, make_update(ctx.settings.update, ctx), ctx, start, k - 1)
+    from ._progress import progress_bar
+
+    with progress_bar("loop on the simulator", quiet=args.quiet, unit="iteration") as progress:
+        res = iterate(
+            plant, make_update(ctx.settings.update, ctx), ctx, start, k - 1,
+            on_step=lambda it: progress(it.k + 1, k),
+        )  # fmt: skip
     if res.next_design is None:
         raise FlycastError(f"the simulated loop stopped: {res.stopped}")
     design = res.next_design

@@ -1,7 +1,7 @@
 """``flycast simulate`` and ``flycast modes``: run the bundled rod simulator.
 
 ``flycast simulate [--config FILE] [--cast NAME | --trajectory FILE.csv]
-[--dt-s X] [--duration-s X] --out sim.parquet`` simulates one cast (a named
+[--dt-s X] [--duration-s X] -o sim.parquet`` simulates one cast (a named
 Gaussian preset of the ``casts`` config section, or a sampled trajectory CSV)
 and writes the result table as Parquet (columns: :mod:`flycast_analysis.sim`).
 
@@ -48,7 +48,7 @@ def register(sub: Any) -> None:
         metavar="X",
         help="simulated time [s] (default: simulation.duration_s)",
     )
-    p.add_argument("--out", required=True, metavar="sim.parquet", help="output Parquet file")
+    p.add_argument("-o", "--output", dest="out", required=True, metavar="sim.parquet", help="output Parquet file")
     p.set_defaults(func=run_simulate)
 
     m = sub.add_parser(

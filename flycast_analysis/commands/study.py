@@ -25,49 +25,67 @@ from typing import TYPE_CHECKING, Any
 from ..config import load_config
 from ..errors import ConfigError
 from ..io import atomic_open, write_text_atomic
+from ._progress import progress_bar
 
 if TYPE_CHECKING:
     from ..studies import SweepResult
 
-_SHAPING_FLAGS = (
-    ("--gamma-in", "gamma_in", float, "input gain gamma_in [1]"),
-    ("--beta", "beta", float, "correction gain beta [1]"),
-    ("--interval-reading", "interval_reading", str, "fixed_end or period_multiple"),
-    ("--period-multiple", "period_multiple", float, "T in damped periods (period_multiple)"),
-    ("--terminal", "terminal", str, "paper, velocity or velocity+acceleration"),
+#: (flag, dest, type, choices, help) of the overrides every study takes.
+_SHAPING_FLAGS: tuple[tuple[str, str, type, tuple[str, ...] | None, str], ...] = (
+    ("--gamma-in", "gamma_in", float, None, "input gain gamma_in [1]"),
+    ("--beta", "beta", float, None, "correction gain beta [1]"),
+    ("--interval-reading", "interval_reading", str, ("fixed_end", "period_multiple"), "how T is chosen"),
+    ("--period-multiple", "period_multiple", float, None, "T in damped periods (period_multiple)"),
+    ("--terminal", "terminal", str, ("paper", "velocity", "velocity+acceleration"), "terminal rows"),
 )
-_STUDY_FLAGS = (
-    ("--sysid-method", "sysid_method", str, "nls, pencil or paper"),
-    ("--x0-source", "x0_source", str, "fit or measured"),
-    ("--fit-start", "fit_start", str, "rsp or arm_stop"),
-    ("--fit-window", "fit_window_s", float, "identified record length [s]"),
-    ("--reading", "reading", str, "peak-to-peak reading reported: rsp or arm_stop"),
+_STUDY_FLAGS: tuple[tuple[str, str, type, tuple[str, ...] | None, str], ...] = (
+    ("--sysid-method", "sysid_method", str, ("nls", "pencil", "paper", "free"), "identification"),
+    ("--x0-source", "x0_source", str, ("fit", "measured"), "model state at the RSP"),
+    ("--fit-start", "fit_start", str, ("rsp", "arm_stop"), "start of the identified record"),
+    ("--fit-window", "fit_window_s", float, None, "identified record length [s]"),
+    ("--reading", "reading", str, ("rsp", "arm_stop"), "peak-to-peak reading reported"),
 )
 
 
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE", help="YAML config over the defaults")
     p.add_argument("--cast", metavar="NAME", help="cast preset (default studies.cast)")
-    p.add_argument("--json", required=True, metavar="OUT", help="JSON result (written last)")
+    p.add_argument(
+        "-o", "--output", dest="out", required=True, metavar="OUT.json",
+        help="the study's JSON result (written last)",
+    )  # fmt: skip
+    p.add_argument("--json", action="store_true", help="also print the JSON on standard output")
     p.add_argument("--out-dir", metavar="DIR", help="CSV and figures (default: the JSON's folder)")
-    for flag, dest, typ, hlp in _SHAPING_FLAGS + _STUDY_FLAGS:
-        p.add_argument(flag, dest=dest, type=typ, help=f"override: {hlp}")
+    p.add_argument("--quiet", action="store_true", help="no progress on standard error")
+    p.add_argument(
+        "--record-failure",
+        action="store_true",
+        help="when the study cannot run (a data or config error), write its JSON as "
+        '{"status": "failed", "error": ...} and exit 0 (the workflow shows it in the report)',
+    )
+    for flag, dest, typ, choices, hlp in _SHAPING_FLAGS + _STUDY_FLAGS:
+        p.add_argument(flag, dest=dest, type=typ, choices=choices, help=f"override: {hlp}")
 
 
 def register(sub: Any) -> None:
     """Add ``study`` with its five subcommands."""
-    p = sub.add_parser("study", help="simulation studies of the paper (Table 2, Figs. 6-10)")
+    p = sub.add_parser(
+        "study",
+        help="simulation studies (Table 2, Figs. 6-10, robustness, budget)",
+        description="The paper's simulation studies and the studies beyond it, on the bundled "
+        "simulator: each writes its JSON (-o), a CSV and figures (--out-dir).",
+    )
     ss = p.add_subparsers(dest="study", metavar="STUDY", required=True)
 
     it = ss.add_parser("iterations", help="Table 2 and Fig. 7: peak-to-peak per shaping iteration")
     _common(it)
     it.add_argument("--n-max", type=int, help="largest n_max (default studies.n_max)")
-    it.set_defaults(func=run_iterations)
+    it.set_defaults(func=_run_study, study_func=run_iterations)
 
     f6 = ss.add_parser("fig6", help="Fig. 6: full model vs identified second-order model")
     _common(f6)
     f6.add_argument("--iteration", type=int, default=0, help="iteration to compare (default 0)")
-    f6.set_defaults(func=run_fig6)
+    f6.set_defaults(func=_run_study, study_func=run_fig6)
 
     sw = ss.add_parser("sweep", help="Fig. 8: peak-to-peak over a gamma_in x beta grid")
     _common(sw)
@@ -91,20 +109,20 @@ def register(sub: Any) -> None:
         help="assemble the sweep from the --chunk JSONs (same config) instead of running it",
     )
     sw.add_argument("--chunks", type=int, metavar="N", help="number of chunks (with --chunk)")
-    sw.set_defaults(func=run_sweep)
+    sw.set_defaults(func=_run_study, study_func=run_sweep)
 
     ta = ss.add_parser("terminal-angle", help="Fig. 9: terminal wrist angle after shaping")
     _common(ta)
     ta.add_argument("--scales-deg", type=float, nargs="+", help="theta_w,scale values [deg]")
     ta.add_argument("--n-max", type=int, help="shapings (default studies.terminal_angle_n_max)")
-    ta.set_defaults(func=run_terminal_angle)
+    ta.set_defaults(func=_run_study, study_func=run_terminal_angle)
 
     ro = ss.add_parser(
         "robustness", help="reduction against the rod's model error, per shaping method"
     )
     _common(ro)
     ro.add_argument("--n", type=int, default=3, help="iterations of paper_n / robust_n (3)")
-    ro.set_defaults(func=run_robustness)
+    ro.set_defaults(func=_run_study, study_func=run_robustness)
 
     bu = ss.add_parser(
         "budget", help="reduction against a bound on the wrist correction (the twin's design)"
@@ -116,12 +134,12 @@ def register(sub: Any) -> None:
         nargs="+",
         help="bounds on the correction's angle [deg] (default: none, 90, 60, 45, 30, 20, 10)",
     )
-    bu.set_defaults(func=run_budget)
+    bu.set_defaults(func=_run_study, study_func=run_budget)
 
     rb = ss.add_parser("rebound", help="Fig. 10: link angular velocities and the rebound")
     _common(rb)
     rb.add_argument("--n-max", type=int, help="shapings (default studies.rebound_n_max)")
-    rb.set_defaults(func=run_rebound)
+    rb.set_defaults(func=_run_study, study_func=run_rebound)
 
 
 # ------------------------------------------------------------- helpers
@@ -129,9 +147,9 @@ def _setup(args: argparse.Namespace) -> tuple[dict[str, Any], Any, Path, Path]:
     from ..studies import study_settings
 
     cfg = load_config(args.config)
-    over = {dest: getattr(args, dest) for _, dest, _, _ in _SHAPING_FLAGS + _STUDY_FLAGS}
+    over = {dest: getattr(args, dest) for _, dest, _, _, _ in _SHAPING_FLAGS + _STUDY_FLAGS}
     st = study_settings(cfg, cast=args.cast, **over)
-    out_json = Path(args.json)
+    out_json = Path(args.out)
     out_dir = Path(args.out_dir) if args.out_dir else out_json.parent
     return cfg, st, out_json, out_dir
 
@@ -163,6 +181,32 @@ def write_json(path: Path, obj: Any) -> None:
     write_text_atomic(
         path, json.dumps(_clean(obj), indent=1, sort_keys=True, allow_nan=False) + "\n"
     )
+    _LAST_JSON[0] = path
+
+
+#: The JSON a study wrote last (``--json`` prints it).
+_LAST_JSON: list[Path | None] = [None]
+
+
+def _run_study(args: argparse.Namespace) -> int:
+    """Run the chosen study; ``--record-failure`` turns its own error into a failed record."""
+    from ..errors import FlycastError
+
+    try:
+        code = int(args.study_func(args))
+    except FlycastError as exc:
+        if not args.record_failure:
+            raise
+        out = Path(args.out)
+        if args.out_dir:
+            Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+        err = f"flycast study {args.study}: error: {exc}"
+        write_json(out, {"study": args.study, "status": "failed", "error": err})
+        print(err, file=sys.stderr)
+        return 0
+    if args.json and _LAST_JSON[0] is not None:
+        sys.stdout.write(Path(_LAST_JSON[0]).read_text(encoding="utf-8"))
+    return code
 
 
 def write_csv(path: Path, columns: Mapping[str, Sequence[Any]]) -> None:
@@ -253,8 +297,6 @@ def run_fig6(args: argparse.Namespace) -> int:
 
 def run_sweep(args: argparse.Namespace) -> int:
     """``flycast study sweep``: Fig. 8, with progress on stderr."""
-    from ..report import fig8_sweep
-    from ..studies import sweep_study
 
     cfg, st, out_json, out_dir = _setup(args)
     gammas, betas = _sweep_axes(cfg, args)
@@ -262,12 +304,14 @@ def run_sweep(args: argparse.Namespace) -> int:
     workers = int(_studies_cfg(cfg, "workers", args.workers))
     if (args.chunk is None) != (args.chunks is None):
         raise ConfigError("--chunk K and --chunks N go together")
-    step = max(1, len(gammas) * len(betas) // (20 * (args.chunks or 1)))
+    with progress_bar("sweep", quiet=args.quiet, unit="case") as progress:
+        return _sweep(args, st, cfg, gammas, betas, n_max, workers, out_json, out_dir, progress)
 
-    def progress(done: int, total: int) -> None:
-        if done % step == 0 or done == total:
-            print(f"sweep: {done}/{total}", file=sys.stderr, flush=True)
 
+def _sweep(
+    args: argparse.Namespace, st: Any, cfg: Any, gammas: list[float], betas: list[float],
+    n_max: int, workers: int, out_json: Path, out_dir: Path, progress: Any,
+) -> int:  # fmt: skip
     if args.chunk is not None:
         from ..studies import sweep_chunk
 
@@ -401,7 +445,8 @@ def run_robustness(args: argparse.Namespace) -> int:
         st, shaping=robust_sh, sysid_method="free", x0_source="measured", robust_iteration="ilc"
     )
     twin = replace(robust, robust_iteration="twin")
-    study = robustness_study(paper, robust, twin, n=int(args.n))
+    with progress_bar("robustness", quiet=args.quiet) as progress:
+        study = robustness_study(paper, robust, twin, n=int(args.n), progress=progress)
     stem = out_json.stem
     out_dir.mkdir(parents=True, exist_ok=True)
     files = _figure(lambda: robustness_sensitivity(study), out_dir / f"{stem}_sensitivity")
@@ -417,7 +462,8 @@ def run_budget(args: argparse.Namespace) -> int:
 
     cfg, st, out_json, out_dir = _setup(args)
     bounds = tuple(args.bounds_deg) if args.bounds_deg else BOUNDS_DEG
-    study = budget_study(st, bounds)
+    with progress_bar("budget", quiet=args.quiet, unit="bound") as progress:
+        study = budget_study(st, bounds, progress=progress)
     out_dir.mkdir(parents=True, exist_ok=True)
     files = _figure(lambda: budget_figure(study.to_dict()), out_dir / f"{out_json.stem}_budget")
     write_json(out_json, study.to_dict())

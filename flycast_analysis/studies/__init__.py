@@ -43,9 +43,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BOUNDS_DEG",
-    "BudgetStudy",
-    "budget_study",
     "ROBUST_ITERATIONS",
+    "BudgetStudy",
     "IterationRecord",
     "IterationsStudy",
     "IterativeResult",
@@ -56,6 +55,7 @@ __all__ = [
     "SweepChunk",
     "SweepResult",
     "TerminalAngleStudy",
+    "budget_study",
     "chunk_cells",
     "detect_rebound",
     "gather_sweep",

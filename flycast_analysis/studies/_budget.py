@@ -13,7 +13,7 @@ Each reduction is against the unshaped cast on the same rod.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -69,9 +69,12 @@ class BudgetStudy:
 
 
 def budget_study(
-    st: StudySettings, bounds_deg: Sequence[float | None] = BOUNDS_DEG
+    st: StudySettings,
+    bounds_deg: Sequence[float | None] = BOUNDS_DEG,
+    progress: Callable[[int, int], None] | None = None,
 ) -> BudgetStudy:
-    """Run the study (module docstring) with the study's twin settings (``loop.twin``)."""
+    """Run the study (module docstring) with the study's twin settings (``loop.twin``);
+    ``progress(done, total)`` after each bound."""
     shaping = st.shaping
     ctx = st.context(shaping, "twin")
     ctx = replace(ctx, settings=replace(ctx.settings, repeats=1))
@@ -94,7 +97,9 @@ def budget_study(
     rates: list[float | None] = []
     binding: list[str | None] = []
     notes: list[str] = []
-    for b in bounds_deg:
+    for i, b in enumerate(bounds_deg):
+        if progress is not None:
+            progress(i, len(bounds_deg))
         c = replace(ctx, settings=replace(ctx.settings, correction_max_deg=b))
         try:
             d = loop_step([it0], TwinUpdate(c), c)

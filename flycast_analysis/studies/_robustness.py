@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -118,6 +118,7 @@ def robustness_study(
     omega_errors_pct: Sequence[float] = OMEGA_ERRORS_PCT,
     zeta_scales: Sequence[float] = ZETA_SCALES,
     methods: Sequence[str] = METHODS,
+    progress: Callable[[int, int], None] | None = None,
 ) -> RobustnessStudy:
     """Run the study.
 
@@ -132,7 +133,17 @@ def robustness_study(
         None leaves those methods without a trajectory.
     n : int
         Iterations of ``paper_n``, ``robust_n`` and ``twin_n``.
+    progress : callable, optional
+        ``progress(done, total)`` after each of the three loops and each method's rods.
     """
+    total = 3 + len(methods)
+    done = [0]
+
+    def tick() -> None:
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], total)
+
     rod, arm, cast, W = st_paper.rod, st_paper.arm, st_paper.cast, st_paper.window_s
     notes: list[str] = []
     trajs: dict[str, JointTrajectory] = {}
@@ -142,6 +153,7 @@ def robustness_study(
             if st is None or not any(m.startswith(tag) for m in methods):
                 continue
             res = st.run(n, on_failure="stop")
+            tick()
             if res.stopped:
                 notes.append(f"{tag}: {res.stopped}")
             recs = res.records
@@ -189,6 +201,7 @@ def robustness_study(
                 notes.append(f"{name}: no trajectory (see the notes above)")
                 continue
             tr = trajs[name]
+            tick()
             for (label, r), b in zip(rods, base, strict=True):
                 try:
                     p, c = tip_p2p(r, arm, tr, window_s=W)

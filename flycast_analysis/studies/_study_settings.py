@@ -11,7 +11,7 @@ reports them), the robust design's ``studies.robust_iteration`` ("ilc" or
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -138,8 +138,12 @@ class StudySettings:
         shaping: ShapingSettings | None = None,
         nominal: Iteration | None = None,
         on_failure: str = "raise",
+        progress: Callable[[int, int], None] | None = None,
     ) -> IterativeResult:
-        """The loop on the simulator for iterations 0 ... n_max (module docstring)."""
+        """The loop on the simulator for iterations 0 ... n_max (module docstring).
+
+        ``progress(done, total)`` is called after each iteration is measured.
+        """
         shaping = shaping if shaping is not None else self.shaping
         cast = cast if cast is not None else self.cast
         update = self.update_name(shaping)
@@ -157,6 +161,7 @@ class StudySettings:
             acceptance=acceptance,  # type: ignore[arg-type]
             first=nominal if update == "paper" else None,
             on_failure=on_failure,  # type: ignore[arg-type]
+            on_step=None if progress is None else (lambda it: progress(it.k + 1, n_max + 1)),
         )  # fmt: skip
         return result_from_loop(
             res, shaping, update=update, worse_by_points=loop.worse_by_points,

@@ -22,7 +22,7 @@ for _b, _batch in enumerate(PLAN.analysis_batches()):
             cfg_hash=ANALYZE_HASH,
             code=CODE,
         shell:
-            "flycast analyze-batch {input.takes:q} --config {params.config:q}"
+            "flycast pipeline analyze-batch {input.takes:q} --config {params.config:q}"
             " {params.sheet} --out-dir results/analysis --track-dir results/tracks"
             " > {log:q} 2>&1"
 
@@ -46,7 +46,7 @@ rule tables:
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:
-        "flycast tables --config {params.config:q} --analyses {input.analyses:q}"
+        "flycast pipeline tables --config {params.config:q} --analyses {input.analyses:q}"
         " --loop-files {input.loop:q} {params.sheet} {params.refused}"
         " --peak-to-peak {output.peak:q} --summary {output.summary:q}"
         " --rejected {output.rejected:q} --plan {output.plan:q} > {log:q} 2>&1"

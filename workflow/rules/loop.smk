@@ -22,4 +22,4 @@ rule shape:
     shell:
         "flycast shape --config {params.config:q} --cast {wildcards.cast}"
         " --iteration {wildcards.iteration} {params.flags} {params.sheet}"
-        " --output {output.csv:q} --refuse-log {log:q} > {log:q} 2>&1"
+        " --output {output.csv:q} --record-refusal > {log:q} 2>&1"

@@ -45,7 +45,7 @@ rule report:
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:
-        "flycast report --config {params.config:q} {params.sheet}"
+        "flycast pipeline report --config {params.config:q} {params.sheet}"
         " --analyses {input.analyses:q} --tracks {input.tracks:q}"
         " --trajectories {input.loop:q} --studies-dir results/studies"
         " --studies {params.studies} --inputs {input.takes:q}"

@@ -1,11 +1,8 @@
-# The paper's simulation studies (Table 2, Figs. 6-10): one flycast study run
-# each, JSON results plus figures in a folder. A study that fails is recorded
-# (status "failed" and the error line of its log) and shown in the report, so
-# it never stops the trials' report. Only exit code 1 (a study's own error) is
-# recorded: a killed job (137), a machine error (74) or a crash of the
-# recorder fails the job, so that a rerun computes the study instead of
-# keeping a "failed" that says nothing about it. Switched off by
-# workflow.studies: false.
+# The simulation studies (Table 2, Figs. 6-10, robustness, budget): one flycast study
+# run each, JSON results plus figures in a folder. A study that cannot run (its own
+# data or config error) records itself as failed (--record-failure) and the report
+# shows it, so it never stops the takes' report; a killed job or a machine error
+# (exit 74) fails the job, so that a rerun computes the study.
 
 
 rule study:
@@ -21,18 +18,13 @@ rule study:
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:
-        "flycast study {wildcards.study} --config {params.config:q}"
-        " --json {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"
-        " || {{ test $? -eq 1 && flycast reject --study {wildcards.study} --log {log:q}"
-        " --out {output.json:q} --out-dir {output.figures:q}; }}"
+        "flycast study {wildcards.study} --config {params.config:q} --record-failure --quiet"
+        " -o {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"
 
 
-# The gamma_in x beta sweep (Fig. 8) in workflow.sweep_chunks jobs of
-# interleaved cells (one core each), so that a scheduler spreads them; a small
-# job gathers them into the sweep's JSON, CSV and figure, number for number
-# those of a one-job sweep (flycast_analysis.studies_sweep_chunks). A chunk
-# that fails is recorded as failed; the gathering then fails and records the
-# sweep as failed, which the report shows.
+# The gamma_in x beta sweep (Fig. 8) in workflow.sweep_chunks jobs of interleaved cells
+# (one core each), so that a scheduler spreads them; a small job gathers them into the
+# sweep's JSON, CSV and figure, number for number those of a one-job sweep.
 SWEEP_CHUNKS = int(WF["sweep_chunks"])
 
 
@@ -49,11 +41,9 @@ rule study_sweep_chunk:
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:
-        "flycast study sweep --config {params.config:q} --workers 1"
+        "flycast study sweep --config {params.config:q} --workers 1 --record-failure --quiet"
         " --chunk {wildcards.chunk} --chunks {params.chunks}"
-        " --json {output.json:q} > {log:q} 2>&1"
-        " || {{ test $? -eq 1 && flycast reject --study sweep --log {log:q}"
-        " --out {output.json:q}; }}"
+        " -o {output.json:q} > {log:q} 2>&1"
 
 
 rule study_sweep:
@@ -71,7 +61,5 @@ rule study_sweep:
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:
-        "flycast study sweep --config {params.config:q} --gather {input.parts:q}"
-        " --json {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"
-        " || {{ test $? -eq 1 && flycast reject --study sweep --log {log:q}"
-        " --out {output.json:q} --out-dir {output.figures:q}; }}"
+        "flycast study sweep --config {params.config:q} --gather {input.parts:q} --record-failure"
+        " --quiet -o {output.json:q} --out-dir {output.figures:q} > {log:q} 2>&1"

@@ -26,7 +26,7 @@ if PLAN.synthetic:
                 cfg_hash=TAKE_HASH,
                 code=CODE,
             shell:
-                "flycast make-trial --config {params.config:q} {params.takes}"
+                "flycast pipeline make-takes --config {params.config:q} {params.takes}"
                 " --perturbation-frac {params.frac} --noise-mm {params.noise}"
                 " --format-version {params.version} --units {params.units}"
                 " --out-dir results/synthetic > {log:q} 2>&1"

@@ -1,0 +1,201 @@
+"""``flycast shape`` (one step of the lab's loop) and ``flycast check-trajectory``.
+
+The takes are the package's own synthetic lab (``flycast pipeline make-takes``),
+analysed as a lab's (``flycast pipeline analyze-batch``); each command is run as a
+user runs it, through :func:`flycast_analysis.cli.main`.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flycast_analysis.cli import main
+from flycast_analysis.io import COLUMNS, read_trajectory_csv
+from flycast_analysis.iteration import trial_seed
+
+TAKES = ("forward_iter0_1", "forward_iter0_2", "forward_iter0_probe_slow", "forward_iter0_probe_fast")
+
+
+def _run(*args: str) -> int:
+    return main([str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def loop(tmp_path_factory):
+    """Iteration 0's files, its four synthetic takes analysed, and iteration 1 designed."""
+    d = tmp_path_factory.mktemp("shape")
+    traj = d / "trajectories"
+    traj.mkdir()
+    it0 = traj / "forward_iter0.csv"
+    assert _run("shape", "--cast", "forward", "--iteration", "0", "-o", it0) == 0
+    takes = d / "takes"
+    takes.mkdir()
+    args = ["pipeline", "make-takes", "--out-dir", takes]
+    for t in TAKES:
+        played = it0 if t.endswith(("_1", "_2")) else traj / f"forward_iter0_{t.split('_iter0_')[1]}.csv"
+        args += ["--take", t, played, trial_seed(7, t)]
+    assert _run(*args) == 0
+    an = d / "analysis"
+    an.mkdir()
+    csvs = [takes / f"{t}.csv" for t in TAKES]
+    assert _run("pipeline", "analyze-batch", *csvs, "--out-dir", an, "--track-dir", an) == 0
+    it1 = traj / "forward_iter1.csv"
+    step = [
+        "shape", "--cast", "forward", "--iteration", "1", "-o", it1,
+        "--takes", *[an / f"{t}.json" for t in TAKES],
+        "--tracks", *[an / f"{t}.parquet" for t in TAKES],
+        "--history", it0,
+    ]  # fmt: skip
+    assert _run(*step) == 0
+    return {"dir": d, "it0": it0, "it1": it1, "an": an, "step": step}
+
+
+class TestShape:
+    def test_iteration_0_is_the_commanded_cast_and_its_probes(self, loop) -> None:
+        it0 = loop["it0"]
+        t, q, qd, qdd, side = read_trajectory_csv(it0)
+        assert side["loop"]["kind"] == "commanded"
+        assert side["loop"]["source"] == {"kind": "preset", "cast": "forward"}
+        assert np.allclose(np.diff(t), 1e-3)
+        for probe, c in (("probe_slow", 1.1), ("probe_fast", 0.9)):
+            tp, qp, *_, sp = read_trajectory_csv(it0.with_name(f"forward_iter0_{probe}.csv"))
+            assert sp["time_scale"] == pytest.approx(c)
+            assert tp[-1] == pytest.approx(c * t[-1], abs=1e-3)
+            np.testing.assert_allclose(qp[-1], q[-1], atol=1e-9)
+
+    def test_iteration_1_is_designed_from_the_takes(self, loop) -> None:
+        t, q, qd, qdd, side = read_trajectory_csv(loop["it1"])
+        rec = side["loop"]
+        assert rec["update"] == "twin" and rec["kind"] == "design" and rec["base_iteration"] == 0
+        assert sorted(rec["takes_used"]["0"]) == sorted(TAKES)
+        assert rec["takes_excluded"] == {}
+        cal = rec["twin"]["calibration"]
+        assert cal["n_tracks"] == 4 and cal["rms_m"] < cal["rms_start_m"]
+        # the cast before the RSP is the commanded cast's, row for row
+        t0, q0, *_ = read_trajectory_csv(loop["it0"])
+        before = t < rec["twin"]["t_s"] - 1e-3
+        np.testing.assert_array_equal(q[before], q0[: before.sum()])
+        # the file ends at rest, and passes the check as written
+        assert np.abs(qd[-1]).max() < np.radians(0.5)
+        assert _run("check-trajectory", loop["it1"]) == 0
+
+    def test_json_prints_the_record(self, loop, capsys, tmp_path) -> None:
+        step = [a if a != loop["it1"] else tmp_path / "it1.csv" for a in loop["step"]]
+        assert _run(*step, "--json") == 0
+        rec = json.loads(capsys.readouterr().out)
+        assert rec["iteration"] == 1 and rec["twin"]["calibration"]["n_tracks"] == 4
+
+    def test_a_refused_step_leaves_no_robot_file(self, loop, tmp_path, capsys) -> None:
+        cfg = tmp_path / "tight.yaml"
+        cfg.write_text("loop:\n  twin:\n    calibration_max_rms_m: 0.000001\n")
+        out = tmp_path / "forward_iter1.csv"
+        step = [a if a != loop["it1"] else out for a in loop["step"]] + ["--config", cfg]
+        assert _run(*step) == 1
+        assert "calibration refused" in capsys.readouterr().err
+        assert not out.exists()
+        assert _run(*step, "--record-refusal") == 0
+        side = json.loads(out.with_suffix(".json").read_text())
+        assert side["status"] == "refused" and "calibration refused" in side["refused"]
+        assert out.read_text().startswith("# refused:")
+        assert _run("check-trajectory", out) == 1
+        assert "not a robot file" in capsys.readouterr().err
+
+    def test_history_must_hold_every_iteration_before(self, loop, tmp_path, capsys) -> None:
+        step = [a for a in loop["step"] if a != loop["it0"]]
+        step[step.index("--iteration") + 1] = "2"
+        step[step.index("-o") + 1] = tmp_path / "x.csv"
+        assert _run(*step, "--history", loop["it0"]) == 1
+        assert "--history needs the 2 files of iterations 0 ... 1" in capsys.readouterr().err
+
+    def test_a_take_needs_its_track(self, loop, tmp_path, capsys) -> None:
+        step = list(loop["step"])
+        i = step.index("--tracks")
+        del step[i + 1]
+        step[step.index("-o") + 1] = tmp_path / "x.csv"
+        assert _run(*step) == 1
+        assert "no track given for take" in capsys.readouterr().err
+
+
+def _table(path):
+    lines = path.read_text().splitlines()
+    return lines[0], np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+
+
+def _write_table(path, header, table):
+    body = "\n".join(",".join(f"{v:.9g}" for v in row) for row in table)
+    path.write_text(header + "\n" + body + "\n")
+
+
+AW = COLUMNS.index("alpha_w_rad_s2")
+OW = COLUMNS.index("omega_w_rad_s")
+
+
+@pytest.fixture(scope="module")
+def iter3(loop):
+    """A good robot file (iteration 1 of the loop above) and the default config (None)."""
+    return loop["it1"], None
+
+
+class TestHandBroken:
+    """Each hand-broken copy of a good iteration-3 file is refused, in one line naming all."""
+
+    @pytest.mark.parametrize(
+        "case,match",
+        [
+            ("cut500", r"row 500 \(t = 0\.499 s\): wrist velocity [-\d.]+ deg/s at the last row, "
+                       r"not at rest \(\|velocity\| < 0\.5 deg/s"),
+            ("start-mid", r"row 1 \(t = 0\.4 s\): \w+ velocity [-\d.]+ deg/s at the first row, "
+                          r"not at rest \(\|velocity\| < 0\.5 deg/s"),
+            ("spike600", r"row 401 \(t = 0\.4 s\): wrist jerk \(acceleration step / h\) "
+                         r"[-\d.e+]+ deg/s\^3 is beyond the limit \+-1e\+06 deg/s\^3"),
+            ("sign-flip", r"row \d+ \(t = [\d.]+ s\): wrist acceleration [-\d.]+ deg/s\^2 "
+                          r"disagrees with the central difference of the velocity column, "
+                          r"[-\d.]+ deg/s\^2 \(tolerance 500 deg/s\^2\)"),
+            ("zero", r"wrist acceleration 0 deg/s\^2 disagrees with the central difference"),
+            ("acc-step", r"row 40\d \(t = 0\.40\d s\): wrist velocity changed by [-\d.]+ deg/s "
+                         r"since row 1, the acceleration column integrates to [-\d.]+ deg/s "
+                         r"\(tolerance 1 deg/s\)"),
+            ("ends-moving", r"row \d+ \(t = [\d.]+ s\): wrist velocity 2\.86479 deg/s at the last "
+                            r"row, not at rest"),
+            ("starts-moving", r"row 1 \(t = 0 s\): wrist velocity 2\.86479 deg/s at the first row"),
+        ],
+    )  # fmt: skip
+    def test_refused(self, iter3, tmp_path, case, match, capsys):
+        out, cfg = iter3
+        header, tab = _table(out)
+        if case == "cut500":
+            tab = tab[:500]
+        elif case == "start-mid":
+            tab = tab[400:]
+        elif case == "spike600":
+            tab[400, AW] += 600.0  # [rad/s^2] at one row
+        elif case == "sign-flip":
+            tab[:, AW] *= -1
+        elif case == "zero":
+            tab[:, AW] = 0.0
+        elif case == "acc-step":
+            tab[400:600, AW] += 5.0  # [rad/s^2] on rows 401-600, velocity unchanged
+        elif case == "ends-moving":
+            tab[-1, OW] = 0.05  # [rad/s]: 2.9 deg/s, inside every continuity bound
+        else:
+            tab[0, OW] = 0.05
+        broken = tmp_path / f"{case}.csv"
+        _write_table(broken, header, tab)
+        capsys.readouterr()
+        assert main(["check-trajectory", str(broken)]) == 1
+        err = capsys.readouterr().err
+        assert re.search(match, err), err
+        assert all(line.startswith(f"{broken}: row ") for line in err.splitlines())
+
+    def test_good_copy_passes(self, iter3, tmp_path, capsys):
+        """The rewriting itself breaks nothing: an unchanged copy is OK."""
+        out, cfg = iter3
+        copy = tmp_path / "copy.csv"
+        _write_table(copy, *_table(out))
+        assert main(["check-trajectory", str(copy)]) == 0
+        assert "last row max |velocity|" in capsys.readouterr().out
