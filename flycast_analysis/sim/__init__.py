@@ -2,8 +2,10 @@
 
 Rod parameters (``_params``), equations of motion (``_dynamics``, numba), the
 RK4 integrator (``_integrate``), linear modes (``_modes``), arm kinematics
-(``_arm``), cast trajectories (``_casts``) and the front end that simulates a
-cast and writes its Parquet file (``_simulate``).
+(``_arm``), cast trajectories (``_casts``), the front end that simulates a
+cast and writes its Parquet file (``_simulate``), and the batch simulator
+that runs many casts, each its own rod and trajectory, in one compiled call,
+one cast per SIMD lane (``_batch``, kernels in ``_batch_kernel``).
 
 Simulation result convention (``SimResult.to_frame()``, and the Parquet file
 ``flycast simulate`` writes), one row per integration step, float64:
@@ -32,6 +34,7 @@ from .._lazy import attach
 
 if TYPE_CHECKING:
     from ._arm import ArmParams, from_link_angles, hand_kinematics, to_link_angles
+    from ._batch import BatchResult, simulate_batch
     from ._casts import (
         TRAJECTORY_CSV_COLUMNS,
         GaussianCast,
@@ -71,6 +74,7 @@ __all__ = [
     "TRAJECTORY_CSV_COLUMNS",
     "ArmParams",
     "BaseMotion",
+    "BatchResult",
     "GaussianCast",
     "JointTrajectory",
     "Mode",
@@ -93,6 +97,7 @@ __all__ = [
     "mechanical_energy",
     "modal_system",
     "read_sim_parquet",
+    "simulate_batch",
     "simulate_cast",
     "simulate_casts",
     "simulate_rod",

@@ -51,7 +51,8 @@ def rod_to_dict(rod: RodParams) -> dict[str, Any]:
     }
 
 
-def _check_steps(dt_s: float, duration_s: float) -> int:
+def check_steps(dt_s: float, duration_s: float) -> int:
+    """N = round(duration_s / dt_s) integration steps; ConfigError naming a bad argument."""
     if not (isinstance(dt_s, int | float) and math.isfinite(dt_s) and dt_s > 0):
         raise ConfigError(f"dt_s must be > 0, got {dt_s!r}")
     if not (isinstance(duration_s, int | float) and math.isfinite(duration_s) and duration_s > 0):
@@ -98,7 +99,7 @@ def base_motion_from_trajectory(
         dt_s or duration_s is not > 0.
     """
     del rod  # the hand has no offset from the handle: nothing rod-specific here
-    n = _check_steps(dt_s, duration_s)
+    n = check_steps(dt_s, duration_s)
     t = np.arange(2 * n + 1) * (0.5 * dt_s)
     q, qd, qdd = traj.evaluate(t)
     hk = hand_kinematics(arm, q, qd, qdd)
@@ -277,6 +278,30 @@ def _initial_state(rod: RodParams, base: BaseMotion) -> tuple[NDArray, NDArray]:
     return theta0, omega0
 
 
+def sim_metadata(
+    rod: RodParams,
+    arm: ArmParams,
+    traj: JointTrajectory,
+    dt_s: float,
+    duration_s: float,
+    n_steps: int,
+) -> dict[str, Any]:
+    """The JSON-able provenance of one simulated cast (:attr:`SimResult.metadata`)."""
+    return {
+        "kind": "flycast.sim",
+        "version": __version__,
+        "rod": rod_to_dict(rod),
+        "arm": arm.to_dict(),
+        "cast": _traj_to_dict(traj),
+        "dt_s": float(dt_s),
+        "duration_s": float(duration_s),
+        "n_steps": int(n_steps),
+        "initial_state": "static equilibrium at the initial handle angle, rotating rigidly "
+        "at the initial handle rate",
+        "after_t_end": "arm holds its final angles (rates and accelerations 0)",
+    }
+
+
 def _result(
     rod: RodParams,
     arm: ArmParams,
@@ -291,19 +316,7 @@ def _result(
     jx, jy = rt.joint_positions(rod, base)
     q, qd, qdd = traj.evaluate(t)
     hk = hand_kinematics(arm, q, qd, qdd)
-    meta = {
-        "kind": "flycast.sim",
-        "version": __version__,
-        "rod": rod_to_dict(rod),
-        "arm": arm.to_dict(),
-        "cast": _traj_to_dict(traj),
-        "dt_s": float(dt_s),
-        "duration_s": float(duration_s),
-        "n_steps": int(t.size - 1),
-        "initial_state": "static equilibrium at the initial handle angle, rotating rigidly "
-        "at the initial handle rate",
-        "after_t_end": "arm holds its final angles (rates and accelerations 0)",
-    }
+    meta = sim_metadata(rod, arm, traj, dt_s, duration_s, int(t.size - 1))
     return SimResult(
         t=t,
         theta=theta,
@@ -366,7 +379,7 @@ def simulate_cast(
     base = base_motion_from_trajectory(arm, rod, traj, dt_s, duration_s)
     theta0, omega0 = _initial_state(rod, base)
     rt = simulate_rod(rod, base, theta0, omega0)
-    return _result(rod, arm, traj, base, rt, dt_s, _check_steps(dt_s, duration_s) * dt_s)
+    return _result(rod, arm, traj, base, rt, dt_s, check_steps(dt_s, duration_s) * dt_s)
 
 
 def simulate_casts(
@@ -388,7 +401,7 @@ def simulate_casts(
     theta0 = np.stack([th for th, _ in init])
     omega0 = np.stack([om for _, om in init])
     rts = simulate_rod_batch(rod, bases, theta0, omega0)
-    dur = _check_steps(dt_s, duration_s) * dt_s
+    dur = check_steps(dt_s, duration_s) * dt_s
     return [
         _result(rod, arm, tr, b, rt, dt_s, dur) for tr, b, rt in zip(trajs, bases, rts, strict=True)
     ]
