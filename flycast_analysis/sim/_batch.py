@@ -51,8 +51,11 @@ class BatchResult:
         finite even for a failed cast).
     failed_step : ndarray of int64, shape (N,)
         -1 for a cast that ran to the end; else the first integration step k
-        (t = k dt) whose state is not finite, where
-        :func:`~flycast_analysis.sim.simulate_cast` raises.
+        (t = k dt) whose state is not finite or has blown up (a link angle
+        beyond 1e5 rad), or 0 if the rod has no static equilibrium at the
+        cast's initial handle angle (Newton did not converge). Where
+        :func:`~flycast_analysis.sim.simulate_cast` raises, at the first
+        non-finite state, a blown-up cast is caught a step or two earlier.
     results : tuple of (SimResult or None), optional
         With ``full=True``: each cast's :class:`~flycast_analysis.sim.SimResult`
         at every step (None for a failed cast); else None.
@@ -113,6 +116,9 @@ def _check_casts(
         if type(trajs) in (GaussianCast, SampledTrajectory)
         else _as_list(trajs, "trajs", JointTrajectory)
     )
+    for name, items in (("rods", rod_list), ("trajs", traj_list)):
+        if items is not None and not items:
+            raise ConfigError(f"{name} must hold at least one cast, got an empty sequence")
     if rod_list is None and traj_list is None:
         rod_list, traj_list = [rods], [trajs]
     elif rod_list is None:
@@ -120,9 +126,6 @@ def _check_casts(
     elif traj_list is None:
         traj_list = [trajs] * len(rod_list)
     assert traj_list is not None
-    for name, items in (("rods", rod_list), ("trajs", traj_list)):
-        if not items:
-            raise ConfigError(f"{name} must hold at least one cast, got an empty sequence")
     if len(rod_list) != len(traj_list):
         raise ConfigError(
             f"rods and trajs must have the same length (one rod per cast), got "
@@ -295,9 +298,9 @@ def simulate_batch(
     (same initial state: the static equilibrium at the initial handle angle,
     rotating rigidly with the handle's initial rate; same RK4 on the same
     half-step samples), to rounding: the kernel's sin and cos are its own
-    (within 1 ulp of libm's). A cast whose state stops being finite (an unstable
-    step for a stiff rod) gets its ``failed_step`` and NaN tip samples from
-    then on; the other casts are unaffected.
+    (within 1 ulp of libm's). A cast whose state blows up (an unstable step
+    for a stiff rod) gets its ``failed_step`` and NaN tip samples from then
+    on; the other casts are unaffected.
 
     The first call for a link count compiles the kernel (about a minute) and
     caches it on disk; later processes load it.

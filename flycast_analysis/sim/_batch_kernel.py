@@ -62,7 +62,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["BLOCK", "KIND_GAUSSIAN", "KIND_HERMITE", "LANES", "batch_kernel"]
+__all__ = ["ANGLE_LIMIT_RAD", "BLOCK", "KIND_GAUSSIAN", "KIND_HERMITE", "LANES", "batch_kernel"]
 
 #: Casts per chunk (the trip count of every lane loop): four 4-double vectors
 #: (LLVM prefers 256-bit vectors even on AVX-512 machines). Measured on the
@@ -72,6 +72,10 @@ LANES = 16
 #: Integration steps per block of base samples (2 BLOCK + 1 half-step rows
 #: per field on the stack, ~50 kB for all fields at 16 lanes).
 BLOCK = 8
+#: A link angle beyond this [rad] (16,000 turns) means the cast has blown
+#: up: :func:`_sincos` reduces exactly only below 2**19 pi/2 ~ 8e5 rad, and a
+#: physical cast stays within a few turns.
+ANGLE_LIMIT_RAD = 1e5
 #: Trajectory kinds of the packed casts.
 KIND_GAUSSIAN = 0
 KIND_HERMITE = 1
@@ -569,8 +573,9 @@ def batch_kernel(n_links: int) -> Callable[..., Any]:
     cast starts in the static equilibrium at its handle angle at t = 0,
     rotating with the handle's rate. The tip and wrist are written every
     ``stride`` steps. ``failed[c]`` receives -1, or the first step whose state
-    is not finite (the cast's later tip samples are NaN), or 0 if the static
-    equilibrium did not converge (every tip sample NaN). With ``full`` the
+    is not finite or has a link angle beyond :data:`ANGLE_LIMIT_RAD` (the
+    cast's later tip samples are NaN), or 0 if the static equilibrium did not
+    converge (every tip sample NaN). With ``full`` the
     state, the commanded angles and ``arm`` (elbow x, y, wrist x, y) are
     written at every step (F = P), else those arrays may be empty.
     """
@@ -774,11 +779,12 @@ def batch_kernel(n_links: int) -> Callable[..., Any]:
                                 w[i, lane] = wn if last else w[i, lane]
                     for lane in range(LANES):
                         c = c0 + lane
-                        finite = True
+                        sane = True
                         for i in range(m):
-                            finite = finite and math.isfinite(y[i, lane])
-                            finite = finite and math.isfinite(w[i, lane])
-                        if not finite and failed[c] < 0:
+                            # False for NaN too
+                            sane = sane and abs(y[i, lane]) < ANGLE_LIMIT_RAD
+                            sane = sane and math.isfinite(w[i, lane])
+                        if not sane and failed[c] < 0:
                             failed[c] = step + 1
             # the state at the last step
             row = 2 * nb
