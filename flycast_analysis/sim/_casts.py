@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -326,23 +327,74 @@ class SampledTrajectory:
         except TrajectoryError as exc:
             raise TrajectoryError(f"{path}: {exc}") from None
 
+    @cached_property
+    def _quintics(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Each knot interval's width h (n-1,) [s] and quintic coefficients (6, n-1, 3).
+
+        p(u) = sum_j c_j u^j on u = (t - t_k) / h, matching q, qd h and qdd h^2
+        at both knots. Computed once per table, by the expressions a sample's
+        evaluation would use, so the values are the same to the bit.
+        (Coefficient-major, so a sample's gather is contiguous per coefficient:
+        numpy on strided views is ~8x slower.)
+        """
+        h = (self.t[1:] - self.t[:-1])[:, None]
+        p0, p1 = self.q[:-1], self.q[1:]
+        v0, v1 = self.qd[:-1] * h, self.qd[1:] * h
+        a0, a1 = self.qdd[:-1] * h * h, self.qdd[1:] * h * h
+        coef = np.empty((6, h.size, 3))
+        coef[0] = p0
+        coef[1] = v0
+        coef[2] = 0.5 * a0
+        coef[3] = 10 * (p1 - p0) - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1
+        coef[4] = -15 * (p1 - p0) + 8 * v0 + 7 * v1 + 1.5 * a0 - a1
+        coef[5] = 6 * (p1 - p0) - 3 * (v0 + v1) - 0.5 * (a0 - a1)
+        return h[:, 0], coef
+
     def evaluate(self, t: ArrayLike) -> Triple:
         """Angles [rad], rates [rad/s], accelerations [rad/s²] at ``t`` [s], each (len(t), 3)."""
         t = np.atleast_1d(np.asarray(t, dtype=np.float64))
         k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
-        h = (self.t[k + 1] - self.t[k])[:, None]
-        u = np.clip((t - self.t[k]) / h[:, 0], 0.0, 1.0)[:, None]
-        p0, p1 = self.q[k], self.q[k + 1]
-        v0, v1 = self.qd[k] * h, self.qd[k + 1] * h
-        a0, a1 = self.qdd[k] * h * h, self.qdd[k + 1] * h * h
-        # Coefficients of p(u) = sum c_j u^j for the quintic Hermite basis.
-        c0, c1, c2 = p0, v0, 0.5 * a0
-        c3 = 10 * (p1 - p0) - 6 * v0 - 4 * v1 - 1.5 * a0 + 0.5 * a1
-        c4 = -15 * (p1 - p0) + 8 * v0 + 7 * v1 + 1.5 * a0 - a1
-        c5 = 6 * (p1 - p0) - 3 * (v0 + v1) - 0.5 * (a0 - a1)
-        q = c0 + u * (c1 + u * (c2 + u * (c3 + u * (c4 + u * c5))))
-        qd = (c1 + u * (2 * c2 + u * (3 * c3 + u * (4 * c4 + u * 5 * c5)))) / h
-        qdd = (2 * c2 + u * (6 * c3 + u * (12 * c4 + u * 20 * c5))) / (h * h)
+        widths, coef = self._quintics
+        hk = widths[k]
+        u1 = np.clip((t - self.t[k]) / hk, 0.0, 1.0)
+        # Horner in place on full (len(t), 3) operands from one np.take: each
+        # numpy temporary of this size costs more (allocation, page faults)
+        # than its arithmetic, and so do broadcasting a column and
+        # fancy-indexing rows. Every step is one of the expressions
+        #   q = c0 + u (c1 + u (c2 + u (c3 + u (c4 + u c5))))
+        #   qd = (c1 + u (2 c2 + u (3 c3 + u (4 c4 + u 5 c5)))) / h
+        #   qdd = (2 c2 + u (6 c3 + u (12 c4 + u 20 c5))) / h^2
+        # in the same order (x + y == y + x and x y == y x exactly).
+        c0, c1, c2, c3, c4, c5 = np.take(coef, k, axis=1)
+        h = np.repeat(hk[:, None], 3, axis=1)
+        u = np.repeat(u1[:, None], 3, axis=1)
+        tmp = np.empty_like(u)
+
+        def add(acc: NDArray[np.float64], scale: float, c: NDArray[np.float64]) -> None:
+            if scale == 1:
+                acc += c
+            else:
+                np.multiply(c, scale, out=tmp)
+                acc += tmp
+
+        def horner(acc: NDArray[np.float64], *terms: tuple[float, NDArray[np.float64]]) -> None:
+            for scale, c in terms:  # acc = scale c + u acc
+                acc *= u
+                add(acc, scale, c)
+
+        q = c5.copy()
+        horner(q, (1, c4), (1, c3), (1, c2), (1, c1), (1, c0))
+        qd = u * 5
+        qd *= c5
+        add(qd, 4, c4)
+        horner(qd, (3, c3), (2, c2), (1, c1))
+        qd /= h
+        qdd = u * 20
+        qdd *= c5
+        add(qdd, 12, c4)
+        horner(qdd, (6, c3), (2, c2))
+        h *= h
+        qdd /= h
         before, after = t < self.t[0], t > self.t[-1]
         q[before] = self.q[0]
         q[after] = self.q[-1]

@@ -47,11 +47,6 @@ def _joint_matrix(values: NDArray[np.float64]) -> NDArray[np.float64]:
     return D.T @ (values[:, None] * D)
 
 
-def _static_residual(rod: RodParams, theta: NDArray[np.float64], g: float) -> NDArray[np.float64]:
-    _, S = chain_coefficients(rod)
-    return (-_joint_matrix(rod.stiffness) @ theta - S * g * np.cos(theta))[1:]
-
-
 def static_equilibrium(rod: RodParams, handle_angle_rad: float) -> NDArray[np.float64]:
     """Link angles of the rod at rest under gravity, handle clamped at ``handle_angle_rad``.
 
@@ -78,10 +73,12 @@ def static_equilibrium(rod: RodParams, handle_angle_rad: float) -> NDArray[np.fl
         raise SimulationError(f"handle_angle_rad must be finite, got {handle_angle_rad!r}")
     _, S = chain_coefficients(rod)
     K = _joint_matrix(rod.stiffness)
+    minus_K = -K  # built once, not per iteration
     theta = np.full(rod.n_links, a0)
     for g in np.linspace(0.0, rod.gravity, 9)[1:]:  # continuation in gravity
         for _ in range(50):
-            res = _static_residual(rod, theta, g)
+            # Q_f(theta, 0) at gravity g: -(K theta)_j - S_j g cos(theta_j)
+            res = (minus_K @ theta - S * g * np.cos(theta))[1:]
             jac = -K[1:, 1:] + np.diag(S[1:] * g * np.sin(theta[1:]))
             step = np.linalg.solve(jac, -res)
             theta[1:] += step

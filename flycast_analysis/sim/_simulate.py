@@ -28,7 +28,7 @@ from .. import __version__
 from ..config import require_keys, require_positive
 from ..errors import ConfigError, SimulationError
 from ..io import atomic_path
-from ._arm import ArmParams, hand_kinematics
+from ._arm import ArmParams, HandKinematics, hand_kinematics
 from ._casts import JointTrajectory
 from ._integrate import BaseMotion, RodTrajectory, simulate_rod, simulate_rod_batch
 from ._modes import static_equilibrium
@@ -99,11 +99,18 @@ def base_motion_from_trajectory(
         dt_s or duration_s is not > 0.
     """
     del rod  # the hand has no offset from the handle: nothing rod-specific here
+    return _arm_motion(arm, traj, dt_s, duration_s)[0]
+
+
+def _arm_motion(
+    arm: ArmParams, traj: JointTrajectory, dt_s: float, duration_s: float
+) -> tuple[BaseMotion, tuple[NDArray, NDArray, NDArray], HandKinematics]:
+    """The base motion, and the commanded angles and arm kinematics on its half-step grid."""
     n = check_steps(dt_s, duration_s)
     t = np.arange(2 * n + 1) * (0.5 * dt_s)
     q, qd, qdd = traj.evaluate(t)
     hk = hand_kinematics(arm, q, qd, qdd)
-    return BaseMotion(
+    base = BaseMotion(
         dt_s=float(dt_s),
         x=np.ascontiguousarray(hk.wrist_pos[:, 0]),
         y=np.ascontiguousarray(hk.wrist_pos[:, 1]),
@@ -115,6 +122,7 @@ def base_motion_from_trajectory(
         omega=np.ascontiguousarray(hk.handle_rate),
         alpha=np.ascontiguousarray(hk.handle_acc),
     )
+    return base, (q, qd, qdd), hk
 
 
 @dataclass(frozen=True)
@@ -310,12 +318,21 @@ def _result(
     rt: RodTrajectory,
     dt_s: float,
     duration_s: float,
+    half_steps: tuple[tuple[NDArray, NDArray, NDArray], HandKinematics] | None = None,
 ) -> SimResult:
     t = np.asarray(rt.t, dtype=np.float64)
     theta = np.asarray(rt.theta, dtype=np.float64)
     jx, jy = rt.joint_positions(rod, base)
-    q, qd, qdd = traj.evaluate(t)
-    hk = hand_kinematics(arm, q, qd, qdd)
+    if half_steps is None:
+        q, qd, qdd = traj.evaluate(t)
+        elbow = hand_kinematics(arm, q, qd, qdd).elbow_pos
+    else:
+        # the base motion's samples at the integration steps: t = k dt is the
+        # half-step grid's (2k) (dt / 2) to the bit, so these are what
+        # evaluating at t would give, without evaluating twice
+        (q, qd, qdd), hk = half_steps
+        q, qd, qdd = (np.ascontiguousarray(a[::2]) for a in (q, qd, qdd))
+        elbow = hk.elbow_pos[::2]
     meta = sim_metadata(rod, arm, traj, dt_s, duration_s, int(t.size - 1))
     return SimResult(
         t=t,
@@ -323,8 +340,8 @@ def _result(
         omega=np.asarray(rt.omega, dtype=np.float64),
         joint_x=np.asarray(jx, dtype=np.float64),
         joint_y=np.asarray(jy, dtype=np.float64),
-        elbow_x=hk.elbow_pos[:, 0].copy(),
-        elbow_y=hk.elbow_pos[:, 1].copy(),
+        elbow_x=elbow[:, 0].copy(),
+        elbow_y=elbow[:, 1].copy(),
         q=q,
         qd=qd,
         qdd=qdd,
@@ -376,10 +393,11 @@ def simulate_cast(
     casts start with a handle rate of ~4e-5 of the peak, hence practically
     at rest.
     """
-    base = base_motion_from_trajectory(arm, rod, traj, dt_s, duration_s)
+    base, commanded, hk = _arm_motion(arm, traj, dt_s, duration_s)
     theta0, omega0 = _initial_state(rod, base)
     rt = simulate_rod(rod, base, theta0, omega0)
-    return _result(rod, arm, traj, base, rt, dt_s, check_steps(dt_s, duration_s) * dt_s)
+    duration = check_steps(dt_s, duration_s) * dt_s
+    return _result(rod, arm, traj, base, rt, dt_s, duration, (commanded, hk))
 
 
 def simulate_casts(
