@@ -60,6 +60,7 @@ def mixed_casts() -> tuple[list[RodParams], list]:
     """20 casts (more than one chunk of lanes): varied rods and every kind of trajectory."""
     fwd = SampledTrajectory.from_gaussian(FORWARD, DT)
     coarse = SampledTrajectory.from_gaussian(TABLE1, 1e-2)  # knots off the half-step grid
+    late = SampledTrajectory(fwd.t + 0.0513, fwd.q, fwd.qd, fwd.qdd)  # holds its start first
     trajs = [
         TABLE1,
         FORWARD,
@@ -69,6 +70,7 @@ def mixed_casts() -> tuple[list[RodParams], list]:
         time_scaled(fwd, 0.9),
         time_scaled(fwd, 1.1),
         Wave(),
+        late,
     ]
     rods = [
         ROD,

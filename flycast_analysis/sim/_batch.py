@@ -302,8 +302,8 @@ def simulate_batch(
     for a stiff rod) gets its ``failed_step`` and NaN tip samples from then
     on; the other casts are unaffected.
 
-    The first call for a link count compiles the kernel (about a minute) and
-    caches it on disk; later processes load it.
+    The first call for a link count compiles the kernel (~25 s on a 2-core
+    machine) and caches it on disk; later processes load it in ~0.1 s.
     """
     for name, value in (("dt_s", dt_s), ("duration_s", duration_s)):
         if isinstance(value, bool):

@@ -13,8 +13,8 @@ multiple of :data:`LANES`. A chunk of ``LANES`` consecutive casts is one
 over the casts ("lanes") is innermost and of constant trip count, so LLVM
 turns it into vector instructions, one cast per vector element.
 
-*What makes the lane loops vectorise* (each point was measured: without it
-the loop stays scalar, 4-5x slower):
+*What makes the lane loops vectorise* (each point was found by reading the
+generated assembly: without it the loop stays scalar, ~3x slower):
 
 1. The link count is a compile-time constant. :func:`batch_kernel` builds
    the kernel in a closure over ``n`` (cached on disk per n: numba keys the
@@ -125,7 +125,10 @@ def _stack(typingctx: Any, rows: Any, cols: Any) -> Any:
     return arrty(rows, cols), codegen
 
 
-# fdlibm (e_rem_pio2.c medium case, k_sin.c, k_cos.c) constants.
+# Constants of fdlibm's e_rem_pio2.c (medium case), k_sin.c and k_cos.c
+# (Copyright (C) 1993 by Sun Microsystems, Inc.: "Permission to use, copy,
+# modify, and distribute this software is freely granted, provided that this
+# notice is preserved.").
 _TWO_OVER_PI = 6.36619772367581382433e-01
 _PIO2_1 = 1.57079632673412561417e00  # first 33 bits of pi/2
 _PIO2_2 = 6.07710050630396597660e-11  # next 33 bits
