@@ -53,7 +53,9 @@ def copy_project(dest: Path, config: dict[str, Any] | None = None) -> Path:
     return dest
 
 
-def snakemake(project: Path, *args: str, timeout: float = 900.0) -> subprocess.CompletedProcess[str]:
+def snakemake(
+    project: Path, *args: str, timeout: float = 900.0
+) -> subprocess.CompletedProcess[str]:
     """``snakemake --cores 2`` in ``project`` with this interpreter's environment."""
     env = dict(os.environ)
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
@@ -132,7 +134,12 @@ def run_lab_loop(
             sim = rig.record(project / row["trajectory"], raw / f"{name}.csv", name)
             out.takes.append(name)
             out.sims[name] = sim
-            out.purposes[name] = (row["cast"], int(row["iteration"]), row["purpose"], row["trajectory"])
+            out.purposes[name] = (
+                row["cast"],
+                int(row["iteration"]),
+                row["purpose"],
+                row["trajectory"],
+            )
             if row["purpose"] == "repeat":
                 key = (row["cast"], int(row["iteration"]))
                 out.true_p2p.setdefault(key, []).append(rig.peak_to_peak(sim))
@@ -171,7 +178,13 @@ if __name__ == "__main__":  # a quick run by hand: python tests/lab_loop.py KIND
     kind, cast, where = sys.argv[1], sys.argv[2], Path(sys.argv[3])
     proj = copy_project(
         where,
-        {"workflow": {"casts": [cast], "studies": False, "synthetic": {"enabled_when_no_raw": False}}},
+        {
+            "workflow": {
+                "casts": [cast],
+                "studies": False,
+                "synthetic": {"enabled_when_no_raw": False},
+            }
+        },
     )
     targets = tuple(sys.argv[4:])  # e.g. results/tables/next_trials.csv (no report)
     result = run_lab_loop(proj, LabRig(hidden_rod(kind), seed=1), extra_args=targets)

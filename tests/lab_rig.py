@@ -224,7 +224,9 @@ class LabRig:
         frame = pd.DataFrame(cols)
         meta = {"arm": {"shoulder_height_m": self.shoulder_height_m}}
         seed = _seed(self.seed, name, "noise") % (2**31)
-        export_motive_csv(frame, out_csv, noise_mm=self.noise_mm, seed=seed, meta=meta, take_name=name)
+        export_motive_csv(
+            frame, out_csv, noise_mm=self.noise_mm, seed=seed, meta=meta, take_name=name
+        )
         self.played.append(name)
         return sim
 

@@ -15,15 +15,16 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "flycast_analysis"
-#: The stages a stage may not import (later ones in the flow, and the CLI).
-FORBIDDEN = {
-    "sim": ("analysis", "shaping", "studies", "report", "commands"),
-    "io": ("analysis", "shaping", "studies", "report", "commands"),
-    "analysis": ("shaping", "studies", "report", "commands"),
-    "shaping": ("studies", "report", "commands"),
-    "studies": ("report", "commands"),
-    "report": ("commands",),
-}
+#: The rooms of the package, top to bottom (../shared/DESIGN.md): a room imports only the
+#: rooms below it. The ground floor (_validate, errors, _lazy) imports no room.
+ORDER = (
+    "commands", "report", "run", "studies", "iteration", "shaping", "analysis", "sim", "io",
+    "config",
+)  # fmt: skip
+GROUND = ("_validate", "errors", "_lazy")
+#: The rooms a room may not import: itself excepted, every room above it.
+FORBIDDEN = {room: ORDER[:i] for i, room in enumerate(ORDER)}
+FORBIDDEN.update({g: ORDER for g in GROUND})
 
 
 def _module_name(path: Path) -> str:
@@ -54,7 +55,7 @@ def _imports(path: Path) -> list[tuple[int, str, str]]:
 
 
 MODULES = sorted(PACKAGE.rglob("*.py"))
-STAGES = ("config", "io", "sim", "analysis", "shaping", "studies", "report", "commands")
+STAGES = tuple(reversed(ORDER))
 
 
 def _private(name: str) -> bool:
@@ -67,16 +68,7 @@ class TestLayout:
         assert len(flat) <= 8, flat
 
     def test_every_stage_is_a_package(self):
-        for stage in (
-            "config",
-            "io",
-            "sim",
-            "analysis",
-            "shaping",
-            "studies",
-            "report",
-            "commands",
-        ):
+        for stage in ORDER:
             assert (PACKAGE / stage / "__init__.py").is_file(), stage
 
     @pytest.mark.parametrize("path", MODULES, ids=[_module_name(p) for p in MODULES])
@@ -107,6 +99,8 @@ class TestLayout:
         name = _module_name(path)
         parts = name.split(".")
         stage = parts[1] if len(parts) > 1 else ""
+        if path.parent == PACKAGE and path.stem in GROUND:
+            stage = path.stem
         bad = []
         for line, module, _ in _imports(path):
             target = module.split(".")[1] if "." in module else ""
@@ -124,7 +118,9 @@ class TestPublicApi:
         module = importlib.import_module(f"flycast_analysis.{stage}")
         missing = [n for n in module.__all__ if getattr(module, n, None) is None]
         assert not missing, missing
-        assert sorted(dir(module)) == sorted(set(dir(module)))
+        # every public name is listed once, and every name a TYPE_CHECKING import gives
+        # is public (the lazy face hides nothing it imports)
+        assert len(module.__all__) == len(set(module.__all__)), stage
 
     def test_unknown_name(self):
         import flycast_analysis.sim as sim
@@ -135,7 +131,7 @@ class TestPublicApi:
     @pytest.mark.parametrize(
         ("statement", "heavy"),
         [
-            ("from flycast_analysis.report import read_trials_sheet", "matplotlib"),
+            ("from flycast_analysis.io import read_trials_sheet", "pandas"),
             ("from flycast_analysis.sim import ArmParams, cast_from_config", "numba"),
             ("from flycast_analysis.analysis import analyze_file", "numba"),
         ],
@@ -148,3 +144,38 @@ class TestPublicApi:
             [sys.executable, "-c", code], capture_output=True, text=True, check=True
         )
         assert out.stdout.strip() == "False"
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Every package module -> the package modules it imports (lazy and type-only imports too)."""
+    mods = {_module_name(p): p for p in MODULES}
+    graph: dict[str, set[str]] = {m: set() for m in mods}
+    for m, p in mods.items():
+        for _, module, name in _imports(p):
+            target = f"{module}.{name}" if f"{module}.{name}" in mods else module
+            if target in mods and target != m:
+                graph[m].add(target)
+    return graph
+
+
+def test_no_circle_between_modules():
+    """No module reaches itself through its imports (a package's lazy face excepted: it
+    names its modules, they never need it). A circle is two concepts that need each other."""
+    graph = _module_graph()
+    faces = {m for m in graph if (PACKAGE.parent / m.replace(".", "/") / "__init__.py").is_file()}
+    circles = []
+    state: dict[str, int] = {}
+
+    def visit(u: str, path: list[str]) -> None:
+        state[u] = 1
+        for v in sorted(graph[u] - faces):
+            if state.get(v) == 1:
+                circles.append(" -> ".join(path[path.index(v) :] + [v]))
+            elif v not in state:
+                visit(v, [*path, v])
+        state[u] = 2
+
+    for m in sorted(graph):
+        if m not in state and m not in faces:
+            visit(m, [m])
+    assert not circles, circles

@@ -4,7 +4,7 @@ The stages, in the order a take goes through them:
 
 * ``_tracks`` (:func:`extract_track`, or :func:`track_columns` for the same
   track as arrays without pandas; marker choice in ``_tracks_choice``,
-  rigid-body axes and the track Parquet file in ``_tracks_io``): the rod in its
+  rigid-body axes in ``_track_geometry``, the track file in ``_track_file``): the rod in its
   casting plane, tip and handle axis [m], [rad];
 * ``_plausibility`` (:func:`check_plausibility`): is the take a plausible single
   cast of the configured rod (up axis, length unit, frame rate, tip marker,
@@ -20,8 +20,12 @@ The stages, in the order a take goes through them:
 * ``_signals`` (:class:`RodSignals`, :func:`detect_rsp`, :func:`identify_after`):
   the signals every measurement reads and the steps a take and a simulated cast
   share;
+* ``_settings`` (:class:`AnalysisSettings`): every setting of the pipeline, from
+  the ``tracks`` and ``analysis`` sections;
+* ``_plausibility`` (:func:`check_plausibility`): is the take a plausible cast of
+  the configured rod (the up axis, the length unit, one cast per take);
 * ``_pipeline`` (:func:`analyze_take`, :func:`analyze_file`): all of the above on
-  one Motive take, with one :class:`AnalysisSettings` -> :class:`TrialAnalysis`;
+  one take, with one :class:`AnalysisSettings` -> :class:`TrialAnalysis`;
 * ``_sim_measure`` (:func:`sim_signals`, :func:`measure_sim`): the same steps on a
   simulated cast.
 """
@@ -61,15 +65,9 @@ if TYPE_CHECKING:
         residual_peak_to_peak,
     )
     from ._model import SecondOrderModel
-    from ._pipeline import (
-        FIT_WINDOW_S,
-        SHAPING_INTERVAL_S,
-        AnalysisSettings,
-        TrialAnalysis,
-        analyze_file,
-        analyze_take,
-    )
+    from ._pipeline import TrialAnalysis, analyze_file, analyze_take
     from ._plausibility import Plausibility, check_plausibility
+    from ._settings import FIT_WINDOW_S, SHAPING_INTERVAL_S, AnalysisSettings
     from ._signals import RodSignals, detect_rsp, identify_after
     from ._sim_measure import (
         PEAK_TO_PEAK_READINGS,
@@ -79,10 +77,18 @@ if TYPE_CHECKING:
         sim_signals,
         tip_lag,
     )
-    from ._sysid import METHODS, STDERR_NAMES, Method, SecondOrderFit, fit_second_order
+    from ._sysid import (
+        METHODS,
+        STDERR_NAMES,
+        Method,
+        SecondOrderFit,
+        fit_free_from_track,
+        fit_second_order,
+    )
     from ._sysid_backbone import BackbonePoint, free_decay_backbone
-    from ._sysid_free import fit_free_decay, fit_free_from_track, free_signal
+    from ._sysid_free import fit_free_decay, free_signal
     from ._sysid_methods import matrix_pencil
+    from ._track_file import read_track_parquet, write_track_parquet
     from ._tracks import (
         MAX_GAP_S,
         TrackInfo,
@@ -91,7 +97,6 @@ if TYPE_CHECKING:
         sanitize_name,
         track_columns,
     )
-    from ._tracks_io import read_track_parquet, write_track_parquet
 
 
 __all__ = [

@@ -90,10 +90,18 @@ from numpy.typing import NDArray
 
 from ..errors import FlycastError, TrackError
 from ._events import STROKE_SPEED_FRAC, angular_speed
+from ._settings import (
+    HANDLE_LENGTH_M,
+    MAX_OUT_OF_PLANE_M,
+    MAX_RATE_MISMATCH,
+    MAX_STROKE_PAUSE_S,
+    ROD_LENGTH_M,
+    ROD_LENGTH_TOLERANCE,
+)
 from ._tracks import TrackInfo, sanitize_name, track_columns
 
 if TYPE_CHECKING:
-    from ._pipeline import AnalysisSettings
+    from ._settings import AnalysisSettings
 
 __all__ = [
     "HANDLE_LENGTH_M",
@@ -107,26 +115,6 @@ __all__ = [
     "check_plausibility",
 ]
 
-#: The Table 1 rod of the default config, sum(rod.length_mm) [m].
-ROD_LENGTH_M = 2.658
-#: Its handle link J0-J1, rod.length_mm[0] [m].
-HANDLE_LENGTH_M = 0.328
-#: Default largest |Export Frame Rate / Time-column rate - 1| [-]. The Time
-#: column, even rounded to 1 ms (late 1.23 files), gives the rate to 3e-6 on a
-#: 2 s take and 4e-5 on 0.5 s (synthetic 1.23 exports at 120 and 360 Hz); the
-#: closest standard rates a header can be confused with, 240 and 250 Hz, differ
-#: by 4 % (100 and 120 Hz by 17 %).
-MAX_RATE_MISMATCH = 0.01
-#: Default relative tolerance of the measured rod length [-] (defaults.yaml gives the reason).
-ROD_LENGTH_TOLERANCE = 0.2
-#: Default bound of the rod markers' RMS distance from the casting plane [m]
-#: (module docstring): 500 x what 0.1 mm marker noise gives, 11 x below the
-#: wrong up axis at the export's 30 deg yaw; admits a casting plane tilted up to
-#: ~3.5 deg from vertical (``benchmarks/diag_plausibility.py`` prints the numbers).
-MAX_OUT_OF_PLANE_M = 0.05
-#: Default longest pause of the handle inside one cast [s] (module docstring:
-#: shaped casts <= 0.025 s, two casts back to back 0.32 s).
-MAX_STROKE_PAUSE_S = 0.15
 #: Percentile of the butt-to-tip chord taken as the straight rod's length [%].
 ROD_LENGTH_PERCENTILE = 95.0
 #: The metres per unit of each Motive ``Length Units`` value (for the fix the message names).

@@ -549,3 +549,41 @@ def _propagate(
         v = float(g @ C @ g)
         out[name] = math.sqrt(v) if v >= 0 else math.nan
     return out
+
+
+def fit_free_from_track(
+    track: Any, t_rsp_s: float, t_stop_s: float, stop_method: str = "speed"
+) -> Any:
+    """The "free" fit of a 2-D track: arm stop to record end.
+
+    Parameters
+    ----------
+    track : mapping of str to array_like
+        Columns ``t`` [s], ``lag_deflection_m`` [m], ``chord_length_m`` [m]
+        (:func:`track_columns`' dict, or :func:`extract_track`'s DataFrame).
+    t_rsp_s, t_stop_s : float
+        RSP and arm stop [s].
+    stop_method : str
+        How the arm stop was found; "fallback" (the speed test failed) is refused.
+
+    Returns
+    -------
+    SecondOrderFit
+        Mode from the free decay; delta0, delta_dot0 are the state at the RSP
+        read off the record (:func:`state_at`), not extrapolated by the model.
+    """
+    from dataclasses import replace
+
+    from ._sysid_free import state_at  # the free decay's own module (loaded by the runs using it)
+
+    if stop_method == "fallback":
+        raise IdentificationError(
+            "method 'free' needs the arm to stop inside the record (the speed test never passed)"
+        )
+    t = np.asarray(track["t"], dtype=float)
+    y = np.asarray(track["lag_deflection_m"], dtype=float)
+    chord = np.asarray(track["chord_length_m"], dtype=float)
+    sel = t >= t_stop_s
+    fit = fit_second_order(t[sel] - t_stop_s, y[sel], chord[sel], method="free")
+    d0, dd0 = state_at(t, y, t_rsp_s, fit.L2_m)
+    return replace(fit, delta0=d0, delta_dot0=dd0)

@@ -38,13 +38,13 @@ from ..errors import DataQualityWarning, TrackError
 from ..io import marker_positions
 from ._events import wrap_angle
 from ._filters import butter_lowpass_sos, sosfiltfilt
-from ._tracks_choice import choose_markers, labeled_markers, short_name
-from ._tracks_io import (
+from ._track_geometry import (
     MAX_COORD_M,
     check_values,
     handle_angles,
     rigid_body_axis,
 )
+from ._tracks_choice import choose_markers, labeled_markers, short_name
 
 if TYPE_CHECKING:
     import pandas as pd

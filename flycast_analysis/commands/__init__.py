@@ -31,7 +31,10 @@ _M = "flycast_analysis.commands."
 #: tests/commands/test_startup.py checks it against each module's own help.
 COMMANDS: dict[str, tuple[str, str]] = {
     "analyze": (_M + "analyze", "analyse one take (RSP, second-order model, peak-to-peak)"),
-    "shape": (_M + "shape", "write the loop's next robot file (from the takes, or on the simulator)"),
+    "shape": (
+        _M + "shape",
+        "write the loop's next robot file (from the takes, or on the simulator)",
+    ),
     "check-trajectory": (_M + "shape", "check a robot trajectory file against the limits"),
     "export-trajectory": (
         _M + "export_trajectory",

@@ -25,9 +25,19 @@ def register(sub: Any) -> None:
             "it to a file (atomically, only on success)."
         ),
     )
-    p.add_argument("trial_csv", metavar="TAKE", help="a take: Motive CSV export (.csv) or C3D (.c3d)")
-    p.add_argument("-o", "--output", dest="json_out", metavar="OUT.json", help="write the result JSON here ('-': standard output)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON on standard output")
+    p.add_argument(
+        "trial_csv", metavar="TAKE", help="a take: Motive CSV export (.csv) or C3D (.c3d)"
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        dest="json_out",
+        metavar="OUT.json",
+        help="write the result JSON here ('-': standard output)",
+    )
+    p.add_argument(
+        "--json", action="store_true", help="print the result as JSON on standard output"
+    )
     p.add_argument("--config", metavar="FILE", help="YAML config over the built-in defaults")
     p.add_argument("--trial", metavar="NAME", help="trial name (default: the file stem)")
     p.add_argument("--tip-marker", metavar="NAME", help="tip marker (default: automatic)")

@@ -27,7 +27,9 @@ def register(sub: Any) -> None:
         "layout: labeled rod and arm markers, Y-up world, seeded noise, optional gaps.",
     )
     p.add_argument("sim", metavar="sim.parquet", help="output of flycast simulate")
-    p.add_argument("-o", "--output", dest="out", required=True, metavar="take.csv", help="CSV file to write")
+    p.add_argument(
+        "-o", "--output", dest="out", required=True, metavar="take.csv", help="CSV file to write"
+    )
     p.add_argument("--config", metavar="FILE", help="YAML config over the built-in defaults")
     p.add_argument("--format-version", choices=("1.23", "1.25"), help="Motive CSV format")
     p.add_argument("--units", choices=("m", "mm"), help="length unit of the file")

@@ -242,7 +242,9 @@ def run_shape(args: argparse.Namespace) -> int:
         if not args.record_refusal:
             raise
         # the takes the step left out, so that the tables list them and the plan replaces them
-        write_refused(out, str(exc), probes=probes, provenance={**prov, "loop": {"takes_excluded": excluded}})
+        write_refused(
+            out, str(exc), probes=probes, provenance={**prov, "loop": {"takes_excluded": excluded}}
+        )
         print(f"flycast shape: refused: {out}: {exc}", file=sys.stderr)
         return 0
     if args.json:

@@ -48,7 +48,14 @@ def register(sub: Any) -> None:
         metavar="X",
         help="simulated time [s] (default: simulation.duration_s)",
     )
-    p.add_argument("-o", "--output", dest="out", required=True, metavar="sim.parquet", help="output Parquet file")
+    p.add_argument(
+        "-o",
+        "--output",
+        dest="out",
+        required=True,
+        metavar="sim.parquet",
+        help="output Parquet file",
+    )
     p.set_defaults(func=run_simulate)
 
     m = sub.add_parser(

@@ -34,9 +34,21 @@ if TYPE_CHECKING:
 _SHAPING_FLAGS: tuple[tuple[str, str, type, tuple[str, ...] | None, str], ...] = (
     ("--gamma-in", "gamma_in", float, None, "input gain gamma_in [1]"),
     ("--beta", "beta", float, None, "correction gain beta [1]"),
-    ("--interval-reading", "interval_reading", str, ("fixed_end", "period_multiple"), "how T is chosen"),
+    (
+        "--interval-reading",
+        "interval_reading",
+        str,
+        ("fixed_end", "period_multiple"),
+        "how T is chosen",
+    ),
     ("--period-multiple", "period_multiple", float, None, "T in damped periods (period_multiple)"),
-    ("--terminal", "terminal", str, ("paper", "velocity", "velocity+acceleration"), "terminal rows"),
+    (
+        "--terminal",
+        "terminal",
+        str,
+        ("paper", "velocity", "velocity+acceleration"),
+        "terminal rows",
+    ),
 )
 _STUDY_FLAGS: tuple[tuple[str, str, type, tuple[str, ...] | None, str], ...] = (
     ("--sysid-method", "sysid_method", str, ("nls", "pencil", "paper", "free"), "identification"),
@@ -297,7 +309,6 @@ def run_fig6(args: argparse.Namespace) -> int:
 
 def run_sweep(args: argparse.Namespace) -> int:
     """``flycast study sweep``: Fig. 8, with progress on stderr."""
-
     cfg, st, out_json, out_dir = _setup(args)
     gammas, betas = _sweep_axes(cfg, args)
     n_max = int(_studies_cfg(cfg, "sweep_n_max", args.n_max))
@@ -312,6 +323,9 @@ def _sweep(
     args: argparse.Namespace, st: Any, cfg: Any, gammas: list[float], betas: list[float],
     n_max: int, workers: int, out_json: Path, out_dir: Path, progress: Any,
 ) -> int:  # fmt: skip
+    from ..report import fig8_sweep
+    from ..studies import sweep_study
+
     if args.chunk is not None:
         from ..studies import sweep_chunk
 
@@ -468,4 +482,3 @@ def run_budget(args: argparse.Namespace) -> int:
     files = _figure(lambda: budget_figure(study.to_dict()), out_dir / f"{out_json.stem}_budget")
     write_json(out_json, study.to_dict())
     return _done(out_json, files)
-

@@ -48,7 +48,6 @@ def register(sub: Any) -> None:
     p.set_defaults(func=_make_trial)
 
 
-
 def _make_trial(args: argparse.Namespace) -> int:
     from ..iteration import make_trial
 

@@ -174,8 +174,8 @@ def make_trial(
         Unknown cast, or no trajectory for a take that is not the commanded cast's.
     """
     from ..io import export_motive_csv
-    from ..iteration import parse_take_name
     from ..sim import ArmParams, SampledTrajectory, cast_from_config, simulate_cast
+    from ._plan import parse_take_name
 
     noise = require_positive(noise_mm, "--noise-mm", allow_zero=True)
     if trajectory is not None:

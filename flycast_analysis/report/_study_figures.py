@@ -249,4 +249,3 @@ def budget_figure(study: Mapping[str, Any]) -> Figure:
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return fig
-

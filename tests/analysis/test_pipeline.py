@@ -112,7 +112,11 @@ class TestAnalyzeTake:
         assert any("model was not identified" in str(w.message) for w in caught)
         assert r.fit is None and "too short" in (r.fit_error or "")
         d = r.to_dict()
-        assert d["zeta"] is None and d["omega_n_rad_s"] is None and "too short" in d["identification_error"]
+        assert (
+            d["zeta"] is None
+            and d["omega_n_rad_s"] is None
+            and "too short" in d["identification_error"]
+        )
         assert d["peak_to_peak_m"] > 0
 
     def test_missing_tip_marker(self, take):

@@ -96,7 +96,9 @@ def test_a_batch_fails_on_a_machine_error_and_records_nothing(take, tmp_path, mo
 
     monkeypatch.setattr(motive, "_read_take_bytes", eio)
     out = tmp_path / "a"
-    rc = main(["pipeline", "analyze-batch", str(take), "--out-dir", str(out), "--track-dir", str(out)])
+    rc = main(
+        ["pipeline", "analyze-batch", str(take), "--out-dir", str(out), "--track-dir", str(out)]
+    )
     assert rc == EXIT_MACHINE_ERROR
     assert not list(tmp_path.glob("a/*.json"))
 

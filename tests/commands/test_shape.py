@@ -18,7 +18,12 @@ from flycast_analysis.cli import main
 from flycast_analysis.io import COLUMNS, read_trajectory_csv
 from flycast_analysis.iteration import trial_seed
 
-TAKES = ("forward_iter0_1", "forward_iter0_2", "forward_iter0_probe_slow", "forward_iter0_probe_fast")
+TAKES = (
+    "forward_iter0_1",
+    "forward_iter0_2",
+    "forward_iter0_probe_slow",
+    "forward_iter0_probe_fast",
+)
 
 
 def _run(*args: str) -> int:
@@ -37,7 +42,9 @@ def loop(tmp_path_factory):
     takes.mkdir()
     args = ["pipeline", "make-takes", "--out-dir", takes]
     for t in TAKES:
-        played = it0 if t.endswith(("_1", "_2")) else traj / f"forward_iter0_{t.split('_iter0_')[1]}.csv"
+        played = (
+            it0 if t.endswith(("_1", "_2")) else traj / f"forward_iter0_{t.split('_iter0_')[1]}.csv"
+        )
         args += ["--take", t, played, trial_seed(7, t)]
     assert _run(*args) == 0
     an = d / "analysis"

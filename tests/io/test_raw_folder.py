@@ -81,7 +81,11 @@ def test_refused_entries_reach_rejected_table(raw, tmp_path):
 
     scan = scan_raw_dir(raw)
     cfg = load_config(None)
-    cfg["workflow"] = {**cfg["workflow"], "raw_dir": str(raw), "trials_sheet": str(tmp_path / "no.tsv")}
+    cfg["workflow"] = {
+        **cfg["workflow"],
+        "raw_dir": str(raw),
+        "trials_sheet": str(tmp_path / "no.tsv"),
+    }
     outs = [tmp_path / n for n in ("p.csv", "s.csv", "r.csv", "n.csv")]
     n_ok, n_rej, _ = write_tables(
         [], cfg=cfg, loop_files=[], peak_to_peak=outs[0], summary=outs[1], rejected=outs[2],

@@ -66,7 +66,9 @@ def test_conflicting_commanded_casts_refused(tmp_path):
     with pytest.raises(ConfigError, match=r"iteration-0 takes of 'forward' name different") as e:
         RunPlan(cfg)
     assert "t/a.csv" in str(e.value) and "t/b.csv" in str(e.value)
-    sheet.write_text("trial\tcast\titeration\ttrajectory\na\tforward\t0\tt/a.csv\nb\tforward\t0\tt/a.csv\n")
+    sheet.write_text(
+        "trial\tcast\titeration\ttrajectory\na\tforward\t0\tt/a.csv\nb\tforward\t0\tt/a.csv\n"
+    )
     assert RunPlan(cfg).casts["forward"].base == "t/a.csv"
 
 

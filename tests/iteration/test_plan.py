@@ -60,7 +60,12 @@ class TestIterationTakes:
         assert [r.take for r in rows] == ["forward_iter1_2", "forward_iter1_probe_slow"]
 
     def test_a_refused_take_is_replaced_under_a_new_name(self) -> None:
-        have = ["forward_iter1_1", "forward_iter1_2", "forward_iter1_probe_slow", "forward_iter1_probe_fast"]
+        have = [
+            "forward_iter1_1",
+            "forward_iter1_2",
+            "forward_iter1_probe_slow",
+            "forward_iter1_probe_fast",
+        ]
         ok = ["forward_iter1_1", "forward_iter1_probe_fast"]
         rows = iteration_takes("forward", 1, 2, PROBES, have=have, accepted=ok)
         assert [r.take for r in rows] == ["forward_iter1_3", "forward_iter1_probe_slow_2"]

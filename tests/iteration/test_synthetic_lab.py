@@ -21,7 +21,9 @@ class TestTrialSeed:
         import sys
 
         code = "from flycast_analysis.iteration import trial_seed; print(trial_seed(2026, 'forward_iter0_1'))"
-        other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        other = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        )
         assert int(other.stdout) == trial_seed(2026, "forward_iter0_1")
         seeds = {
             trial_seed(2026, f"{c}_iter{k}_{n}") for c in ("forward", "back") for k in (0, 1, 2)
@@ -89,4 +91,7 @@ class TestMakeTrial:
         rc = main(["pipeline", "make-takes", "--take", "forward_iter0_1", "x.csv", "five",
                    "--out-dir", str(tmp_path)])  # fmt: skip
         assert rc == 1
-        assert "--take forward_iter0_1: the seed must be an integer, got 'five'" in capsys.readouterr().err
+        assert (
+            "--take forward_iter0_1: the seed must be an integer, got 'five'"
+            in capsys.readouterr().err
+        )

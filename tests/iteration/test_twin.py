@@ -131,7 +131,10 @@ class TestRefusals:
     def test_a_calibration_that_does_not_fit_is_refused_with_its_number(self, setup) -> None:
         _, ctx, lab, arm, start = setup
         tight = replace(
-            ctx, settings=replace(ctx.settings, twin=replace(ctx.settings.twin, calibration_max_rms_m=1e-4))
+            ctx,
+            settings=replace(
+                ctx.settings, twin=replace(ctx.settings.twin, calibration_max_rms_m=1e-4)
+            ),
         )
         plant = SimulatorPlant(lab, arm, jitter_frac=0.01, seed=3, after_end_s=2.5)
         it0 = play_iteration(plant, 0, start, TwinUpdate(tight), tight)

@@ -40,10 +40,11 @@ def _with(dotted: str, value):
         ("studies.n_max", 1_000_000, "50"),
         ("studies.sweep_n_max", 1000, "20"),
         ("studies.workers", 10_000, "64"),
-        ("simulation.duration_s", math.inf, "60"),
+        ("simulation.duration_s", math.inf, "finite"),
+        ("simulation.duration_s", 1e9, "60"),
         ("simulation.dt_s", 1e-300, "1e-06"),
         ("analysis.window_s", 1e9, "60"),
-        ("analysis.fit_window_s", math.inf, "60"),
+        ("analysis.fit_window_s", math.inf, "finite"),
         ("tracks.max_gap_s", 1e6, "60"),
         ("export.rate_hz", 1e9, "10000"),
         ("limits.controller_rate_hz", 1e12, "100000"),
@@ -143,4 +144,4 @@ def test_check_config_cli_one_line(tmp_path, capsys, text):
     assert main(["check-config", "--config", str(path)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(path) in err
-    assert re.search(r"<= |>= |anchors", err)
+    assert re.search(r"<= |>= |anchors|finite", err)

@@ -29,7 +29,12 @@ def _takes(tmp_path: Path, *names: str) -> None:
         (tmp_path / "raw" / f"{n}.csv").write_text("x")
 
 
-ITER0 = ("forward_iter0_1", "forward_iter0_2", "forward_iter0_probe_slow", "forward_iter0_probe_fast")
+ITER0 = (
+    "forward_iter0_1",
+    "forward_iter0_2",
+    "forward_iter0_probe_slow",
+    "forward_iter0_probe_fast",
+)
 
 
 class TestSynthetic:
@@ -55,7 +60,10 @@ class TestSynthetic:
 class TestRaw:
     def test_no_takes_plans_the_first_ones(self, tmp_path) -> None:
         cfg = _cfg(tmp_path, casts=["forward"])
-        cfg["workflow"]["synthetic"] = {**cfg["workflow"]["synthetic"], "enabled_when_no_raw": False}
+        cfg["workflow"]["synthetic"] = {
+            **cfg["workflow"]["synthetic"],
+            "enabled_when_no_raw": False,
+        }
         plan = RunPlan(cfg)
         assert not plan.synthetic and plan.trials == []
         assert plan.casts["forward"].next_iteration == 0
@@ -79,7 +87,9 @@ class TestRaw:
         plan = RunPlan(_cfg(tmp_path, casts=["forward"]))
         assert "forward_iter2_1" not in plan.trials
         (reason,) = [r for e, r in plan.refused if e == "forward_iter2_1"]
-        assert "iteration 2" in reason and "at iteration 1" in reason and "next_trials.csv" in reason
+        assert (
+            "iteration 2" in reason and "at iteration 1" in reason and "next_trials.csv" in reason
+        )
 
     def test_a_take_missing_from_the_plan_is_refused_with_the_reason(self, tmp_path) -> None:
         _takes(tmp_path, "take07", *ITER0)
@@ -114,7 +124,9 @@ class TestTakeMetadata:
         assert (m.cast, m.iteration, m.purpose, m.condition) == ("back", 1, "repeat", "after")
 
     def test_iteration_0_may_name_the_labs_own_cast(self) -> None:
-        sheet = {"t1": {"trial": "t1", "cast": "forward", "iteration": "0", "trajectory": "mine.csv"}}
+        sheet = {
+            "t1": {"trial": "t1", "cast": "forward", "iteration": "0", "trajectory": "mine.csv"}
+        }
         m = take_metadata("t1", sheet)
         assert m.base == "mine.csv"
         assert m.trajectory == "results/trajectories/forward_iter0.csv"

@@ -182,7 +182,7 @@ def test_free_decay_refuses_a_growing_record() -> None:
 
 # ------------------------------------------------------------------- ILC pieces
 def test_kappa_is_the_real_least_squares_gain() -> None:
-    from flycast_analysis.studies._ilc import secant_gain
+    from flycast_analysis.iteration._ilc import secant_gain
 
     assert secant_gain(complex(1.5, -3.0), complex(1.0, -2.0), 1.0) == pytest.approx(1.5)
     # a pure phase error has no real gain component: the old estimate is kept
@@ -220,23 +220,26 @@ def robust_iterations():
 
     cfg = load_config(None)
     st = study_settings(cfg, sysid_method="free", x0_source="measured", design="robust")
-    # the ILC iteration (the twin one, the studies' default, has tests/test_twin.py)
+    # the ILC update (the twin's, the default, has tests/iteration/test_twin.py)
     st = dataclasses.replace(st, duration_s=4.0, robust_iteration="ilc")
     with _w.catch_warnings():
         _w.simplefilter("ignore", DataQualityWarning)
         return st.run(3, on_failure="stop")
 
 
-def test_robust_iteration_is_non_increasing_and_keeps_the_cast_before_the_rsp(
+def test_robust_iteration_is_never_worse_and_keeps_the_cast_before_the_rsp(
     robust_iterations,
 ) -> None:
     recs = robust_iterations.records
     p = [r.measurement.p2p_stop.value_m for r in recs]
     best = p[0]
-    for v in p[1:]:
-        assert v <= best * 1.02  # the issue's "within 2 % of the best so far"
-        best = min(best, v)
-    assert p[-1] < 0.25 * p[0]
+    for r, v in zip(recs[1:], p[1:], strict=True):
+        # an iteration more than loop.worse_by_points (1 point of iteration 0) above the
+        # best is refused, and the loop steps back from the best instead of keeping it
+        assert (r.status == "refused") == (v > best + 0.01 * p[0])
+        if r.status != "refused":
+            best = min(best, v)
+    assert best < 0.25 * p[0]
     # the tip before the RSP is the nominal's (<= 1 mm)
     t_s = recs[0].measurement.rsp.t_s
     k = int(np.searchsorted(recs[0].sim.t, t_s))
@@ -287,7 +290,7 @@ def test_stiffness_scale_moves_the_first_mode_by_the_error(error: float) -> None
 
     from flycast_analysis.config import load_config
     from flycast_analysis.sim import RodParams, linear_modes
-    from flycast_analysis.studies import stiffness_scale_for
+    from flycast_analysis.iteration import stiffness_scale_for
 
     rod = RodParams.from_config(load_config(None)["rod"])
     s = stiffness_scale_for(rod, error, math.pi / 2)

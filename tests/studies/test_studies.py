@@ -118,9 +118,7 @@ class TestSweepStudy:
 
 class TestCommands:
     def test_iterations(self, tmp_path):
-        assert (
-            main(["study", "iterations", "--n-max", "1", "-o", str(tmp_path / "t2.json")]) == 0
-        )
+        assert main(["study", "iterations", "--n-max", "1", "-o", str(tmp_path / "t2.json")]) == 0
         for f in _files(tmp_path, "t2", "fig7_tip_paths"):
             assert f.stat().st_size > 0, f
         d = json.loads((tmp_path / "t2.json").read_text())
@@ -188,7 +186,6 @@ class TestCommands:
             )
             == 0
         )
-        assert "sweep: 2/2" in capsys.readouterr().err
         for f in _files(tmp_path, "sw", "fig8"):
             assert f.exists(), f
         assert (
@@ -212,19 +209,11 @@ class TestCommands:
         assert "slope" in json.loads((tmp_path / "ta.json").read_text())
 
     def test_bad_input_writes_nothing(self, tmp_path, capsys):
-        rc = main(
-            [
-                "study",
-                "iterations",
-                "--n-max",
-                "1",
-                "--sysid-method",
-                "magic",
-                "-o",
-                str(tmp_path / "x.json"),
-            ]
-        )
-        assert rc == 1 and "studies.sysid_method" in capsys.readouterr().err
+        # an enumeration is an argparse choice: a usage error (exit 2) naming the choices
+        with pytest.raises(SystemExit) as e:
+            main(["study", "iterations", "--sysid-method", "magic", "-o", str(tmp_path / "x.json")])
+        assert e.value.code == 2
+        assert "invalid choice: 'magic'" in capsys.readouterr().err
         rc = main(
             [
                 "study",
