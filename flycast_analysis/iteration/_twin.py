@@ -86,6 +86,47 @@ def twin_deviation(
     return np.concatenate([x - x.mean(), y - y.mean()])
 
 
+def batch_deviations(
+    rods: Sequence[RodParams],
+    scales: Sequence[float],
+    arm: ArmParams,
+    trajs: Sequence[JointTrajectory],
+    window_s: float,
+    dt_s: float,
+) -> _F64:
+    """:func:`twin_deviation` of every (rod, scale) member for every trajectory, batched [m].
+
+    Returns an array (len(trajs), len(rods), 2 n) (n samples of x and of y); a
+    member whose simulation fails is NaN. The casts of one time scale run as one
+    :func:`~flycast_analysis.sim.simulate_batch` call (one length each).
+    """
+    from ..sim import simulate_batch
+
+    n = round(window_s / DEVIATION_DT_S)
+    out = np.full((len(trajs), len(rods), 2 * n), np.nan)
+    for scale in sorted(set(scales)):
+        idx = [j for j, c in enumerate(scales) if c == scale]
+        played = [tr if scale == 1.0 else time_scaled(tr, scale, dt_s) for tr in trajs]
+        end = max(float(tr.t_end_s) for tr in played)
+        batch = simulate_batch(
+            [rods[j] for _ in played for j in idx],
+            arm,
+            [tr for tr in played for _ in idx],
+            dt_s=dt_s,
+            duration_s=end + window_s * scale + 0.1,
+        )
+        for k, tr in enumerate(played):
+            t = float(tr.t_end_s) + np.arange(n) * DEVIATION_DT_S * scale
+            for m, j in enumerate(idx):
+                row = k * len(idx) + m
+                if batch.failed_step[row] >= 0:
+                    continue
+                x = np.interp(t, batch.t, batch.tip_x[row])
+                y = np.interp(t, batch.t, batch.tip_y[row])
+                out[k, j] = np.concatenate([x - x.mean(), y - y.mean()])
+    return out
+
+
 def stiffness_scale_for(rod: RodParams, error: float, handle_angle_rad: float) -> float:
     """Factor on every k_i that moves the linear first mode by ``error`` (0.1 = +10 %) [1].
 
@@ -229,31 +270,41 @@ class TwinUpdate:
         """The correction minimising the twin's offset deviations within the bounds, from c0 [rad]."""
         ctx = self.ctx
         n_eval = [0]
+        rods = [rod for rod, _, _ in members]
+        scales = [scale for _, scale, _ in members]
+        weights = np.array([w for _, _, w in members])
+
+        def residuals(dcs: Sequence[_F64]) -> _F64:
+            """The residual vector at each change ``dc`` from c0, one batch of casts."""
+            n_eval[0] += len(dcs)
+            trajs = [corrector.trajectory(c0 + dc) for dc in dcs]
+            devs = batch_deviations(rods, scales, ctx.arm, trajs, ctx.window_s, ctx.dt_s)
+            out = []
+            for dc, dev in zip(dcs, devs, strict=True):
+                parts = [w * (d + off) for w, d, off in zip(weights, dev, offsets, strict=True)]
+                parts.append(BOUND_WEIGHT * bounds.penalty(c0 + dc))
+                r = np.concatenate(parts)
+                # a twin trial that blows up is a bad step, not a crash of the search
+                out.append(np.where(np.isfinite(r), r, 10.0))
+            return np.array(out)
 
         def residual(dc: _F64) -> _F64:
-            n_eval[0] += 1
-            c = c0 + dc
-            traj = corrector.trajectory(c)
-            parts = []
-            for (rod, scale, w), off in zip(members, offsets, strict=True):
-                try:
-                    d = twin_deviation(rod, ctx.arm, traj, scale, ctx.window_s, ctx.dt_s)
-                except FlycastError:
-                    d = np.full(
-                        off.size if off.size > 1 else 2 * round(ctx.window_s / DEVIATION_DT_S), 10.0
-                    )
-                parts.append(w * (d + off))
-            parts.append(BOUND_WEIGHT * bounds.penalty(c))
-            r = np.concatenate(parts)
-            # a twin trial that blows up is a bad step, not a crash of the search
-            return np.where(np.isfinite(r), r, 10.0)
+            return residuals([dc])[0]
 
-        # searched as the change from c0: least_squares' finite-difference step is
-        # relative to |x|, which would make it vanish for a coefficient near zero
+        def jacobian(dc: _F64) -> _F64:
+            """Forward differences as least_squares' own "2-point" takes them (step
+            DIFF_STEP max(1, |x|), signed as x), all columns in one batch."""
+            h = DIFF_STEP * np.where(dc >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(dc))
+            steps = [dc + h[i] * np.eye(dc.size)[i] for i in range(dc.size)]
+            rs = residuals([dc, *steps])
+            return np.asarray(((rs[1:] - rs[0]) / h[:, None]).T, dtype=np.float64)
+
+        # searched as the change from c0: a finite-difference step relative to |x|
+        # would vanish for a coefficient near zero
         fit = scipy.optimize.least_squares(
             residual,
             np.zeros_like(c0),
-            diff_step=DIFF_STEP,
+            jac=jacobian,
             max_nfev=evaluations,
             x_scale=COEFF_SCALE_RAD,
         )

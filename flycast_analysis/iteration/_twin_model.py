@@ -202,44 +202,79 @@ def calibrate_twin(
     def twin(p: _F64) -> RodParams:
         return _scaled(model, np.exp(p[:n_joints]), math.exp(float(p[n_joints])))
 
-    def residual(p: _F64) -> _F64:
-        n_eval[0] += 1
-        rod = twin(p)
-        out = []
-        for group in groups.values():
-            t_all = np.unique(np.concatenate([tr.t for tr in group]))
-            try:
-                sx, sy = simulated_relative_tip(rod, arm, group[0].trajectory, t_all, dt_s)
-            except FlycastError:
-                sx = sy = np.full(t_all.size, REFUSED_RESIDUAL_M)
-            for tr in group:
-                out += [np.interp(tr.t, t_all, sx) - tr.dx, np.interp(tr.t, t_all, sy) - tr.dy]
-        r = np.concatenate(out)
-        return np.where(np.isfinite(r), r, REFUSED_RESIDUAL_M)
+    trajs = [g[0].trajectory for g in groups.values()]
+    # every file simulated to the end of the longest track (one batch, one length)
+    duration = max(float(tr.t[-1]) for tr in tracks) + dt_s
 
-    def rms(p: _F64) -> float:
-        return float(np.sqrt(np.mean(residual(p) ** 2)))
+    def residuals(ps: Sequence[_F64]) -> _F64:
+        """The residual vector at each parameter vector, every (p, file) cast in one batch."""
+        from ..sim import simulate_batch
+
+        n_eval[0] += len(ps)
+        rods = [twin(p) for p in ps]
+        batch = simulate_batch(
+            [r for r in rods for _ in trajs], arm, [tr for _ in rods for tr in trajs],
+            dt_s=dt_s, duration_s=duration,
+        )  # fmt: skip
+        out = []
+        for i in range(len(ps)):
+            parts = []
+            for j, group in enumerate(groups.values()):
+                row = i * len(trajs) + j
+                if batch.failed_step[row] >= 0:
+                    for tr in group:
+                        parts += [np.full(tr.t.size, REFUSED_RESIDUAL_M)] * 2
+                    continue
+                dx = batch.tip_x[row] - batch.wrist_x[row]
+                dy = batch.tip_y[row] - batch.wrist_y[row]
+                for tr in group:
+                    parts += [
+                        np.interp(tr.t, batch.t, dx) - tr.dx,
+                        np.interp(tr.t, batch.t, dy) - tr.dy,
+                    ]
+            r = np.concatenate(parts)
+            out.append(np.where(np.isfinite(r), r, REFUSED_RESIDUAL_M))
+        return np.array(out)
+
+    def residual(p: _F64) -> _F64:
+        return residuals([p])[0]
 
     zero = np.zeros(n_joints + 1)
-    rms_start = rms(zero)
-    coarse = min((np.r_[np.full(n_joints, math.log(s)), 0.0] for s in COARSE_SCALES), key=rms)
+    rms_start = float(np.sqrt(np.mean(residual(zero) ** 2)))
+    starts = [np.r_[np.full(n_joints, math.log(s)), 0.0] for s in COARSE_SCALES]
+    coarse_rms = np.sqrt(np.mean(residuals(starts) ** 2, axis=1))
+    coarse = starts[int(np.argmin(coarse_rms))]
     # searched as the change from the coarse start: least_squares' finite-difference
     # step is relative to |x|, so a start of 2e-16 (log 1.0) would get a zero Jacobian
     n_res = residual(coarse).size
 
-    def regularised(q: _F64) -> _F64:
-        r = residual(coarse + q)
+    # a prior on each joint's log-scale around the uniform start: moving one by
+    # prior_log_sd costs as much as the whole residual growing by prior_scale_m RMS
+    w_prior = 0.0 if prior_log_sd is None else math.sqrt(n_res) * prior_scale_m / prior_log_sd
+
+    def regularised_many(qs: Sequence[_F64]) -> _F64:
+        rs = residuals([coarse + q for q in qs])
         if prior_log_sd is None:
-            return r
-        # a prior on each joint's log-scale around the uniform start: moving one by
-        # prior_log_sd costs as much as the whole residual growing by prior_scale_m RMS
-        w = math.sqrt(n_res) * prior_scale_m / prior_log_sd
-        return np.concatenate([r, w * q[:n_joints]])
+            return rs
+        return np.hstack([rs, w_prior * np.array([q[:n_joints] for q in qs])])
+
+    def regularised(q: _F64) -> _F64:
+        return regularised_many([q])[0]
+
+    def jacobian(q: _F64) -> _F64:
+        """Forward differences (step 1e-4 max(1, |q|), signed as q; least_squares' "2-point"
+        within its bounds), every column in one batch."""
+        h = 1e-4 * np.where(q >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(q))
+        # stay inside the bounds: step the other way at a bound
+        h = np.where(q + h > LOG_SCALE_BOUND, -np.abs(h), h)
+        h = np.where(q + h < -LOG_SCALE_BOUND, np.abs(h), h)
+        rs = regularised_many([q, *(q + h[i] * np.eye(q.size)[i] for i in range(q.size))])
+        return np.asarray(((rs[1:] - rs[0]) / h[:, None]).T, dtype=np.float64)
 
     fit = scipy.optimize.least_squares(
         regularised,
         np.zeros_like(coarse),
-        diff_step=1e-4,
+        jac=jacobian,
         max_nfev=evaluations,
         bounds=(-LOG_SCALE_BOUND, LOG_SCALE_BOUND),
     )
