@@ -22,7 +22,7 @@ from .._lazy import attach
 if TYPE_CHECKING:
     from ._check import check_config
     from ._housekeeping import package_fingerprint, remove_stale_temporaries, start_run
-    from ._plan import AUTO_BATCH_JOBS, SYNTHETIC_DIR, CastLoop, RunPlan
+    from ._plan import AUTO_BATCH_JOBS, SYNTHETIC_DIR, TABLES, CastLoop, RunPlan
     from ._resolve import RESOLVED_CONFIG, resolve_run_config, resolved_text, write_resolved_config
     from ._takes import TakeMeta, take_metadata
 
@@ -31,6 +31,7 @@ __all__ = [
     "AUTO_BATCH_JOBS",
     "RESOLVED_CONFIG",
     "SYNTHETIC_DIR",
+    "TABLES",
     "CastLoop",
     "RunPlan",
     "TakeMeta",

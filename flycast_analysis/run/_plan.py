@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..errors import ConfigError
@@ -32,6 +33,13 @@ from ._takes import TakeMeta, take_metadata
 AUTO_BATCH_JOBS = 16
 #: Where the synthetic takes are written.
 SYNTHETIC_DIR = "results/synthetic"
+#: The result tables of a run.
+TABLES: tuple[str, ...] = (
+    "results/tables/peak_to_peak.csv",
+    "results/tables/peak_to_peak_summary.csv",
+    "results/tables/rejected.csv",
+    "results/tables/next_trials.csv",
+)
 
 
 @dataclass
@@ -243,7 +251,64 @@ class RunPlan:
             return max(min(biggest, AUTO_BATCH_JOBS), math.ceil(len(self.meta) / AUTO_BATCH_JOBS))
         return int(setting)
 
+    def loop_files(self) -> list[str]:
+        """Every robot file the run designs (each cast's iterations 0 ... next, and their probes)."""
+        return [f for c in self.shape_casts() for f in self.iteration_files(c)]
+
+    # ------------------------------------------------- the workflow's arguments
+    def step_args(self, cast: str, k: int) -> list[str]:
+        """``flycast shape``'s arguments for the file of iteration k of ``cast``."""
+        ins = self.step_inputs(cast, k)
+        args = ["--takes", *ins["analyses"], "--tracks", *ins["tracks"], "--history", *ins["history"]]
+        base = self.casts[cast].base
+        if k == 0 and base:
+            args += ["--trajectory", base]
+        return args + self.sheet_args()
+
+    def synthetic_take_args(self, takes: Sequence[str]) -> list[str]:
+        """``--take NAME FILE SEED`` per synthetic take (its seed from ``workflow.synthetic.seed``)."""
+        from ..iteration import trial_seed
+
+        seed = int(self.wf["synthetic"]["seed"])
+        return [
+            w
+            for t in takes
+            for w in ("--take", t, self.take_trajectory(t), str(trial_seed(seed, t)))
+        ]
+
+    def sheet_args(self) -> list[str]:
+        """``--sheet FILE`` when the sheet exists, else nothing."""
+        return ["--sheet", self.sheet_file] if Path(self.sheet_file).is_file() else []
+
+    def sheet_inputs(self) -> list[str]:
+        return [self.sheet_file] if Path(self.sheet_file).is_file() else []
+
+    def refused_args(self) -> list[str]:
+        """``--refused ENTRY REASON`` per entry the plan refuses (the tables list them)."""
+        return [a for e, r in self.refused for a in ("--refused", e, r)]
+
+    def analysis_files(self, trials: Sequence[str] | None = None) -> list[str]:
+        return [f"results/analysis/{t}.json" for t in (self.trials if trials is None else trials)]
+
+    def track_files(self, trials: Sequence[str] | None = None) -> list[str]:
+        return [f"results/tracks/{t}.parquet" for t in (self.trials if trials is None else trials)]
+
+    def probe_outputs(self) -> list[str]:
+        """The probe files (and sidecars) of an iteration, as the shape rule's output patterns."""
+        stem = "results/trajectories/{cast}_iter{iteration}_"
+        return [f"{stem}{p}.{ext}" for p in self.probes for ext in ("csv", "json")]
+
+    @property
+    def studies(self) -> list[str]:
+        """The studies the run makes (``workflow.study_names`` when ``workflow.studies``)."""
+        return list(self.wf["study_names"]) if self.wf["studies"] else []
+
     def targets(self) -> list[str]:
-        """The robot files, tables and plan the run makes (the report is added by the workflow)."""
-        files = [f for c in self.shape_casts() for f in self.iteration_files(c)]
-        return files
+        """Everything the run makes: the tables, the loop's files, the studies, the report."""
+        return [
+            *TABLES,
+            *self.loop_files(),
+            *(f"results/studies/{s}.json" for s in self.studies),
+            "reports/summary.html",
+            "reports/summary.pdf",
+        ]

@@ -10,10 +10,10 @@ for _b, _batch in enumerate(PLAN.analysis_batches()):
             f"analyze_{_b}"
         input:
             takes=[PLAN.take_file(t) for t in _batch],
-            sheet=sheet_input(),
+            sheet=PLAN.sheet_inputs(),
         output:
-            json=analyses(_batch),
-            track=tracks(_batch),
+            json=PLAN.analysis_files(_batch),
+            track=PLAN.track_files(_batch),
         log:
             f"logs/analyze/batch_{_b}.log",
         params:
@@ -29,9 +29,9 @@ for _b, _batch in enumerate(PLAN.analysis_batches()):
 
 rule tables:
     input:
-        analyses=analyses(),
+        analyses=PLAN.analysis_files(),
         loop=LOOP_FILES,
-        sheet=sheet_input(),
+        sheet=PLAN.sheet_inputs(),
     output:
         peak="results/tables/peak_to_peak.csv",
         summary="results/tables/peak_to_peak_summary.csv",
@@ -42,7 +42,7 @@ rule tables:
     params:
         config=CONFIG_FILE,
         sheet=sheet_flag(),
-        refused=refused_flags(),
+        refused=shlex.join(PLAN.refused_args()),
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:

@@ -10,16 +10,15 @@ rule shape:
     output:
         csv="results/trajectories/{cast}_iter{iteration}.csv",
         sidecar="results/trajectories/{cast}_iter{iteration}.json",
-        probes=probe_outputs(),
+        probes=PLAN.probe_outputs(),
     log:
         "logs/shape/{cast}_iter{iteration}.log",
     params:
         config=CONFIG_FILE,
         flags=step_flags,
-        sheet=sheet_flag(),
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:
         "flycast shape --config {params.config:q} --cast {wildcards.cast}"
-        " --iteration {wildcards.iteration} {params.flags} {params.sheet}"
+        " --iteration {wildcards.iteration} {params.flags}"
         " --output {output.csv:q} --record-refusal > {log:q} 2>&1"

@@ -8,13 +8,13 @@ report: "../report/workflow.rst"
 
 rule report:
     input:
-        analyses=analyses(),
-        tracks=tracks(),
+        analyses=PLAN.analysis_files(),
+        tracks=PLAN.track_files(),
         loop=LOOP_FILES,
         studies=[f"results/studies/{s}.json" for s in STUDIES],
         takes=[PLAN.take_file(t) for t in PLAN.trials],
-        sheet=sheet_input(),
-        tables=TABLES,
+        sheet=PLAN.sheet_inputs(),
+        tables=list(TABLES),
     output:
         html=report(
             "reports/summary.html",

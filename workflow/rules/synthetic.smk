@@ -18,7 +18,7 @@ if PLAN.synthetic:
                 f"logs/make_takes/group_{_g}.log",
             params:
                 config=CONFIG_FILE,
-                takes=synthetic_take_flags(_takes),
+                takes=shlex.join(PLAN.synthetic_take_args(_takes)),
                 frac=SYN["rod_perturbation_frac"],
                 noise=SYN["noise_mm"],
                 version=SYN["format_version"],
