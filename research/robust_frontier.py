@@ -1,4 +1,4 @@
-"""What one post-RSP trajectory can reach on -10, 0 and +10 % rods at once (issue 11): prints JSON.
+"""What one post-RSP trajectory can reach on -10, 0 and +10 % rods at once : prints JSON.
 
 Not a timing benchmark, and not the product's method: a least-squares search
 (scipy.optimize.least_squares, finite-difference Jacobians) that spends far
@@ -6,7 +6,7 @@ more trials than a lab would. It answers one question: is "≥ 97 % on the
 nominal rod and ≥ 85 % at ±10 % with the same trajectory" out of reach of the
 physics, or of our iteration?
 
-The correction is the parametrisation of SHAPING_NOTES
+The correction is the post-RSP wrist polynomial
 (:class:`flycast_analysis.shaping.WristPolynomial`): the wrist angle only,
 from the nominal cast's RSP t_s for T = ``PERIODS`` damped periods of the
 nominal cast's free-decay mode,
@@ -21,7 +21,7 @@ trajectory end (x and y every 20 ms) on three rods, the nominal one weighted
 ``NOMINAL_WEIGHT``. The three rods are either the real off-nominal rods (every
 k_i scaled, ``--band rods``: a simulator a lab does not have) or, as a lab
 could measure them, time-scaled probe trials on the one rod (``--band probes``:
-the trajectory played 1 -/+ E times as fast, :func:`flycast_analysis.studies.time_scaled`).
+the trajectory played 1 -/+ E times as fast, :func:`flycast_analysis.iteration.time_scaled`).
 Either way the result is played *unchanged* on the real rods -20 ... +20 %.
 
 ``--start nominal`` begins the three-rod search from the nominal rod's own
@@ -35,7 +35,7 @@ dozen exact Gauss-Newton steps, where a lab's iteration has three to five;
 ``--x-scale jac`` shortens it to seven (4 / 7 Jacobians: 68 / 90 / 89 and
 80 / 97 / 89 %).
 
-Run ``python benchmarks/diag_robust_frontier.py [--band probes|rods]
+Run ``python research/robust_frontier.py [--band probes|rods]
 [--periods 2] [--nominal-weight 3] [--max-nfev 40] [--start zero|nominal] [--x-scale 0.5|jac]``
 (about 10 s per 40 evaluations on one core; each evaluation and each Jacobian
 column is three trials, counted in ``trials``).
@@ -56,10 +56,10 @@ from flycast_analysis.analysis import measure_sim
 from flycast_analysis.config import load_config
 from flycast_analysis.shaping import WristPolynomial, sample_on_grid
 from flycast_analysis.sim import SampledTrajectory, simulate_cast
-from flycast_analysis.studies import stiffness_scale_for, study_settings, time_scaled
-from flycast_analysis.studies._robustness import tip_p2p
+from flycast_analysis.iteration import stiffness_scale_for, time_scaled
+from flycast_analysis.studies import study_settings, tip_p2p
 
-#: Bernstein degree of the free middle part (SHAPING_NOTES).
+#: Bernstein degree of the free middle part of the correction.
 DEGREE = 8
 #: Rods the result is played on [relative first-mode error].
 TEST_ERRORS = (-0.2, -0.1, -0.05, 0.0, 0.05, 0.1, 0.2)

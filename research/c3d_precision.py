@@ -8,13 +8,13 @@ simulated cast? Simulates the default forward cast once, writes it with
 difference (C3D - CSV) / CSV of each result, and the largest coordinate
 difference [m] next to half a float32 step at the largest coordinate [m].
 
-Result (c3d 0.6.0, seed 7): float storage, Y- or Z-up, ":" or "_" labels,
+Result (2026-12-18, c3d 0.6.0, seed 7): float storage, Y- or Z-up, ":" or "_" labels,
 120 or 107.527 Hz: < 7e-8 relative in RSP, f_d and peak-to-peak; zeta (~0.01)
 8e-8 with 0.1 mm noise, 1.2e-6 exact at 120 Hz, 2.0e-6 exact at 107.527 Hz;
 every coordinate within half a float32 step (2.4e-7 m at 4.4 m). Integer
 storage (0.14 mm steps): 1e-5 in RSP, f_d and peak-to-peak, 1e-3 in zeta.
 
-Usage: ``python benchmarks/diag_c3d_precision.py``
+Usage: ``python research/c3d_precision.py``
 """
 
 from __future__ import annotations

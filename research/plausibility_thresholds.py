@@ -3,7 +3,7 @@
 Not a timing benchmark. Question: on simulated takes of the Table 1 rod (0.1 mm
 noise, 120 Hz, yaw 30 deg unless said), what do the quantities the checks of
 ``flycast_analysis/analysis/_plausibility.py`` read come to on good takes and
-on the wrong ones? Run ``python benchmarks/diag_plausibility.py [--shaped-dir
+on the wrong ones? Run ``python research/plausibility_thresholds.py [--shaped-dir
 DIR]`` (about 5 s once numba's cache is warm); the shaped casts are
 tests/data/shaped/*.csv plus every ``*.csv`` in DIR (e.g. files of ``flycast
 shape --simulate --cast C --iteration K --out DIR/X.csv`` under other shaping
