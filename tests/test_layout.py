@@ -135,11 +135,11 @@ class TestPublicApi:
     @pytest.mark.parametrize(
         ("statement", "heavy"),
         [
-            ("from flycast_analysis.report import read_trials_sheet", "matplotlib"),
+            ("from flycast_analysis.report import write_tables", "matplotlib"),
             ("from flycast_analysis.sim import ArmParams, cast_from_config", "numba"),
             ("from flycast_analysis.analysis import analyze_file", "numba"),
         ],
-        ids=["trial-sheet-without-matplotlib", "casts-without-numba", "analysis-without-sim"],
+        ids=["tables-without-matplotlib", "casts-without-numba", "analysis-without-sim"],
     )
     def test_lazy_imports(self, statement, heavy):
         """A name loads its own module only, not the rest of its stage's heavy dependencies."""

@@ -3,7 +3,8 @@
 :func:`write_tables` (``_tables``) gathers the analysis JSONs into the CSV
 tables. :func:`build_content` gathers the report's content once (``_content``;
 its blocks are plain data with figures already rendered to PNG, ``_model``;
-the first page in ``_first_page``, the appendix in ``_provenance``), and
+where each cast's loop stands in ``_loop_state``, the first page in
+``_first_page``, the appendix in ``_provenance``), and
 :func:`write_report` renders it as HTML (``_html``) and PDF (``_pdf``) in the
 same order, whichever is written first. Each simulation study is shown through
 its own summary view (``_study_views``); ``_figures`` and ``_study_figures``
@@ -19,9 +20,10 @@ from .._lazy import attach
 
 if TYPE_CHECKING:
     from ._content import ReportContent, build_content
-    from ._figures import modal_values, track_view
+    from ._figures import loop_figure, modal_values, track_view
     from ._html import render_html, write_html
-    from ._model import FigureItem, Table, Text
+    from ._loop_state import CastState, IterationState, loop_states
+    from ._model import FigureItem, FileLink, Table, Text, round_to_uncertainty, value_pm
     from ._pdf import layout_pages, write_pdf
     from ._study_figures import (
         fig6_model_comparison,
@@ -29,6 +31,7 @@ if TYPE_CHECKING:
         fig8_sweep,
         fig9_terminal_angle,
         fig10_rebound,
+        robustness_label,
         robustness_sensitivity,
         save_figure,
     )
@@ -44,7 +47,10 @@ if TYPE_CHECKING:
 
 __all__ = [
     "STUDY_VIEWS",
+    "CastState",
     "FigureItem",
+    "FileLink",
+    "IterationState",
     "ReportContent",
     "StudyView",
     "Table",
@@ -59,13 +65,18 @@ __all__ = [
     "fig10_rebound",
     "format_value",
     "layout_pages",
+    "loop_figure",
+    "loop_states",
     "modal_values",
     "next_takes",
     "register_study_view",
     "render_html",
+    "robustness_label",
     "robustness_sensitivity",
+    "round_to_uncertainty",
     "save_figure",
     "track_view",
+    "value_pm",
     "write_figures",
     "write_html",
     "write_pdf",

@@ -1,16 +1,25 @@
-"""The first page: the lab's question answered at a glance, beside the paper's Table 3.
+"""The first page: where the lab's loop stands, per cast, and what to record next.
 
-Per cast: the peak-to-peak before and after shaping (mean ± sd over trials,
-from ``results/tables/peak_to_peak_summary.csv``, so the page agrees with the
-tables by construction) next to the paper's section 6.2 values; the identified
-second-order model (ω_n, ζ) per cast and condition with its spread and fit
-standard error; the trajectory written for the robot with its checks; the
-trials rejected or flagged, with the reasons.
+It opens with one sentence per cast: the best iteration so far, its
+peak-to-peak against the commanded cast's, and the robot file to play next.
+Then, all from the result tables and the loop's files (so the page agrees
+with ``results/tables/*.csv`` by construction, :mod:`._loop_state`):
+
+* a figure of the peak-to-peak against iteration per cast (each repeat take a
+  point, the mean per iteration, refused iterations crossed, the paper's
+  prototype as reference lines);
+* a table per cast and iteration (n, mean ± sd, reduction, verdict, file);
+* the lab's files: the best so far and the one to play next, with why;
+* the takes to record next, the rows of ``next_trials.csv``;
+* the paper's prototype results (Table 3 and section 6.2);
+* the takes rejected, and the casts whose takes disagree on the markers.
+
+Every mean ± sd is written to the digits its spread supports
+(:func:`~._model.round_to_uncertainty`).
 """
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 from collections.abc import Mapping, Sequence
@@ -18,11 +27,29 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ._model import Block, Table, Text, fixed, fmt
-from ._tables import CONDITIONS
+from ._loop_state import CastState, IterationState, cast_order
+from ._model import Block, Table, Text, round_to_uncertainty, value_pm
 
 #: Columns of rejected.csv / peak_to_peak.csv that carry a data-quality note when present.
 FLAG_COLUMNS: tuple[str, ...] = ("warning", "warnings", "flag", "flags")
+
+__all__ = [
+    "FLAG_COLUMNS",
+    "NOT_SIMULATED",
+    "PAPER_TABLE3",
+    "PaperCast",
+    "answer",
+    "cast_order",
+    "files_table",
+    "first_page_blocks",
+    "flagged_rows",
+    "iteration_table",
+    "next_takes_table",
+    "paper_references",
+    "paper_table",
+    "playback_summary",
+    "verdict_text",
+]
 
 
 @dataclass(frozen=True)
@@ -49,7 +76,8 @@ class PaperCast:
         return 1.0 - statistics.fmean(self.after_m) / statistics.fmean(self.before_m)
 
 
-#: Hakamata et al. (2026): Table 3 (forward, three trials each) and the text of
+#: Hakamata et al. (2026): Table 3 (forward, three trials each: 1.10, 1.12, 1.27 m
+#: before, mean 1.16 m; 0.190, 0.178, 0.169 m after, mean 0.179 m) and the text of
 #: section 6.2 (back, one trial each). The back cast's 93.2 % is what the paper
 #: prints; its raw values 1.22 -> 0.0768 m give 93.7 %.
 PAPER_TABLE3: dict[str, PaperCast] = {
@@ -58,167 +86,260 @@ PAPER_TABLE3: dict[str, PaperCast] = {
 }
 
 
-def _f(text: str | None) -> float:
-    try:
-        return float(text) if text not in (None, "") else math.nan
-    except ValueError:
-        return math.nan
+def paper_references() -> dict[str, tuple[float, float, str]]:
+    """Per cast: the paper's mean before and after shaping [m] and where they are printed."""
+    return {
+        c: (statistics.fmean(p.before_m), statistics.fmean(p.after_m), p.source)
+        for c, p in PAPER_TABLE3.items()
+    }
 
 
-def mean_sd_cell(mean: float, sd: float, n: int, decimals: int = 3) -> str:
-    """``2.629 ± 0.011 (n = 3)`` [m]; the sd is left out for one trial."""
-    if n == 0 or not math.isfinite(mean):
-        return "no trial"
-    if n == 1 or not math.isfinite(sd):
-        return f"{mean:.{decimals}f} (n = {n})"
-    return f"{mean:.{decimals}f} ± {sd:.{decimals}f} (n = {n})"
-
-
-def _paper_cell(values: Sequence[float]) -> str:
+def _mean_sd(values: Sequence[float]) -> str:
     m = statistics.fmean(values)
-    if len(values) == 1:
-        return f"{m:.3g} (n = 1)"
-    return f"{m:.3g} ± {statistics.stdev(values):.2g} (n = {len(values)})"
+    sd = statistics.stdev(values) if len(values) > 1 else math.nan
+    return f"{value_pm(m, sd)} (n = {len(values)})"
 
 
-def cast_order(casts: Sequence[str] | set[str]) -> list[str]:
-    """The paper's casts first (forward, back), then any other in alphabetical order."""
-    known = [c for c in PAPER_TABLE3 if c in casts]
-    return known + sorted(c for c in casts if c not in PAPER_TABLE3)
+def paper_table() -> Table:
+    """The paper's prototype: before, after and the reduction per cast."""
+    rows = tuple(
+        (
+            cast,
+            f"paper, {p.source}",
+            _mean_sd(p.before_m),
+            _mean_sd(p.after_m),
+            f"{100 * p.reduction():.1f} % (printed {p.printed_reduction})",
+        )
+        for cast, p in PAPER_TABLE3.items()
+    )
+    return Table(
+        "The paper's prototype, for comparison",
+        ("cast", "source", "before [m]", "after [m]", "reduction"),
+        rows,
+        "Hakamata et al. (2026): the prototype's Table 3 (forward, 3 trials of one shaped file) "
+        "and section 6.2 (back, 1 trial); mean ± sd, reductions recomputed from the raw values. "
+        "Its rod (a 97 g fly rod) is not the bundled simulator's, so the levels differ; the "
+        "reduction is what compares.",
+        key="paper",
+    )
 
 
-def at_a_glance_table(
-    summary_rows: Sequence[Mapping[str, str]], iterations: Mapping[str, str] | None = None
-) -> Table:
-    """Per cast: before, after and reduction, this run's row above the paper's.
+def _mean(it: IterationState) -> str:
+    """The mean [m] to the digits the repeats' spread supports."""
+    return round_to_uncertainty(it.mean_m, it.sd_m)[0]
 
-    The cells of this run's rows are ``mean ± sd (n = N)`` in metres with 3
-    decimals and the reduction with one decimal, straight from
-    ``peak_to_peak_summary.csv``; :func:`parse_mean_sd_cell` reads them back.
-    """
+
+def verdict_text(it: IterationState, st: CastState) -> str:
+    """What the loop concluded about one iteration, in words."""
+    if it.status == "design refused":
+        text = f"step refused: {it.why}"
+    elif it.status == "to play":
+        text = "designed, to play next" if it.k == st.next_iteration else "designed, not played"
+    elif it.status == "nominal":
+        text = "commanded cast"
+    elif it.status == "refused":
+        text = f"refused: {it.why}" if it.why else "refused: worse than the best so far"
+    else:
+        text = str(it.status)
+    if it.measured and it.k == st.best:
+        text += ", best so far"
+    if it.measured and it.k == st.next_iteration:
+        text += "; takes still to record (listed below)"
+    return text
+
+
+def iteration_table(states: Sequence[CastState]) -> Table:
+    """One row per cast and iteration: n, mean ± sd, reduction, verdict, file."""
     rows = []
-    for cast in cast_order({r["cast"] for r in summary_rows}):
-        by = {r["condition"]: r for r in summary_rows if r["cast"] == cast}
-        cells = [cast, f"this run{(iterations or {}).get(cast, '')}"]
-        for cond in CONDITIONS:
-            r = by.get(cond)
-            cells.append(
-                mean_sd_cell(_f(r["mean_m"]), _f(r["sd_m"]), int(r["n"])) if r else "no trial"
-            )
-        red = _f(by.get("after", {}).get("reduction_pct"))
-        cells.append(f"{red:.1f} %" if math.isfinite(red) else "not measured")
-        rows.append(tuple(cells))
-        paper = PAPER_TABLE3.get(cast)
-        if paper is not None:
+    for st in states:
+        for it in st.iterations:
+            if it.measured:
+                cell = value_pm(it.mean_m, it.sd_m)
+                red = (
+                    f"{it.reduction_pct:.1f} %"
+                    if math.isfinite(it.reduction_pct)
+                    else ("reference" if it.k == 0 else "not measured")
+                )
+            else:
+                cell, red = "no take yet", "not measured"
             rows.append(
                 (
-                    cast,
-                    f"paper, {paper.source}",
-                    _paper_cell(paper.before_m),
-                    _paper_cell(paper.after_m),
-                    f"{100 * paper.reduction():.1f} % (printed {paper.printed_reduction})",
+                    st.cast,
+                    str(it.k),
+                    str(it.n),
+                    cell,
+                    red,
+                    verdict_text(it, st),
+                    Path(it.trajectory).name or "not recorded",
                 )
             )
     return Table(
-        "Peak-to-peak of the rod tip's residual vibration, before → after shaping",
-        ("cast", "source", "before [m]", "after [m]", "reduction"),
+        "Peak-to-peak per cast and iteration",
+        ("cast", "iteration", "n", "peak-to-peak [m]", "reduction", "verdict", "file"),
         tuple(rows),
         "Peak-to-peak: the largest distance between two tip positions in the casting plane over "
-        "W = analysis.window_s from the arm stop; mean ± sd over trials; reduction = "
-        "1 − mean after / mean before from the unrounded values (results/tables/"
-        "peak_to_peak_summary.csv). Paper: the prototype's Table 3 (forward, 3 trials) and "
-        "section 6.2 (back, 1 trial); its reductions recomputed from its raw values.",
-        key="at-a-glance",
+        "W = analysis.window_s from the arm stop; mean ± sd over the repeats of the iteration's "
+        "file (the probes are not in it), the sd rounded to 1-2 significant digits and the mean "
+        "to the same place; reduction = 1 − mean / mean of iteration 0 from the unrounded values "
+        "(results/tables/peak_to_peak_summary.csv). Verdict: the loop's, against the best so far "
+        "(loop.worse_by_points). Files in results/trajectories/.",
+        key="iterations",
     )
 
 
-def parse_mean_sd_cell(cell: str) -> tuple[float, float | None, int]:
-    """Inverse of :func:`mean_sd_cell`: (mean, sd or None, n)."""
-    head, _, tail = cell.partition(" (n = ")
-    n = int(tail.rstrip(")"))
-    mean_text, _, sd_text = head.partition(" ± ")
-    return float(mean_text), (float(sd_text) if sd_text else None), n
+def _best_text(st: CastState) -> str:
+    best = st.iteration(st.best)
+    if best is None:
+        return "none measured yet"
+    return (
+        f"{Path(best.trajectory).name} (iteration {best.k}, {value_pm(best.mean_m, best.sd_m)} m)"
+    )
 
 
-def _modal(rec: Mapping[str, Any]) -> tuple[float, float, float, float]:
-    from ._figures import modal_values
+def _why_next(st: CastState) -> str:
+    if st.refused_step is not None:
+        return (
+            f"the step to iteration {st.refused_step.k} was refused ({st.refused_step.why}); "
+            "record the takes listed below"
+        )
+    nxt = st.iteration(st.next_iteration)
+    loop = (nxt.sidecar.get("loop") if nxt else None) or {}
+    if loop.get("why"):
+        return str(loop["why"]) + (" (a step back)" if loop.get("kind") == "step_back" else "")
+    if st.next_iteration == 0:
+        return "the commanded cast: the loop starts from its takes"
+    return "the plan's next file" if st.next_file else "no designed file recorded"
 
-    return modal_values(rec)
 
-
-def model_table(records: Sequence[Mapping[str, Any]]) -> Table | None:
-    """ω_n and ζ per cast and condition: mean ± sd over trials, and the mean fit se."""
-    ok = [r for r in records if r.get("status") != "rejected"]
-    rows = []
-    for cast in cast_order({str(r["_cast"]) for r in ok}):
-        for cond in CONDITIONS:
-            vals = [_modal(r) for r in ok if r["_cast"] == cast and r["_condition"] == cond]
-            vals = [v for v in vals if math.isfinite(v[0]) and math.isfinite(v[2])]
-            if not vals:
-                continue
-            cells = [cast, cond, str(len(vals))]
-            for k, digits in ((0, 2), (2, 4)):
-                xs = [v[k] for v in vals]
-                ses = [v[k + 1] for v in vals if math.isfinite(v[k + 1])]
-                sd = statistics.stdev(xs) if len(xs) > 1 else math.nan
-                cell = f"{statistics.fmean(xs):.{digits}f}"
-                if math.isfinite(sd):
-                    cell += f" ± {sd:.{digits}f}"
-                cells.append(cell)
-                cells.append(f"{statistics.fmean(ses):.1e}" if ses else "not reported")
-            rows.append(tuple(cells))
-    if not rows:
-        return None
+def files_table(states: Sequence[CastState]) -> Table:
+    """Per cast: the lab's best file so far and the file to play next, with why."""
+    rows = tuple(
+        (
+            st.cast,
+            _best_text(st),
+            st.next_file or "nothing left to record",
+            _why_next(st),
+        )
+        for st in states
+    )
     return Table(
-        "Identified second-order model of the tip after the RSP",
-        ("cast", "condition", "n", "ω_n [rad/s]", "fit se ω_n", "ζ [-]", "fit se ζ"),
-        tuple(rows),
-        "mean ± sd over trials; fit se: the mean standard error of one trial's fit "
-        "(Jacobian of the least squares). The 'before' model is the one the next trajectory "
-        "was shaped with (its sidecar takes the mean of each parameter across trials).",
-        key="model",
+        "The lab's files: the best so far and the one to play next",
+        ("cast", "best so far", "play next", "why"),
+        rows,
+        "Best so far: the accepted (or commanded) iteration with the least mean peak-to-peak, "
+        "the loop's own rule. Play next: the file of results/tables/next_trials.csv (its "
+        "probes are beside it, *_probe_slow.csv and *_probe_fast.csv).",
+        key="files",
     )
 
 
-def trajectory_rows(trajectories: Sequence[str | Path]) -> list[tuple[str, ...]]:
-    """One row per written trajectory, from its sidecar: file, iteration, checks, model."""
-    rows: list[tuple[str, ...]] = []
-    by_cast = sorted(Path(p) for p in trajectories)
-    order = cast_order({p.stem.rsplit("_iter", 1)[0] for p in by_cast})
-    by_cast.sort(key=lambda p: (order.index(p.stem.rsplit("_iter", 1)[0]), p.name))
-    for path in by_cast:
-        side = path.with_suffix(".json")
-        meta: dict[str, Any] = {}
-        if side.is_file():
-            meta = json.loads(side.read_text(encoding="utf-8"))
-        tr = meta.get("trajectory") or {}
-        src = meta.get("source") or {}
-        step = meta.get("step") or {}
-        checks = str(tr.get("checks", "not recorded"))
-        n_rows, rate = tr.get("n_rows"), tr.get("controller_rate_hz")
-        extent = (
-            f"{n_rows} rows at {fmt(rate)} Hz, 0 to {fixed(tr.get('t_end_s'), 3)} s"
-            if n_rows
-            else "not recorded"
+def next_takes_table(plan_rows: Sequence[Mapping[str, str]]) -> Table | Text:
+    """The takes to record next: the rows of ``next_trials.csv``, in its order."""
+    if not plan_rows:
+        return Text(
+            "No take to record: every planned take is recorded (or the run shapes no file, "
+            "workflow.shaping: false)."
         )
-        play = playback_summary(meta)
-        rows.append(
-            (
-                path.stem.rsplit("_iter", 1)[0],
-                path.name,
-                str(meta.get("iteration", "not recorded")),
-                f"{src.get('n_trials', len(src.get('trials') or []))} 'before' trials",
-                f"T = {fixed(step.get('T_s'), 3)} s after t_s = {fixed(step.get('t_s'), 3)} s",
-                extent,
-                checks,
-                play or NOT_SIMULATED,
+    cols = ("take", "cast", "iteration", "trajectory", "purpose")
+    return Table(
+        f"The takes to record next ({len(plan_rows)})",
+        ("take (save as)", "cast", "iteration", "robot file to play", "purpose"),
+        tuple(tuple(str(r.get(c, "")) for c in cols) for r in plan_rows),
+        "The rows of results/tables/next_trials.csv: save each take under its name in the raw "
+        "folder (data/raw/NAME.csv) and run the workflow again. repeat: the iteration's file; "
+        "probe_slow / probe_fast: the same file played slower / faster, for the twin's update.",
+        key="next-takes",
+    )
+
+
+def _flag_text(row: Mapping[str, Any]) -> str:
+    parts = []
+    for c in FLAG_COLUMNS:
+        v = row.get(c)
+        if isinstance(v, list):
+            parts += [str(x) for x in v if str(x).strip()]
+        elif v not in (None, "") and str(v).strip():
+            parts.append(str(v))
+    return "; ".join(parts)
+
+
+def flagged_rows(
+    rejected_rows: Sequence[Mapping[str, str]],
+    peak_rows: Sequence[Mapping[str, str]],
+    summary_rows: Sequence[Mapping[str, str]] = (),
+    *,
+    warnings: bool = True,
+) -> list[tuple[str, str, str]]:
+    """(take, status, reason) for every rejected take and, with ``warnings``, every flagged one.
+
+    A cast whose summary rows carry a warning (its takes disagree on the
+    markers, or a tip was chosen by heuristic) is listed too, as ``"cast
+    NAME"``, so that no flagged mean goes unseen.
+    """
+    out: list[tuple[str, str, str]] = []
+    seen: set[str] = set()
+    for r in summary_rows:
+        w = str(r.get("warning") or "").strip()
+        if w and r["cast"] not in seen:
+            seen.add(r["cast"])
+            out.append((f"cast {r['cast']}", "flagged", w))
+    for r in rejected_rows:
+        reason = str(r.get("error") or "no message")
+        extra = _flag_text({k: v for k, v in r.items() if k != "error"})
+        out.append((r["trial"], "rejected", f"{reason}; {extra}" if extra else reason))
+    if warnings:
+        for r in peak_rows:
+            text = _flag_text(r)
+            if text:
+                out.append((r["trial"], "flagged", text))
+    return out
+
+
+def answer(states: Sequence[CastState], n_ok: int, n_rejected: int, synthetic: bool) -> str:
+    """The first sentence(s): per cast the best iteration and the file to play next."""
+    parts = []
+    for st in states:
+        nominal, best = st.nominal, st.iteration(st.best)
+        nxt = f"play next: {st.next_file}" if st.next_file else "nothing left to record"
+        if st.refused_step is not None:
+            nxt = (
+                f"the step to iteration {st.refused_step.k} was refused ({st.refused_step.why}); "
+                f"play next: {st.next_file or 'nothing'} (the takes it still needs are listed "
+                "below)"
             )
+        if nominal is None or best is None:
+            parts.append(f"{st.cast}: no take measured yet, {nxt}")
+        elif best.k == 0:
+            parts.append(
+                f"{st.cast}: best so far the commanded cast (iteration 0), {_mean(nominal)} m, "
+                f"{nxt}"
+            )
+        else:
+            parts.append(
+                f"{st.cast}: best iteration {best.k}, {_mean(nominal)} → {_mean(best)} m "
+                f"({best.reduction_pct:.1f} % less), {nxt}"
+            )
+    head = "; ".join(parts) + "." if parts else "No cast has a loop: nothing was measured."
+    paper = (
+        " The paper's prototype, one shaped file: "
+        + "; ".join(
+            f"{c} {statistics.fmean(p.before_m):.3g} → {statistics.fmean(p.after_m):.3g} m "
+            f"({100 * p.reduction():.1f} % less, {p.source})"
+            for c, p in PAPER_TABLE3.items()
         )
-    return rows
+        + "."
+    )
+    src = (
+        " The takes are synthetic (the bundled rod simulator playing the lab, with perturbed "
+        "rod parameters and 0.1 mm marker noise), because the raw folder holds no take."
+        if synthetic
+        else " The takes are those of the raw folder."
+    )
+    return head + paper + src + f" {n_ok} takes accepted, {n_rejected} rejected."
 
 
-#: The playback cell of a file shaped from measured trials (no ``simulated`` block).
-NOT_SIMULATED = 'not simulated (shaped from trials: its effect is the "after" trials)'
+#: The playback cell of a file shaped from measured takes (no ``simulated`` block).
+NOT_SIMULATED = "not simulated (designed from takes: its effect is its own takes)"
 
 
 def playback_summary(meta: Mapping[str, Any]) -> str:
@@ -228,9 +349,8 @@ def playback_summary(meta: Mapping[str, Any]) -> str:
     file as written, played back on the configured rod and measured as the
     studies measure): nominal and file peak-to-peak [m], the reduction, the
     file's terminal reading, and the studies' number for the same iteration
-    with their reading, so the report says which is which (issue 9). A file
-    shaped from measured trials has no such block: its effect is the "after"
-    trials.
+    with their reading, so the report says which is which. A file designed
+    from measured takes has no such block: its effect is its own takes.
     """
     sim = meta.get("simulated")
     if not isinstance(sim, Mapping):
@@ -261,172 +381,71 @@ def _first_number(obj: Mapping[str, Any], keys: Sequence[str]) -> float | None:
     return None
 
 
-def trajectory_table(trajectories: Sequence[str | Path]) -> Table | Text:
-    """The trajectories written for the robot, with their checks and the simulated playback."""
-    rows = trajectory_rows(trajectories)
-    if not rows:
-        return Text(
-            "No trajectory was written (workflow.shaping is off, or no cast has 'before' trials)."
-        )
-    return Table(
-        "Trajectory written for the robot",
-        (
-            "cast",
-            "file",
-            "iteration",
-            "shaped from",
-            "correction interval",
-            "samples",
-            "checks",
-            "simulated playback",
-        ),
-        tuple(rows),
-        "checks: time monotonic at the controller rate, continuity, joint limits (limits "
-        "section); a trajectory that fails one is never written. Simulated playback: the rod "
-        "model driven by the written file, when the sidecar records it.",
-        key="trajectories",
-    )
-
-
-def _flag_text(row: Mapping[str, Any]) -> str:
-    parts = []
-    for c in FLAG_COLUMNS:
-        v = row.get(c)
-        if isinstance(v, list):
-            parts += [str(x) for x in v if str(x).strip()]
-        elif v not in (None, "") and str(v).strip():
-            parts.append(str(v))
-    return "; ".join(parts)
-
-
-def flagged_rows(
-    records: Sequence[Mapping[str, Any]],
-    rejected_rows: Sequence[Mapping[str, str]],
-    peak_rows: Sequence[Mapping[str, str]],
-    summary_rows: Sequence[Mapping[str, str]] = (),
-) -> list[tuple[str, str, str]]:
-    """(trial, status, reason) for every rejected trial and every accepted one with a warning.
-
-    A cast whose summary row carries a warning (its trials disagree on the
-    markers, or a tip was chosen by heuristic) is listed too, as
-    ``"cast NAME"``, so that no flagged mean goes unseen.
-    """
-    out: list[tuple[str, str, str]] = []
-    seen: set[str] = set()
-    for r in summary_rows:
-        w = str(r.get("warning") or "").strip()
-        if w and r["cast"] not in seen:
-            seen.add(r["cast"])
-            out.append((f"cast {r['cast']}", "flagged", w))
-    for r in rejected_rows:
-        reason = str(r.get("error") or "no message")
-        extra = _flag_text(r)
-        out.append((r["trial"], "rejected", f"{reason}; {extra}" if extra else reason))
-    table_flags = {r["trial"]: _flag_text(r) for r in peak_rows}
-    for rec in records:
-        if rec.get("status") == "rejected":
-            continue
-        reasons = [str(w) for w in rec.get("warnings") or []]
-        extra = table_flags.get(str(rec["trial"]), "")
-        if extra and extra not in reasons:
-            reasons.append(extra)
-        if reasons:
-            out.append((str(rec["trial"]), "flagged", "; ".join(reasons)))
-    return out
-
-
 def first_page_blocks(
     *,
-    records: Sequence[Mapping[str, Any]],
+    states: Sequence[CastState],
     peak_rows: Sequence[Mapping[str, str]],
     summary_rows: Sequence[Mapping[str, str]],
     rejected_rows: Sequence[Mapping[str, str]],
-    trajectories: Sequence[str | Path],
+    plan_rows: Sequence[Mapping[str, str]] | None,
     synthetic: bool,
 ) -> list[Block]:
     """The blocks of the first page (see the module docstring)."""
-    blocks: list[Block] = [Text(_answer(summary_rows, peak_rows, rejected_rows, synthetic), "lead")]
-    if summary_rows:
-        blocks.append(at_a_glance_table(summary_rows, _after_iterations(peak_rows)))
-    model = model_table(records)
-    if model is not None:
-        blocks.append(model)
-    blocks.append(trajectory_table(trajectories))
-    flags = flagged_rows(records, rejected_rows, peak_rows, summary_rows)
-    if flags:
+    from ._figures import loop_figure
+    from ._model import figure_block
+
+    blocks: list[Block] = [
+        Text(answer(states, len(peak_rows), len(rejected_rows), synthetic), "lead")
+    ]
+    if states:
+        refused = [s for s in states if any(i.status == "refused" for i in s.iterations)]
+        blocks.append(
+            figure_block(
+                "The loop: peak-to-peak against iteration",
+                loop_figure(states, paper_references()),
+                "Each dot is one repeat take of the iteration's file (the probes are not "
+                "shown), each bar the mean; the star is the best iteration so far, the dashed "
+                "green line the file to play next"
+                + (", a cross an iteration the loop refused" if refused else "")
+                + ". The dotted lines are the paper's prototype before and after shaping (Table "
+                "3's means for the forward cast, section 6.2 for the back cast); its rod is not "
+                "the simulator's, so compare the drop, not the level. Logarithmic axis.",
+                "One panel per cast: peak-to-peak in metres on a logarithmic axis against the "
+                "loop's iteration, one dot per take, the mean per iteration, the best starred.",
+                name="loop",
+            )
+        )
+        blocks.append(iteration_table(states))
+        blocks.append(files_table(states))
+    if plan_rows is not None:
+        blocks.append(next_takes_table(plan_rows))
+    blocks.append(paper_table())
+    casts_flagged = [r for r in flagged_rows((), (), summary_rows, warnings=False)]
+    if casts_flagged:
         blocks.append(
             Table(
-                "Trials rejected or flagged",
-                ("trial", "status", "reason"),
-                tuple(flags),
-                "rejected: left out of every table (results/tables/rejected.csv); flagged: kept, "
-                "with a data-quality warning of the analysis.",
-                key="flagged",
+                "Casts whose means are flagged",
+                ("cast", "status", "reason"),
+                tuple(casts_flagged),
+                "The cast's takes disagree on the markers, or a tip was chosen by heuristic: "
+                "its means mix takes that may not measure the same thing.",
+                key="flagged-casts",
             )
         )
-    else:
-        blocks.append(Text(f"No trial was rejected or flagged ({len(peak_rows)} accepted)."))
+    n_warn = sum(1 for r in peak_rows if _flag_text(r))
+    blocks.append(
+        Text(
+            f"{len(peak_rows)} takes accepted, {len(rejected_rows)} rejected"
+            + (
+                " (" + ", ".join(str(r["trial"]) for r in rejected_rows) + ")"
+                if 0 < len(rejected_rows) <= 5
+                else ""
+            )
+            + f"; {n_warn} accepted "
+            + ("take carries" if n_warn == 1 else "takes carry")
+            + " a data-quality warning of the analysis. The reasons are listed in the takes "
+            "section; a rejected take the loop needs is in the takes to record next.",
+            "note",
+        )
+    )
     return blocks
-
-
-def _after_iterations(peak_rows: Sequence[Mapping[str, str]]) -> dict[str, str]:
-    """Per cast, ``", shaping iteration 1"`` from the 'after' trials' iterations."""
-    out = {}
-    for cast in {r["cast"] for r in peak_rows}:
-        its = sorted(
-            {r["iteration"] for r in peak_rows if r["cast"] == cast and r["condition"] == "after"}
-        )
-        if its:
-            out[cast] = f", shaping iteration {', '.join(its)}"
-    return out
-
-
-def _answer(
-    summary_rows: Sequence[Mapping[str, str]],
-    peak_rows: Sequence[Mapping[str, str]],
-    rejected_rows: Sequence[Mapping[str, str]],
-    synthetic: bool,
-) -> str:
-    parts = []
-    for cast in cast_order({r["cast"] for r in summary_rows}):
-        by = {r["condition"]: r for r in summary_rows if r["cast"] == cast}
-        if "before" in by and "after" in by:
-            b, a = _f(by["before"]["mean_m"]), _f(by["after"]["mean_m"])
-            red = _f(by["after"]["reduction_pct"])
-            it = sorted(
-                {
-                    r["iteration"]
-                    for r in peak_rows
-                    if r["cast"] == cast and r["condition"] == "after"
-                }
-            )
-            iters = f" after shaping iteration {', '.join(it)}" if it else ""
-            parts.append(f"{cast} {b:.3f} → {a:.3f} m ({red:.1f} % less{iters})")
-        elif "before" in by:
-            parts.append(
-                f"{cast} {_f(by['before']['mean_m']):.3f} m before shaping (no 'after' trial yet)"
-            )
-    head = (
-        "Shaping the wrist trajectory reduced the rod tip's residual vibration: "
-        + "; ".join(parts)
-        + "."
-        if parts
-        else "No accepted trial: nothing to compare."
-    )
-    paper = (
-        " The paper's prototype: "
-        + "; ".join(
-            f"{c} {statistics.fmean(p.before_m):.3g} → {statistics.fmean(p.after_m):.3g} m "
-            f"({100 * p.reduction():.1f} % less, printed {p.printed_reduction})"
-            for c, p in PAPER_TABLE3.items()
-        )
-        + "."
-    )
-    n_ok, n_rej = len(peak_rows), len(rejected_rows)
-    src = (
-        " The trials are synthetic (the bundled rod simulator with perturbed rod parameters and "
-        "0.1 mm marker noise), because the raw folder holds no take."
-        if synthetic
-        else " The trials are the Motive takes of the raw folder."
-    )
-    return head + paper + src + f" {n_ok} trials accepted, {n_rej} rejected."

@@ -1,6 +1,9 @@
 """The self-contained HTML report: one file, inline CSS, figures as base64 PNG data URIs.
 
-No script, no external URL: the file opens offline in any browser. Tables
+No script, no external URL and no link to another file: the file opens
+offline in any browser, and sent alone (by mail, to a phone) it is whole, as
+the result tables and sidecars it links are embedded as ``data:`` links
+that download the file under its own name. Tables
 are responsive: on a narrow screen (a phone, under 700 px) a narrow table
 stays a grid in a smaller font and a wide one becomes one card of
 ``column: value`` lines per row (:func:`fits_phone`), so nothing overflows.
@@ -9,21 +12,20 @@ stays a grid in a smaller font and a wide one becomes one card of
 from __future__ import annotations
 
 import base64
-import os
 from pathlib import Path
 from typing import Any
 
 import jinja2
 
 from ..io import write_text_atomic
-from ._model import Block, FigureItem, Heading, Links, ReportContent, Table, Text
+from ._model import Block, FigureItem, FileLink, Heading, Links, ReportContent, Table, Text
 
 
-def _href(path: str, base_dir: Path | None) -> str:
-    """A link to a local file, relative to the HTML file's folder (POSIX separators)."""
-    if base_dir is None:
-        return Path(path).as_posix()
-    return Path(os.path.relpath(Path(path).resolve(), base_dir.resolve())).as_posix()
+def _data_uri(item: FileLink) -> str | None:
+    """The file as a ``data:`` URI (base64), or None if it was not embedded."""
+    if item.data is None:
+        return None
+    return f"data:{item.media_type};base64,{base64.b64encode(item.data).decode('ascii')}"
 
 
 #: Heuristic: the width a table may need at most to stay a table on a phone [characters]
@@ -45,7 +47,7 @@ def fits_phone(table: Table) -> bool:
     return total <= PHONE_TABLE_CHARS
 
 
-def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
+def _block(block: Block) -> dict[str, Any]:
     if isinstance(block, Text):
         return {"kind": "text", "text": block.text, "style": block.style}
     if isinstance(block, Heading):
@@ -67,7 +69,8 @@ def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
         return {
             "kind": "links",
             "title": block.title,
-            "links": [(label, _href(p, base_dir), p) for label, p in block.items],
+            # (label, data URI or None, download name, path shown)
+            "links": [(i.label, _data_uri(i), Path(i.path).name, i.path) for i in block.items],
         }
     assert isinstance(block, FigureItem)
     return {
@@ -81,21 +84,20 @@ def _block(block: Block, base_dir: Path | None) -> dict[str, Any]:
     }
 
 
-def render_html(content: ReportContent, base_dir: str | Path | None = None) -> str:
-    """The report as one HTML document (autoescaped); links relative to ``base_dir``."""
+def render_html(content: ReportContent) -> str:
+    """The report as one HTML document (autoescaped), whole by itself (module docstring)."""
     env = jinja2.Environment(
         loader=jinja2.PackageLoader("flycast_analysis.report", "templates"),
         autoescape=True,
         undefined=jinja2.StrictUndefined,
         keep_trailing_newline=True,
     )
-    base = Path(base_dir) if base_dir is not None else None
     sections = [
         {
             "title": s.title,
             "key": s.key or f"s{i + 1}",
             "appendix": s.appendix,
-            "blocks": [_block(b, base) for b in s.blocks],
+            "blocks": [_block(b) for b in s.blocks],
         }
         for i, s in enumerate(content.sections)
     ]
@@ -104,5 +106,5 @@ def render_html(content: ReportContent, base_dir: str | Path | None = None) -> s
 
 
 def write_html(content: ReportContent, path: str | Path) -> None:
-    """Write :func:`render_html` to ``path`` atomically (links relative to its folder)."""
-    write_text_atomic(path, render_html(content, Path(path).parent))
+    """Write :func:`render_html` to ``path`` atomically."""
+    write_text_atomic(path, render_html(content))

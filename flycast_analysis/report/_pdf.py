@@ -300,7 +300,7 @@ def _block(pages: _Pages, block: Block, following: Block | None = None) -> None:
         _table(pages, block)
     elif isinstance(block, Links):
         pages.text(
-            f"{block.title}: " + "; ".join(f"{label} ({p})" for label, p in block.items),
+            f"{block.title}: " + "; ".join(f"{i.label} ({i.path})" for i in block.items),
             CAPTION_PT,
             color="0.35",
             after=0.15,

@@ -15,7 +15,7 @@ from typing import Any
 
 from .. import __version__
 from ..config import config_hash
-from ._model import Links, Section, Table, Text, fmt
+from ._model import Links, Section, Table, Text, file_link, fmt
 
 #: The definitions a reader needs to read the numbers (the README has the long form).
 METHODS_TEXT: tuple[str, ...] = (
@@ -26,10 +26,21 @@ METHODS_TEXT: tuple[str, ...] = (
     "cast's maximum loading bend.",
     "Second-order model (section 4.2): the tip's lag deflection over analysis.fit_window_s "
     "after the RSP fitted by nonlinear least squares (analysis.method), giving ω_n, ζ, L2 and "
-    "the state at the RSP, each with a standard error from the Jacobian. Shaping (section 4): "
-    "a Bernstein-basis correction of the wrist acceleration from the KKT system that zeroes "
-    "the model's terminal state (shaping section below); trajectories for the robot add a zero "
-    "terminal wrist velocity (shaping.robot_terminal).",
+    "the state at the RSP, each with a standard error from the Jacobian; a take whose model "
+    "does not fit keeps its peak-to-peak, without ω_n and ζ.",
+    "The loop (flycast_analysis.iteration): iteration 0 plays the commanded cast; the file of "
+    "iteration k + 1 is designed from the takes of iterations 0 ... k by the update "
+    "loop.update (paper: the paper's section 4 shaping on the identified model; ilc: an "
+    "iterative learning step; twin: a correction of the wrist after the RSP designed on a twin "
+    "of the rod calibrated to the takes, played also slower and faster, the probes, so the "
+    "design holds on a rod whose modes are off). Each iteration is judged against the best so "
+    "far: one that measures more than loop.worse_by_points points of iteration 0 above it is "
+    "refused, and the next file steps back to the best file plus loop.step_back of the "
+    "refused step. A step the update cannot make is refused with its reason, and the takes "
+    "it lacks are planned again (results/tables/next_trials.csv).",
+    "Numbers: a mean ± sd is rounded so that the sd has 1-2 significant digits (the Particle "
+    "Data Group's rule) and the mean has the same decimal place; a take's peak-to-peak is "
+    "given to 0.1 mm, the motion capture's accuracy; lengths are in metres throughout.",
 )
 
 
@@ -94,10 +105,11 @@ def provenance_section(
     if ins:
         sec.blocks.append(
             Table(
-                f"Input takes ({len(ins)}), SHA-256",
+                f"Inputs ({len(ins)}), SHA-256",
                 ("file", "sha256"),
                 tuple((p, sha256(p)) for p in ins),
-                "Raw takes are opened read-only; a synthetic take is made by flycast make-trial.",
+                "The takes (raw takes are opened read-only; a synthetic take is recorded by the "
+                "bundled simulator playing the plan's file) and the trials sheet, if any.",
                 key="inputs",
             )
         )
@@ -113,7 +125,13 @@ def provenance_section(
             key="settings",
         )
     )
-    existing = [str(p) for p in tables if Path(p).is_file()]
+    existing = [Path(p) for p in tables if Path(p).is_file()]
     if existing:
-        sec.blocks.append(Links("Result tables", tuple((Path(p).name, p) for p in existing)))
+        # embedded: the HTML sent alone carries the tables its numbers come from
+        sec.blocks.append(
+            Links(
+                "Result tables, as the workflow wrote them",
+                tuple(file_link(p.name, p) for p in existing),
+            )
+        )
     return sec

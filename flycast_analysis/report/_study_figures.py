@@ -199,20 +199,55 @@ def fig10_rebound(study: ReboundStudy) -> Figure:
     return fig
 
 
+#: The robustness study's methods in words, with their line style (colour by family:
+#: the paper's update, the robust design with the ILC, the twin, the input shapers).
+ROBUSTNESS_METHODS: dict[str, tuple[str, str, str]] = {
+    "paper_1": ("paper's update, 1 iteration", "#e69f00", "--"),
+    "paper_n": ("paper's update, {n} iterations", "#e69f00", "-"),
+    "robust_1": ("robust design + ILC, 1 iteration", "#009e73", "--"),
+    "robust_n": ("robust design + ILC, {n} iterations", "#009e73", "-"),
+    "twin_1": ("twin update, 1 iteration", "#0072b2", "--"),
+    "twin_n": ("twin update, {n} iterations", "#0072b2", "-"),
+    "zv": ("ZV shaper", "#999999", ":"),
+    "zvd": ("ZVD shaper", "#555555", ":"),
+    "ei": ("EI shaper", "#cc79a7", ":"),
+}
+
+
+def robustness_label(name: str, n: int | None = None) -> str:
+    """A robustness method in words (``twin_n`` -> "twin update, 3 iterations")."""
+    label = ROBUSTNESS_METHODS.get(name, (name, "", ""))[0]
+    return label.replace("{n}", str(n) if n is not None else "n")
+
+
 def robustness_sensitivity(study: RobustnessStudy) -> Figure:
-    """Reduction vs first-mode error, one line per method (an input shaper's sensitivity curve)."""
-    fig = Figure(figsize=(6.4, 4.0))
+    """Reduction vs first-mode error, one line per method (an input shaper's sensitivity curve).
+
+    The methods are named in words (:func:`robustness_label`), the y axis
+    spans the data (with the goals drawn where they fall inside it).
+    """
+    fig = Figure(figsize=(7.6, 4.0), layout="constrained")
     ax = fig.subplots()
     x = list(study.omega_error_pct)
+    n = study.settings.get("n") if isinstance(study.settings, dict) else None
+    ys: list[float] = []
     for name, d in study.methods.items():
         y = [np.nan if v is None else 100.0 * v for v in d["reduction"]]
-        ax.plot(x, y, marker="o", label=name)
-    ax.axhline(85.0, color="0.6", lw=0.8, ls="--")
-    ax.axhline(97.0, color="0.6", lw=0.8, ls=":")
+        ys += [v for v in y if np.isfinite(v)]
+        _, colour, style = ROBUSTNESS_METHODS.get(name, (name, None, "-"))
+        ax.plot(x, y, marker="o", ms=4, ls=style, color=colour, label=robustness_label(name, n))
+    lo, hi = (min(ys), max(ys)) if ys else (0.0, 100.0)
+    pad = max(2.0, 0.05 * (hi - lo))
+    lo, hi = lo - pad, min(100.0 + pad / 2, hi + pad)
+    for level, style, what in (
+        (97.0, ":", "goal on the nominal rod"),
+        (85.0, "--", "goal at ±10 %"),
+    ):
+        if lo <= level <= hi:
+            ax.axhline(level, color="0.6", lw=0.8, ls=style, label=f"{level:.0f} %: {what}")
+    ax.set_ylim(lo, hi)
     ax.set_xlabel("first-mode error of the played rod [%]")
     ax.set_ylabel("reduction of the tip peak-to-peak [%]")
-    ax.set_ylim(-50, 100)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
-    fig.tight_layout()
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     return fig

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ._model import Block, FigureItem, Heading, Table, Text, fixed, fmt, pct
+from ._study_figures import robustness_label
 
 #: Table 2 of the paper: peak-to-peak [m] after n_max = 0 ... 5 shapings.
 PAPER_TABLE2_M: tuple[float, ...] = (2.804, 1.289, 0.785, 0.470, 0.542, 0.629)
@@ -374,6 +375,8 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
     err = _list(obj, "omega_error_pct")
     methods = _map(obj, "methods")
     names = list(methods)  # the study's order: paper, robust (ILC), twin, the classic shapers
+    n_raw = _map(obj, "settings").get("n")
+    n_it = int(n_raw) if isinstance(n_raw, int) else None
     zeta_scales = _list(obj, "zeta_scale")
     # one row per method (as an input shaper's sensitivity table): the reduction on
     # each played rod, first-mode errors first, then the damping scales if present
@@ -386,7 +389,9 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
     for m in names:
         r = _list(methods[m], "reduction")
         zr = _list(methods[m], "zeta_reduction")
-        cells = [str(m)] + [_less(r[i] if i < len(r) else None) for i in range(len(err))]
+        cells = [robustness_label(str(m), n_it)] + [
+            _less(r[i] if i < len(r) else None) for i in range(len(err))
+        ]
         cells += [
             _less(zr[i] if i < len(zr) else None)
             for i, z in enumerate(zeta_scales)
@@ -398,7 +403,8 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
         red = [v for v in (_num(x) for x in _list(methods[m], "reduction")) if v is not None]
         if red:
             worst.append(
-                f"{m} keeps ≥ {100 * min(red):.0f} % (mean {100 * statistics.fmean(red):.0f} %)"
+                f"{robustness_label(str(m), n_it)} keeps ≥ {100 * min(red):.0f} % "
+                f"(mean {100 * statistics.fmean(red):.0f} %)"
             )
     span = (
         f"from {min(err):+.0f} to {max(err):+.0f} %".replace("-", "−")
@@ -434,8 +440,12 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
     cost = _map(obj, "cast_cost")
     if cost:
         crow = tuple(
-            (str(m), *(fixed(_num((cost[m] or {}).get(k)), d) for k, _, d in _COST_COLUMNS))
-            for m in sorted(cost)
+            (
+                robustness_label(str(m), n_it) if m != "nominal" else "commanded cast",
+                *(fixed(_num((cost[m] or {}).get(k)), d) for k, _, d in _COST_COLUMNS),
+            )
+            for m in [m for m in ("nominal", *names) if m in cost]
+            + sorted(m for m in cost if m != "nominal" and m not in names)
         )
         blocks.append(
             Table(

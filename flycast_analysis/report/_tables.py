@@ -120,7 +120,8 @@ def build_tables(
     metas : mapping
         Take name to :class:`~flycast_analysis.run.TakeMeta`.
     worse_by_points : float
-        ``loop.worse_by_points`` [%]: the verdicts of :func:`~flycast_analysis.iteration.judge_values`.
+        ``loop.worse_by_points`` [%]: the verdicts of
+        :func:`~flycast_analysis.iteration.judge_values`.
     excluded : mapping, optional
         Takes the loop left out (name -> reason): rejected rows, not in the means.
 
@@ -168,9 +169,9 @@ def build_tables(
     groups: dict[str, dict[int, list[float]]] = {}
     for m, r in accepted:
         if m.purpose == "repeat":
-            v = _num(r.get("peak_to_peak_m"))
-            if math.isfinite(v):
-                groups.setdefault(m.cast, {}).setdefault(m.iteration, []).append(v)
+            p2p = _num(r.get("peak_to_peak_m"))
+            if math.isfinite(p2p):
+                groups.setdefault(m.cast, {}).setdefault(m.iteration, []).append(p2p)
     summary: list[dict[str, Any]] = []
     for cast in sorted(groups):
         by_k = groups[cast]
