@@ -1,4 +1,10 @@
-"""Tests of flycast_analysis.report: trial metadata and the result tables."""
+"""Tests of flycast_analysis.report's tables: one row per take, per cast and iteration, the plan.
+
+The plan of the next takes (:func:`next_takes`) is tested against a
+:class:`~flycast_analysis.run.RunPlan` of a raw folder and trials sheet made
+in a temp folder, with the loop's files (their sidecars) where the workflow
+puts them (``results/trajectories``, project-relative: the tests run there).
+"""
 
 from __future__ import annotations
 
@@ -9,21 +15,37 @@ import math
 import pytest
 
 from flycast_analysis.cli import main
-from flycast_analysis.errors import ConfigError
+from flycast_analysis.config import load_config
+from flycast_analysis.iteration import PLAN_COLUMNS, trajectory_path
 from flycast_analysis.report import (
     build_tables,
+    excluded_takes,
     format_value,
-    parse_trial_name,
-    read_trials_sheet,
-    trial_metadata,
+    next_takes,
     write_tables,
 )
+from flycast_analysis.report._tables import PEAK_TO_PEAK_COLUMNS, SUMMARY_COLUMNS
+from flycast_analysis.run import RunPlan, take_metadata
 
-HEADER = "trial\tcast\tcondition\titeration\ttip_marker\thandle_markers\ttrajectory\n"
+SHEET_HEADER = "trial\tcast\titeration\tpurpose\ttip_marker\n"
+PROBES4 = ("1", "2", "probe_slow", "probe_fast")
 
 
-def _ok(trial, p2p, f_d=3.0, zeta=0.05, rsp=0.6):
-    return {"trial": trial, "peak_to_peak_m": p2p, "f_d_hz": f_d, "zeta": zeta, "rsp_time_s": rsp}
+def _ok(trial, p2p, f_d=3.0, zeta=0.05, rsp=0.6, **extra):
+    return {
+        "trial": trial,
+        "peak_to_peak_m": p2p,
+        "f_d_hz": f_d,
+        "zeta": zeta,
+        "rsp_time_s": rsp,
+        "tip_marker": "Rod:Tip",
+        "handle": "Rod:J0",
+        **extra,
+    }
+
+
+def _metas(records, sheet=None):
+    return {r["trial"]: take_metadata(r["trial"], sheet or {}) for r in records}
 
 
 def _write_jsons(tmp_path, records):
@@ -40,128 +62,94 @@ def _read(path):
         return list(csv.DictReader(fh))
 
 
-class TestParseTrialName:
-    @pytest.mark.parametrize(
-        ("name", "expected"),
-        [
-            ("forward_before_1", ("forward", "before", "1")),
-            ("back_after_take_07", ("back", "after", "take_07")),
-            ("table1_before_1", None),
-            ("forward_during_1", None),
-            ("take07", None),
-            ("", None),
-        ],
-        ids=["forward", "underscores-in-name", "unknown-cast", "bad-condition", "plain", "empty"],
-    )
-    def test_cases(self, name, expected):
-        assert parse_trial_name(name) == expected
+def _project(tmp_path, takes, sheet_rows=(), **workflow):
+    """A project folder with raw takes (empty files) and a sheet; its config and plan."""
+    raw = tmp_path / "data" / "raw"
+    raw.mkdir(parents=True)
+    for t in takes:
+        (raw / f"{t}.csv").write_text("Format Version,1.25\n")
+    sheet = tmp_path / "config" / "trials.tsv"
+    sheet.parent.mkdir()
+    sheet.write_text(SHEET_HEADER + "".join("\t".join(r) + "\n" for r in sheet_rows))
+    cfg = load_config()
+    cfg["workflow"] = {
+        **cfg["workflow"],
+        "raw_dir": str(raw),
+        "trials_sheet": str(sheet),
+        **workflow,
+    }
+    return cfg, RunPlan(cfg)
 
 
-class TestReadTrialsSheet:
-    def test_empty(self, tmp_path):
-        assert read_trials_sheet(None) == {}
-        assert read_trials_sheet(tmp_path / "missing.tsv") == {}
-        p = tmp_path / "t.tsv"
-        p.write_text(HEADER + "# only a comment\n")
-        assert read_trials_sheet(p) == {}
-
-    def test_rows_keep_non_empty_cells(self, tmp_path):
-        p = tmp_path / "t.tsv"
-        p.write_text(HEADER + "take07\tforward\tafter\t2\t\tRod:J0, Rod:J1\t\n")
-        assert read_trials_sheet(p) == {
-            "take07": {
-                "trial": "take07",
-                "cast": "forward",
-                "condition": "after",
-                "iteration": "2",
-                "handle_markers": "Rod:J0, Rod:J1",
-            }
-        }
-
-    @pytest.mark.parametrize(
-        ("text", "match"),
-        [
-            ("trial\tcolour\nx\tred\n", r"line 1: unknown column 'colour'"),
-            ("cast\nforward\n", r"needs a 'trial' column"),
-            (HEADER + "a b\tforward\n", r"line 2, column 'trial': bad trial name 'a b'"),
-            (HEADER + "a\tforward\tduring\n", r"line 2, column 'condition'.*'during'"),
-            (HEADER + "a\tforward\tafter\t-1\n", r"line 2, column 'iteration'.*'-1'"),
-            (HEADER + "a\n" + "a\n", r"line 3, column 'trial': 'a' is listed twice"),
-            (HEADER + "a\t\t\t\t\tRod:J0\n", r"column 'handle_markers': needs two names"),
-        ],
-        ids=[
-            "unknown-column",
-            "no-trial",
-            "bad-name",
-            "bad-condition",
-            "bad-iteration",
-            "duplicate",
-            "one-handle-marker",
-        ],
-    )
-    def test_exceptions(self, tmp_path, text, match):
-        p = tmp_path / "t.tsv"
-        p.write_text(text)
-        with pytest.raises(ConfigError, match=match):
-            read_trials_sheet(p)
+def _takes(cast, k):
+    return [f"{cast}_iter{k}_{label}" for label in PROBES4]
 
 
-class TestTrialMetadata:
-    def test_sheet_over_name_over_defaults(self, tmp_path):
-        p = tmp_path / "t.tsv"
-        p.write_text(HEADER + "forward_before_1\tback\t\t\tTip2\n")
-        sheet = read_trials_sheet(p)
-        m = trial_metadata("forward_before_1", sheet)
-        assert (m.cast, m.condition, m.iteration, m.tip_marker, m.source) == (
-            "back",
-            "before",
-            0,
-            "Tip2",
-            "sheet",
-        )
-        m = trial_metadata("back_after_x", sheet)
-        assert (m.cast, m.condition, m.iteration, m.source) == ("back", "after", 1, "name")
-        m = trial_metadata("take07", sheet)
-        assert (m.cast, m.condition, m.iteration, m.source) == ("unknown", "before", 0, "default")
-        assert m.tip_marker is None and m.handle_markers is None and m.trajectory is None
+def _sidecar(tmp_path, cast, k, side):
+    p = tmp_path / trajectory_path(cast, k)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    p.with_suffix(".json").write_text(json.dumps(side))
+    return p
 
 
 class TestBuildTables:
     def test_empty(self):
-        assert build_tables([], {}) == ([], [], [])
+        assert build_tables([], {}, worse_by_points=1.0) == ([], [], [])
 
-    def test_values_and_reduction_from_raw_values(self):
+    def test_values_reduction_and_verdicts(self):
+        """Means over the repeats only; reduction from the unrounded values; verdicts."""
         recs = [
-            _ok("forward_before_1", 0.030),
-            _ok("forward_before_2", 0.034),
-            _ok("forward_after_1", 0.010),
-            _ok("forward_after_2", 0.0125),
-            _ok("back_before_1", 0.02),
-            {"trial": "forward_before_3", "status": "rejected", "error": "bad take\n"},
+            _ok("forward_iter0_1", 0.030),
+            _ok("forward_iter0_2", 0.034),
+            _ok("forward_iter0_probe_slow", 0.5),  # a probe: a row, not in the means
+            _ok("forward_iter1_1", 0.010),
+            _ok("forward_iter1_2", 0.0125),
+            _ok("forward_iter2_1", 0.02),  # 27 points of iteration 0 above the best: refused
+            _ok("back_iter0_1", 0.02),
+            {"trial": "forward_iter0_3", "status": "rejected", "error": "bad take\n"},
         ]
-        metas = {r["trial"]: trial_metadata(r["trial"], {}) for r in recs}
-        peak, summary, rejected = build_tables(recs, metas)
+        peak, summary, rejected = build_tables(recs, _metas(recs), worse_by_points=1.0)
         assert [r["trial"] for r in peak] == [
-            "back_before_1",
-            "forward_before_1",
-            "forward_before_2",
-            "forward_after_1",
-            "forward_after_2",
+            "back_iter0_1",
+            "forward_iter0_1",
+            "forward_iter0_2",
+            "forward_iter0_probe_slow",
+            "forward_iter1_1",
+            "forward_iter1_2",
+            "forward_iter2_1",
         ]
-        assert peak[3]["iteration"] == 1 and peak[1]["iteration"] == 0
-        assert rejected == [{"trial": "forward_before_3", "error": "bad take"}]
-        rows = {(r["cast"], r["condition"]): r for r in summary}
-        fb, fa = rows[("forward", "before")], rows[("forward", "after")]
-        assert fb["n"] == 2 and fb["mean_m"] == pytest.approx(0.032)
-        assert fb["sd_m"] == pytest.approx(math.sqrt(2 * 0.002**2))
-        assert fa["mean_m"] == pytest.approx(0.01125)
-        assert fa["reduction_pct"] == pytest.approx(100 * (1 - 0.01125 / 0.032))
-        assert math.isnan(fb["reduction_pct"])
-        assert math.isnan(rows[("back", "before")]["sd_m"])  # n = 1
+        assert peak[3]["purpose"] == "probe_slow" and peak[4]["condition"] == "after"
+        assert rejected == [{"trial": "forward_iter0_3", "error": "bad take"}]
+        rows = {(r["cast"], r["iteration"]): r for r in summary}
+        f0, f1, f2 = rows[("forward", 0)], rows[("forward", 1)], rows[("forward", 2)]
+        assert f0["n"] == 2 and f0["mean_m"] == pytest.approx(0.032)
+        assert f0["sd_m"] == pytest.approx(math.sqrt(2 * 0.002**2))
+        assert f1["mean_m"] == pytest.approx(0.01125)
+        assert f1["reduction_pct"] == pytest.approx(100 * (1 - 0.01125 / 0.032))
+        assert math.isnan(f0["reduction_pct"])
+        assert math.isnan(rows[("back", 0)]["sd_m"])  # n = 1
+        assert (f0["status"], f1["status"], f2["status"]) == ("nominal", "accepted", "refused")
+        assert f2["trajectory"] == "results/trajectories/forward_iter2.csv"
 
-    def test_unknown_metadata_falls_back_to_name(self):
-        peak, _, _ = build_tables([_ok("back_after_9", 0.01)], {})
-        assert (peak[0]["cast"], peak[0]["condition"]) == ("back", "after")
+    def test_excluded_by_the_loop(self):
+        recs = [_ok("forward_iter0_1", 0.03), _ok("forward_iter0_2", 0.04)]
+        why = "forward_iter0_2: its handle does not follow its file"
+        peak, summary, rejected = build_tables(
+            recs, _metas(recs), worse_by_points=1.0, excluded={"forward_iter0_2": why}
+        )
+        assert [r["trial"] for r in peak] == ["forward_iter0_1"]
+        assert rejected == [{"trial": "forward_iter0_2", "error": why}]
+        assert summary[0]["n"] == 1
+
+    def test_takes_disagree_on_markers(self):
+        recs = [_ok("forward_iter0_1", 0.03), _ok("forward_iter0_2", 0.04, tip_marker="Tip2")]
+        _, summary, _ = build_tables(recs, _metas(recs), worse_by_points=1.0)
+        assert summary[0]["warning"].startswith("takes disagree on the markers: ")
+
+    def test_unplaced_take_is_left_out(self):
+        """A take without metadata (the plan refused it) is in no table."""
+        peak, summary, rejected = build_tables([_ok("x", 0.01)], {}, worse_by_points=1.0)
+        assert (peak, summary, rejected) == ([], [], [])
 
 
 class TestFormatValue:
@@ -182,55 +170,171 @@ class TestFormatValue:
         assert format_value(value) == text
 
 
-class TestWriteTables:
-    def test_files_and_determinism(self, tmp_path):
-        recs = [
-            _ok("forward_before_1", 0.03),
-            _ok("forward_after_1", 0.01),
-            {"trial": "junk", "status": "rejected", "error": "flycast analyze: error: x"},
-        ]
-        paths = _write_jsons(tmp_path, recs)
-        outs = [tmp_path / n for n in ("p.csv", "s.csv", "r.csv")]
-        counts = write_tables(
-            paths[::-1], sheet=None, peak_to_peak=outs[0], summary=outs[1], rejected=outs[2]
-        )
-        assert counts == (2, 1)
-        first = [p.read_bytes() for p in outs]
-        write_tables(paths, sheet=None, peak_to_peak=outs[0], summary=outs[1], rejected=outs[2])
-        assert [p.read_bytes() for p in outs] == first
-        assert first[0].decode().splitlines()[0] == (
-            "trial,cast,condition,iteration,peak_to_peak_m,f_d_hz,zeta,rsp_time_s,tip_marker,warnings"
-        )
-        summ = _read(outs[1])
-        assert summ[1]["condition"] == "after"
-        assert float(summ[1]["reduction_pct"]) == pytest.approx(100 * (1 - 0.01 / 0.03))
-        assert summ[0]["reduction_pct"] == ""
-        assert _read(outs[2]) == [{"trial": "junk", "error": "flycast analyze: error: x"}]
+class TestExcludedTakes:
+    def test_empty(self, tmp_path):
+        assert excluded_takes([]) == {}
+        assert excluded_takes([tmp_path / "nothing_iter1.csv"]) == {}
 
-    def test_cli(self, tmp_path, capsys):
-        paths = _write_jsons(tmp_path, [_ok("forward_before_1", 0.03)])
-        sheet = tmp_path / "t.tsv"
-        sheet.write_text(HEADER + "forward_before_1\tback\n")
+    def test_from_sidecars(self, tmp_path):
+        p = _sidecar(tmp_path, "c", 2, {"loop": {"takes_excluded": {"c_iter1_2": "why"}}})
+        assert excluded_takes([p]) == {"c_iter1_2": "why"}
+
+
+class TestNextTakes:
+    def test_first_takes_of_a_cast(self, tmp_path, monkeypatch):
+        """Iteration 0 recorded: the next rows are iteration 1's repeats and probes."""
+        monkeypatch.chdir(tmp_path)
+        _, plan = _project(tmp_path, _takes("forward", 0))
+        assert plan.casts["forward"].next_iteration == 1
+        rows = next_takes(plan, plan.trials)
+        assert [r["take"] for r in rows] == _takes("forward", 1)
+        assert rows[0] == {
+            "take": "forward_iter1_1",
+            "cast": "forward",
+            "iteration": 1,
+            "trajectory": "results/trajectories/forward_iter1.csv",
+            "purpose": "repeat",
+        }
+        assert rows[3]["trajectory"] == "results/trajectories/forward_iter1_probe_fast.csv"
+
+    def test_rejected_take_is_replaced_after_a_refused_step(self, tmp_path, monkeypatch):
+        """Iteration 1's step was refused for want of iteration 0's fast probe: replace it."""
+        monkeypatch.chdir(tmp_path)
+        _, plan = _project(tmp_path, _takes("forward", 0))
+        _sidecar(tmp_path, "forward", 0, {"status": "ok"})
+        _sidecar(tmp_path, "forward", 1, {"status": "refused", "refused": "no fast probe"})
+        accepted = [t for t in plan.trials if t != "forward_iter0_probe_fast"]
+        rows = next_takes(plan, accepted)
+        assert rows == [
+            {
+                "take": "forward_iter0_probe_fast_2",
+                "cast": "forward",
+                "iteration": 0,
+                "trajectory": "results/trajectories/forward_iter0_probe_fast.csv",
+                "purpose": "probe_fast",
+            }
+        ]
+
+    def test_rejected_repeat_in_the_current_iteration(self, tmp_path, monkeypatch):
+        """An iteration whose repeat was rejected still needs one: the next free name."""
+        monkeypatch.chdir(tmp_path)
+        takes = [*_takes("back", 0), "back_iter1_1", "back_iter1_2"]
+        _, plan = _project(tmp_path, takes)
+        assert plan.casts["back"].next_iteration == 1
+        rows = next_takes(plan, [t for t in plan.trials if t != "back_iter1_2"])
+        assert [r["take"] for r in rows] == [
+            "back_iter1_3",
+            "back_iter1_probe_slow",
+            "back_iter1_probe_fast",
+        ]
+
+    def test_sheet_named_takes_count(self, tmp_path, monkeypatch):
+        """Takes the sheet places (any name) count for their iteration like plan-named ones."""
+        monkeypatch.chdir(tmp_path)
+        sheet = [
+            ("take07", "forward", "0", "repeat", "Rod:Tip"),
+            ("take08", "forward", "0", "repeat", "Rod:Tip"),
+            ("take09", "forward", "0", "probe_slow", "Rod:Tip"),
+            ("take10", "forward", "0", "probe_fast", "Rod:Tip"),
+        ]
+        _, plan = _project(tmp_path, [r[0] for r in sheet], sheet)
+        assert plan.meta["take07"].iteration == 0 and plan.meta["take07"].source == "sheet"
+        # the sheet's names are not the plan's: iteration 0 is not complete by name
+        assert plan.casts["forward"].next_iteration == 0
+        rows = next_takes(plan, plan.trials)
+        assert [r["take"] for r in rows] == _takes("forward", 0)
+
+    def test_take_ahead_of_the_loop_is_refused(self, tmp_path, monkeypatch):
+        monkeypatch.chdir(tmp_path)
+        _, plan = _project(tmp_path, [*_takes("forward", 0), "forward_iter3_1"])
+        assert "forward_iter3_1" not in plan.trials
+        assert any(
+            e == "forward_iter3_1" and "loop is at iteration 1" in r for e, r in plan.refused
+        )
+        assert [r["take"] for r in next_takes(plan, plan.trials)] == _takes("forward", 1)
+
+    def test_no_shaping_no_rows(self, tmp_path, monkeypatch):
+        monkeypatch.chdir(tmp_path)
+        _, plan = _project(tmp_path, _takes("forward", 0), shaping=False)
+        assert next_takes(plan, plan.trials) == []
+
+
+class TestWriteTables:
+    def test_files_and_determinism(self, tmp_path, monkeypatch):
+        monkeypatch.chdir(tmp_path)
+        cfg, _ = _project(tmp_path, [*_takes("forward", 0), "junk"])
+        recs = [_ok(t, 0.03 + 0.001 * i) for i, t in enumerate(_takes("forward", 0))]
+        recs.append({"trial": "forward_iter0_2", "status": "rejected", "error": "x"})
+        recs = recs[:1] + recs[2:]  # forward_iter0_2 is rejected
+        paths = _write_jsons(tmp_path, recs)
+        outs = [tmp_path / n for n in ("p.csv", "s.csv", "r.csv", "n.csv")]
+        kw = dict(
+            cfg=cfg,
+            loop_files=[],
+            peak_to_peak=outs[0],
+            summary=outs[1],
+            rejected=outs[2],
+            plan_out=outs[3],
+            refused=[("junk", "junk: not named as the plan names takes")],
+        )
+        counts = write_tables(paths[::-1], **kw)
+        assert counts == (3, 2, 4)
+        first = [p.read_bytes() for p in outs]
+        write_tables(paths, **kw)
+        assert [p.read_bytes() for p in outs] == first
+        assert first[0].decode().splitlines()[0] == ",".join(PEAK_TO_PEAK_COLUMNS)
+        assert first[1].decode().splitlines()[0] == ",".join(SUMMARY_COLUMNS)
+        assert first[3].decode().splitlines()[0] == ",".join(PLAN_COLUMNS)
+        summ = _read(outs[1])
+        assert [(r["cast"], r["iteration"], r["n"], r["status"]) for r in summ] == [
+            ("forward", "0", "1", "nominal")
+        ]
+        assert summ[0]["reduction_pct"] == ""
+        assert _read(outs[2]) == [
+            {"trial": "forward_iter0_2", "error": "x"},
+            {"trial": "junk", "error": "junk: not named as the plan names takes"},
+        ]
+        # iteration 0 is complete by name and its file's step was not refused (one repeat
+        # is enough for the twin): the loop goes on to iteration 1
+        assert [r["take"] for r in _read(outs[3])] == _takes("forward", 1)
+
+    def test_cli(self, tmp_path, monkeypatch, capsys):
+        monkeypatch.chdir(tmp_path)
+        takes = ["take07", *_takes("forward", 0)[1:]]
+        sheet = [("take07", "back", "0", "repeat", "Rod:Tip")]
+        cfg, _ = _project(tmp_path, takes, sheet)
+        config = tmp_path / "config.yaml"
+        config.write_text(
+            f"workflow:\n  raw_dir: {cfg['workflow']['raw_dir']}\n"
+            f"  trials_sheet: {cfg['workflow']['trials_sheet']}\n"
+        )
+        paths = _write_jsons(tmp_path, [_ok(t, 0.03) for t in takes])
         rc = main(
             [
                 "tables",
+                "--config",
+                str(config),
                 "--analyses",
                 *map(str, paths),
-                "--sheet",
-                str(sheet),
                 "--peak-to-peak",
                 str(tmp_path / "p.csv"),
                 "--summary",
                 str(tmp_path / "s.csv"),
                 "--rejected",
                 str(tmp_path / "r.csv"),
+                "--plan",
+                str(tmp_path / "n.csv"),
             ]
         )
         assert rc == 0
-        assert _read(tmp_path / "p.csv")[0]["cast"] == "back"
-        assert "1 accepted, 0 rejected" in capsys.readouterr().out
+        peak = {r["trial"]: r for r in _read(tmp_path / "p.csv")}
+        assert peak["take07"]["cast"] == "back" and peak["take07"]["iteration"] == "0"
+        out = capsys.readouterr().out
+        assert "4 accepted, 0 rejected" in out and "takes to record next" in out
 
-    def test_cli_bad_json(self, tmp_path, capsys):
+    def test_cli_bad_json(self, tmp_path, monkeypatch, capsys):
+        monkeypatch.chdir(tmp_path)
+        _project(tmp_path, [])
         bad = tmp_path / "x.json"
         bad.write_text("{")
         rc = main(
@@ -244,6 +348,8 @@ class TestWriteTables:
                 str(tmp_path / "s.csv"),
                 "--rejected",
                 str(tmp_path / "r.csv"),
+                "--plan",
+                str(tmp_path / "n.csv"),
             ]
         )
         assert rc == 1

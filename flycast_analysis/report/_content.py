@@ -377,7 +377,9 @@ def _correction_text(loop: Mapping[str, Any], side: Mapping[str, Any]) -> str:
     acc = step.get("u_corr_peak_rad_s2")
     if isinstance(acc, int | float):
         return f"{acc:.1f} rad/s² (wrist acceleration)"
-    return "none" if loop.get("kind") == "commanded" else "not recorded"
+    return (
+        "no correction (the commanded cast)" if loop.get("kind") == "commanded" else "not recorded"
+    )
 
 
 def _details_text(loop: Mapping[str, Any]) -> str:
@@ -401,14 +403,14 @@ def _details_text(loop: Mapping[str, Any]) -> str:
         return "the twin (tables below)"
     if loop.get("blend_of"):
         return f"a blend of iterations {', '.join(str(b) for b in loop['blend_of'])}"
-    return "none"
+    return "no details recorded"
 
 
 #: The takes' purposes in the order the tables list them.
 _PURPOSE_ORDER = {p: i for i, p in enumerate(("repeat", *PROBES))}
 
 #: Details cells that say nothing beyond the other tables (the column is then left out).
-_NO_DETAILS = frozenset({"none", "the twin (tables below)"})
+_NO_DETAILS = frozenset({"no details recorded", "the twin (tables below)"})
 
 
 def _loop_table(cast: str, files: Sequence[tuple[int, Path, dict[str, Any]]]) -> Table:
@@ -487,7 +489,7 @@ def _twin_tables(cast: str, files: Sequence[tuple[int, Path, dict[str, Any]]]) -
                 "full step"
                 if design.get("cut_to") in (1, 1.0)
                 else f"cut to {fmt(design.get('cut_to'), 3)}",
-                str(design.get("binding_bound") or "none"),
+                str(design.get("binding_bound") or "no bound binding"),
                 pred or "none (the first design: no takes of a shaped file yet)",
             )
         )
@@ -552,7 +554,7 @@ def _files_table(cast: str, paths: Sequence[Path]) -> Table:
         main, side = files[0], sides[0]
         tr = side.get("trajectory") or {}
         if side.get("status") == "refused":
-            rows.append((str(k), main.name, "no file (step refused)", "none", "not made"))
+            rows.append((str(k), main.name, "no file (step refused)", "no probes", "not made"))
             continue
         n_rows, rate = tr.get("n_rows"), tr.get("controller_rate_hz")
         extent = (
@@ -572,7 +574,7 @@ def _files_table(cast: str, paths: Sequence[Path]) -> Table:
                 str(k),
                 main.name,
                 extent,
-                probes or "none",
+                probes or "no probes",
                 "; ".join(sorted(checks)) + (f"; simulated playback {play}" if play else ""),
             )
         )

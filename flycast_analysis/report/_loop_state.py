@@ -170,14 +170,12 @@ def loop_states(
         The loop's files (main files and probes; the sidecars beside them).
     """
     sidecars: dict[str, dict[int, dict[str, Any]]] = {}
-    paths: dict[str, dict[int, str]] = {}
     for p in trajectories:
         parsed = loop_file(p)
         if parsed is None or parsed[2] != "repeat":
             continue
         cast, k, _ = parsed
         sidecars.setdefault(cast, {})[k] = read_sidecar(p)
-        paths.setdefault(cast, {})[k] = Path(p).as_posix()
     values: dict[tuple[str, int], list[float]] = {}
     for r in peak_rows:
         if r.get("purpose", "repeat") == "repeat":
@@ -213,14 +211,17 @@ def loop_states(
                 refused = IterationState(
                     k,
                     "design refused",
-                    trajectory=paths[cast][k],
+                    trajectory=trajectory_path(cast, k),
                     why=str(side.get("refused") or "no reason recorded"),
                     sidecar=side,
                 )
                 its[k] = refused
                 break  # the loop stops at a refused step: later files are not made
             if k not in its:
-                its[k] = IterationState(k, "to play", trajectory=paths[cast][k], sidecar=side)
+                # the loop's own project-relative name, whatever folder the report was given
+                its[k] = IterationState(
+                    k, "to play", trajectory=trajectory_path(cast, k), sidecar=side
+                )
         rows = tuple(r for r in plan_rows or () if r["cast"] == cast)
         verdicts = [
             Verdict(it.k, _JUDGED[it.status], it.mean_m, it.sd_m, it.n, it.reduction_pct, 0.0)

@@ -10,6 +10,7 @@ angles are drawn in degrees.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -214,6 +215,14 @@ ROBUSTNESS_METHODS: dict[str, tuple[str, str, str]] = {
 }
 
 
+def robustness_order(names: Iterable[str]) -> list[str]:
+    """The methods in the registry's order (paper, robust, twin, shapers), then any other."""
+    names = list(names)
+    return [m for m in ROBUSTNESS_METHODS if m in names] + sorted(
+        m for m in names if m not in ROBUSTNESS_METHODS
+    )
+
+
 def robustness_label(name: str, n: int | None = None) -> str:
     """A robustness method in words (``twin_n`` -> "twin update, 3 iterations")."""
     label = ROBUSTNESS_METHODS.get(name, (name, "", ""))[0]
@@ -231,7 +240,8 @@ def robustness_sensitivity(study: RobustnessStudy) -> Figure:
     x = list(study.omega_error_pct)
     n = study.settings.get("n") if isinstance(study.settings, dict) else None
     ys: list[float] = []
-    for name, d in study.methods.items():
+    for name in robustness_order(study.methods):
+        d = study.methods[name]
         y = [np.nan if v is None else 100.0 * v for v in d["reduction"]]
         ys += [v for v in y if np.isfinite(v)]
         _, colour, style = ROBUSTNESS_METHODS.get(name, (name, None, "-"))
@@ -249,5 +259,5 @@ def robustness_sensitivity(study: RobustnessStudy) -> Figure:
     ax.set_xlabel("first-mode error of the played rod [%]")
     ax.set_ylabel("reduction of the tip peak-to-peak [%]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), handlelength=3.2)
     return fig

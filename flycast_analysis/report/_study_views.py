@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ._model import Block, FigureItem, Heading, Table, Text, fixed, fmt, pct
-from ._study_figures import robustness_label
+from ._study_figures import robustness_label, robustness_order
 
 #: Table 2 of the paper: peak-to-peak [m] after n_max = 0 ... 5 shapings.
 PAPER_TABLE2_M: tuple[float, ...] = (2.804, 1.289, 0.785, 0.470, 0.542, 0.629)
@@ -374,7 +374,7 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
     """
     err = _list(obj, "omega_error_pct")
     methods = _map(obj, "methods")
-    names = list(methods)  # the study's order: paper, robust (ILC), twin, the classic shapers
+    names = robustness_order(methods)  # paper, robust (ILC), twin, the classic shapers
     n_raw = _map(obj, "settings").get("n")
     n_it = int(n_raw) if isinstance(n_raw, int) else None
     zeta_scales = _list(obj, "zeta_scale")
