@@ -184,7 +184,7 @@ def model_table(recs: Sequence[Mapping[str, Any]]) -> Table | None:
                     continue
                 sd = statistics.stdev(xs) if len(xs) > 1 else math.nan
                 cells.append(value_pm(statistics.fmean(xs), sd))
-                cells.append(f"{statistics.fmean(ses):.1e}" if ses else "not reported")
+                cells.append(fmt(statistics.fmean(ses), 2) if ses else "not reported")
             rows.append(tuple(cells))
     if not rows:
         return None

@@ -299,14 +299,23 @@ def _block(pages: _Pages, block: Block, following: Block | None = None) -> None:
     elif isinstance(block, Table):
         _table(pages, block)
     elif isinstance(block, Links):
-        pages.text(
-            f"{block.title}: " + "; ".join(f"{i.label} ({i.path})" for i in block.items),
-            CAPTION_PT,
-            color="0.35",
-            after=0.15,
-        )
+        pages.text(f"{block.title}: {_links_text(block)}", CAPTION_PT, color="0.35", after=0.15)
     else:
         _figure(pages, block)
+
+
+def _links_text(block: Links) -> str:
+    """The files of a Links block as one line: ``folder/: a.json, b.json`` when they share it.
+
+    The PDF cannot carry the files (the HTML does), so it names where they are.
+    """
+    items = block.items
+    folders = {str(Path(i.path).parent) for i in items}
+    if len(folders) == 1 and all(i.label == Path(i.path).name for i in items):
+        return f"{folders.pop()}/: " + ", ".join(i.label for i in items)
+    return "; ".join(
+        i.path if i.label == Path(i.path).name else f"{i.label} ({i.path})" for i in items
+    )
 
 
 def layout_pages(content: ReportContent) -> list[Figure]:
