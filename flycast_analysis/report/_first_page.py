@@ -12,7 +12,8 @@ with ``results/tables/*.csv`` by construction, :mod:`._loop_state`):
 * the lab's files: the best so far and the one to play next, with why;
 * the takes to record next, the rows of ``next_trials.csv``;
 * the paper's prototype results (Table 3 and section 6.2);
-* the takes rejected, and the casts whose takes disagree on the markers.
+* the casts whose takes disagree on the markers, and a count of the takes
+  rejected and flagged (their reasons are in the takes section).
 
 Every mean ± sd is written to the digits its spread supports
 (:func:`~._model.round_to_uncertainty`).
@@ -35,7 +36,6 @@ FLAG_COLUMNS: tuple[str, ...] = ("warning", "warnings", "flag", "flags")
 
 __all__ = [
     "FLAG_COLUMNS",
-    "NOT_SIMULATED",
     "PAPER_TABLE3",
     "PaperCast",
     "answer",
@@ -338,10 +338,6 @@ def answer(states: Sequence[CastState], n_ok: int, n_rejected: int, synthetic: b
     return head + paper + src + f" {n_ok} takes accepted, {n_rejected} rejected."
 
 
-#: The playback cell of a file shaped from measured takes (no ``simulated`` block).
-NOT_SIMULATED = "not simulated (designed from takes: its effect is its own takes)"
-
-
 def playback_summary(meta: Mapping[str, Any]) -> str:
     """The sidecar's simulated playback of the written file in one line, or ``""``.
 
@@ -398,7 +394,8 @@ def first_page_blocks(
         Text(answer(states, len(peak_rows), len(rejected_rows), synthetic), "lead")
     ]
     if states:
-        refused = [s for s in states if any(i.status == "refused" for i in s.iterations)]
+        refused = any(i.status == "refused" for s in states for i in s.iterations)
+        step_refused = any(s.refused_step is not None for s in states)
         blocks.append(
             figure_block(
                 "The loop: peak-to-peak against iteration",
@@ -407,6 +404,7 @@ def first_page_blocks(
                 "shown), each bar the mean; the star is the best iteration so far, the dashed "
                 "green line the file to play next"
                 + (", a cross an iteration the loop refused" if refused else "")
+                + (", the dotted red line a step the loop refused" if step_refused else "")
                 + ". The dotted lines are the paper's prototype before and after shaping (Table "
                 "3's means for the forward cast, section 6.2 for the back cast); its rod is not "
                 "the simulator's, so compare the drop, not the level. Logarithmic axis.",
@@ -420,7 +418,7 @@ def first_page_blocks(
     if plan_rows is not None:
         blocks.append(next_takes_table(plan_rows))
     blocks.append(paper_table())
-    casts_flagged = [r for r in flagged_rows((), (), summary_rows, warnings=False)]
+    casts_flagged = flagged_rows((), (), summary_rows, warnings=False)
     if casts_flagged:
         blocks.append(
             Table(
