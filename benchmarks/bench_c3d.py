@@ -1,6 +1,7 @@
 """Benchmark: the C3D readers on PyPI on the shared samples and on a long take.
 
-For each file of ``../shared/c3d_samples`` (skipped when absent) and a
+For each ``*.c3d`` of a folder (``--samples DIR``; default the project's own
+fixtures, ``tests/data/c3d``) and a
 synthetic 10-minute take at 120 Hz with 20 markers (written in a temporary
 folder with the c3d package, float storage), times, best of ``--repeat``:
 
@@ -14,7 +15,7 @@ Each gets "read" or the first line of its refusal, and, for ezc3d, the largest
 difference of its positions from ``read_c3d_take``'s [m]. Also the installed
 size of each package [bytes] and its version.
 
-Prints one JSON object. Usage: ``python benchmarks/bench_c3d.py [--repeat 3]``
+Prints one JSON object. Usage: ``python benchmarks/bench_c3d.py [--repeat 3] [--samples DIR]``
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ import numpy as np
 
 from flycast_analysis.io import read_c3d_take
 
-SAMPLES = Path(__file__).resolve().parents[1].parent / "shared" / "c3d_samples"
+SAMPLES = Path(__file__).resolve().parents[1] / "tests" / "data" / "c3d"
 
 
 def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -121,6 +122,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--minutes", type=float, default=10.0)
     parser.add_argument("--markers", type=int, default=20)
+    parser.add_argument("--samples", type=Path, default=SAMPLES, help="a folder of .c3d files")
     args = parser.parse_args()
     try:
         import ezc3d  # noqa: F401
@@ -136,8 +138,8 @@ def main() -> None:
         "installed_bytes": {d: installed_bytes(d) for d in ("c3d", "ezc3d")},
         "samples": {},
     }
-    if SAMPLES.is_dir():
-        for path in sorted(SAMPLES.glob("*.c3d")):
+    if args.samples.is_dir():
+        for path in sorted(args.samples.glob("*.c3d")):
             out["samples"][path.name] = measure(path, args.repeat, have_ezc3d)
     with tempfile.TemporaryDirectory() as tmp:
         n_frames = int(args.minutes * 60 * 120)

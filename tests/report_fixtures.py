@@ -378,6 +378,7 @@ def write_loop_files(root: Path, cast: str, designed: int, refused_at: int | Non
             "update": "twin",
             "package_version": "0.1.0",
             "config_hash": "fe147f1c9cf6e642",
+            "angle_reading": "absolute",
         }
         files += [path, *(folder / f"{cast}_iter{k}_{p}.csv" for p in PROBES)]
         if k == refused_at:
@@ -475,23 +476,14 @@ def make_results(tmp_path: Path, *, flag_columns: bool = False) -> dict[str, Any
 
 
 def reject_study(studies: Path, name: str, tmp_path: Path) -> None:
-    """A failed study, as the workflow records it (``flycast reject --study``)."""
-    assert (
-        main(
-            [
-                "reject",
-                "--study",
-                name,
-                "--log",
-                str(tmp_path / "nolog"),
-                "--out",
-                str(studies / f"{name}.json"),
-                "--out-dir",
-                str(studies / name),
-            ]
-        )
-        == 0
-    )
+    """A failed study, as the workflow records it (``flycast study NAME --record-failure``).
+
+    The study fails on a config the check refuses (``shaping.beta: 5``).
+    """
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("shaping: {beta: 5}\n")
+    args = ["study", name, "--record-failure", "--quiet", "--config", str(bad)]
+    assert main([*args, "-o", str(studies / f"{name}.json")]) == 0
 
 
 def assert_rows_equal_summary(rows: Any, summ: Any) -> None:

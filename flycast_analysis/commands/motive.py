@@ -24,7 +24,10 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "inspect",
         help="summarise a Motive CSV export (assets, frames, rate, units, gaps)",
-        description=__doc__.splitlines()[0],
+        description=(
+            "What a Motive CSV export holds: format version, take name, rate, units, frames, "
+            "each asset's presence and gaps, and the reader's warnings."
+        ),
     )
     p.add_argument("trial", metavar="TRIAL.csv", help="Motive CSV export")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")

@@ -163,7 +163,7 @@ shaping:
                         # Measured (robust iterations, Table 1 rod): order 1 stalls at 93 % (T = 2
                         # periods) or is less robust; order 2 with T = 3 periods reaches 97.7 % at n = 3
   robust_period_multiple: 3.0   # T in damped periods for the robust design [1] (period_multiple
-                        # reading): SHAPING_NOTES, insensitivity is bought with interval length.
+                        # reading): insensitivity is bought with interval length.
                         # Measured: 2.0 -> 89-93 %, 2.5 diverged at n = 2, 3.0 -> 97.7 % at n = 3
   robust_x0: model_delta   # how the robust rows treat the state at the RSP: fixed, model (the
                         # linear model's d x0 / d omega_n, scaled to the measured x0) or model_delta

@@ -2,7 +2,7 @@
 
 :func:`read_motive_csv` returns the take as a DataFrame in SI units plus a
 :class:`MotiveMeta`. The format, its versions and the quirks handled here are
-documented in the project's research note ``MOTIVE_FORMAT.md``. Private
+documented in ``docs/formats/motive.md``. Private
 helpers: :mod:`._motive_header` (line 1 and the descriptor rows),
 :mod:`._motive_layout` (assets, field checks, unit scales) and
 :mod:`._motive_block` (the data block: numpy and pandas fast paths and a
@@ -205,7 +205,7 @@ def read_motive_csv(
     * Data columns are the columns with a non-empty Type; Frame, Time and any
       other column (TimeCode) are not data.
     * An asset whose rotation and position values are all exactly 0 in a
-      frame is "not tracked" there (``MOTIVE_FORMAT.md`` section 4): all its
+      frame is "not tracked" there (``docs/formats/motive.md`` section 4): all its
       columns are NaN in that frame, and a warning counts such frames.
     * A row shorter than the header is a truncated export and an error, even
       as the last line (safer than silently dropping data).

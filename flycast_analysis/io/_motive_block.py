@@ -18,7 +18,7 @@ result:
   finds anything wrong, and it raises the error for the *first* bad line in
   the file, naming line, column and text.
 
-Rules shared by both (``MOTIVE_FORMAT.md`` sections 1, 4 and 8):
+Rules shared by both (``docs/formats/motive.md`` sections 1, 4 and 8):
 empty cell -> NaN; only plain decimal numbers, optionally padded with
 spaces or tabs, are accepted (no ``nan``,
 ``inf``, hex, thousands separators); a value that overflows float64 is an

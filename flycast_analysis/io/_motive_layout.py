@@ -2,7 +2,7 @@
 
 Private helper of :mod:`flycast_analysis.io`: turns the descriptor rows
 (:mod:`._motive_header`) into assets and per-column scale factors to SI, and
-applies the "all-zero pose = not tracked" rule (``MOTIVE_FORMAT.md`` section 4).
+applies the "all-zero pose = not tracked" rule (``docs/formats/motive.md`` section 4).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 :func:`export_motive_csv` turns a simulation result (the column convention of
 :mod:`flycast_analysis.sim`) into the file a lab would get from Motive's GUI
 export of a take with labeled markers on the rod and the arm: the layout of
-``../shared/MOTIVE_FORMAT.md`` sections 1-5, format 1.25 (Motive 3.2) or late
+``docs/formats/motive.md`` sections 1-5, format 1.25 (Motive 3.2) or late
 1.23 (Motive 2.3), so the real reader and the whole pipeline can be tested on
 takes whose truth is known.
 
@@ -38,7 +38,7 @@ Time
 ----
 ``Time (Seconds)`` is ``k / rate_hz`` (from the take start) with 6 decimals
 in format 1.25, rounded to milliseconds in 1.23 (as Motive 2.3 wrote it,
-MOTIVE_FORMAT.md section 5); readers should rebuild time from Frame.
+docs/formats/motive.md section 5); readers should rebuild time from Frame.
 """
 
 from __future__ import annotations

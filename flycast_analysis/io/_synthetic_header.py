@@ -1,4 +1,4 @@
-"""The header rows of a synthetic Motive CSV export (MOTIVE_FORMAT.md sections 2-3).
+"""The header rows of a synthetic Motive CSV export (docs/formats/motive.md sections 2-3).
 
 :func:`header_lines` writes line 1 (the take's metadata as key/value pairs)
 to the ``Frame`` row: the Type, Name and ID rows (and, for format 1.25,
@@ -46,7 +46,7 @@ def header_lines(
     capture_start: _dt.datetime,
     capture_start_frame: int,
 ) -> list[str]:
-    """Lines 1 to the ``Frame`` row (MOTIVE_FORMAT sections 2-3)."""
+    """Lines 1 to the ``Frame`` row (docs/formats/motive.md sections 2-3)."""
     name = take_name or capture_start.strftime("Take %Y-%m-%d %I.%M.%S %p")
     for text, what in ((name, "take name"), *((b[1], "asset name") for b in blocks)):
         if any(c in text for c in ',"\r\n'):

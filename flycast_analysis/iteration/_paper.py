@@ -56,7 +56,11 @@ class PaperUpdate:
         it = history[base]
         models = [tk.model for tk in it.repeats]
         if not models or any(m is None for m in models):
-            missing = [tk.name for tk in it.repeats if tk.model is None]
+            missing = [
+                tk.name + (f" ({tk.model_error})" if tk.model_error else "")
+                for tk in it.repeats
+                if tk.model is None
+            ]
             raise LoopError(
                 f"iteration {it.k}: the paper's update needs the identified model of every repeat"
                 + (f"; not identified: {', '.join(missing)}" if missing else "; no repeat")

@@ -98,6 +98,8 @@ class Take:
         Measured arm stop on the trajectory's clock [s].
     model : ModelEstimate or None
         The identified model, if the analysis identified one.
+    model_error : str or None
+        Why no model was identified (the analysis' message), else None.
     time_offset_s : float
         Take clock minus trajectory clock [s] (0 for a simulated take).
     handle_mismatch : float
@@ -121,6 +123,7 @@ class Take:
     rsp_time_s: float
     arm_stop_time_s: float
     model: ModelEstimate | None = None
+    model_error: str | None = None
     time_offset_s: float = 0.0
     handle_mismatch: float = 0.0
     source: str = "simulator"
@@ -287,6 +290,11 @@ def _model(analysis: Mapping[str, Any], source: str) -> ModelEstimate | None:
     return ModelEstimate(*(_number(analysis, k, source) for k in _MODEL_KEYS))
 
 
+def _identification_error(analysis: Mapping[str, Any]) -> str | None:
+    reason = analysis.get("identification_error")
+    return str(reason) if reason else None
+
+
 def take_from_analysis(
     analysis: Mapping[str, Any],
     track: Mapping[str, Any],
@@ -351,6 +359,7 @@ def take_from_analysis(
         rsp_time_s=rsp_traj,
         arm_stop_time_s=stop_traj,
         model=model,
+        model_error=None if model is not None else _identification_error(analysis),
         time_offset_s=al.offset_s,
         handle_mismatch=al.mismatch,
         source=source,
@@ -386,6 +395,7 @@ def take_from_simulation(
         rsp_time_s=float(measurement.rsp.t_s),
         arm_stop_time_s=float(measurement.arm_stop_t_s),
         model=model,
+        model_error=None if model is not None else measurement.fit_error,
         sim=sim,
         measurement=measurement,
     )

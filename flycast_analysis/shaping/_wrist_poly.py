@@ -1,8 +1,8 @@
-"""A post-RSP wrist correction as a polynomial in normalised time (SHAPING_NOTES's form).
+"""A post-RSP wrist correction as a polynomial in normalised time.
 
 The KKT design (:mod:`._kkt`) parametrises the wrist *acceleration* and solves
 for the model's terminal state. A design that searches the correction against
-a nonlinear simulator (:mod:`flycast_analysis.studies._twin`) needs the
+a nonlinear simulator (the twin update, :mod:`flycast_analysis.iteration`) needs the
 correction as a few coefficients with the joins built in instead:
 
     d theta_w(s) = c_0 (6 s^5 - 15 s^4 + 10 s^3) + s^3 (1 - s)^3 sum_k c_k B_k,m(s),

@@ -89,12 +89,11 @@ class IterationsStudy:
 def iterations_study(settings: StudySettings, n_max: int = 5) -> IterationsStudy:
     """Run the Table 2 study: the nominal cast and n_max successive shapings.
 
-    Raises
-    ------
-    ShapingError, IdentificationError, EventNotFound, SimulationError, TrackError
-        An iteration fails; the message names it.
+    An iteration that cannot be designed or measured (e.g. a take whose
+    damping is not identifiable) ends the study there: the iterations so far
+    are kept and ``stopped`` says why, as a lab's loop would.
     """
-    return IterationsStudy(settings.run(n_max), settings)
+    return IterationsStudy(settings.run(n_max, on_failure="stop"), settings)
 
 
 # --------------------------------------------------------------- Fig. 6

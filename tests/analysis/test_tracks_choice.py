@@ -89,7 +89,7 @@ def test_farthest_fallback_flags_the_trial_and_the_cast(takes, tmp_path, capsys)
     )  # fmt: skip
     assert rc == 0
     page = html.unescape(html_out.read_text())
-    assert "Trials rejected or flagged" in page and "cast forward" in page
+    assert "Takes rejected, flagged or without a model" in page and "cast forward" in page
     assert "takes disagree on the markers" in page and "Rod:J2 chosen by heuristic" in page
 
 

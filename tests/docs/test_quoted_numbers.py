@@ -3,10 +3,13 @@
 A quoted number carries an HTML comment naming its source, right after it:
 ``98.3<!--= default-run.json tables.forward.3.reduction_pct -->`` (invisible
 when the page is rendered). The file is under ``docs/data/``, the path is
-dotted (list items by index). The number must equal the stored value rounded
+dotted (list items by index); ``*100`` after the path quotes the value times
+100 (a fraction as a percentage). The number must equal the stored value rounded
 to the digits shown. ``docs/data/commands.yaml`` names the command that writes
-each data file; where it is quick, the test runs it again and the quoted values
-must not have drifted from what the command gives today.
+each data file (``research/docs_data.py`` runs it); where it is quick, the test
+runs it again and the quoted values must not have drifted from what the command
+gives today (the long research scripts: ``pytest -m slow``; the default workflow
+run: the end-to-end workflow test).
 """
 
 from __future__ import annotations
@@ -14,7 +17,6 @@ from __future__ import annotations
 import json
 import math
 import re
-import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -29,7 +31,7 @@ DATA = DOCS / "data"
 
 #: A number (optionally signed, with thousands separators), then its anchor.
 QUOTE = re.compile(
-    r"(?P<number>[-−]?\d[\d,]*(?:\.\d+)?(?:e[-−]?\d+)?)\s*<!--=\s*(?P<file>[\w.-]+)\s+(?P<path>[^\s>]+)\s*-->"
+    r"(?P<number>[-−]?\d[\d,]*(?:\.\d+)?(?:e[-−]?\d+)?)\s*<!--=\s*(?P<file>[\w.-]+)\s+(?P<path>[^\s>]+)(?:\s+\*(?P<scale>[\d.e+-]+))?\s*-->"
 )
 
 
@@ -38,8 +40,8 @@ def _pages() -> list[Path]:
     return [*pages, ROOT / "README.md"]
 
 
-def quotes() -> list[tuple[str, str, str, str]]:
-    """(page, number text, data file, dotted path) for every anchored number."""
+def quotes() -> list[tuple[str, str, str, str, float]]:
+    """(page, number text, data file, dotted path, scale) for every anchored number."""
     found = []
     for page in _pages():
         for match in QUOTE.finditer(page.read_text(encoding="utf-8")):
@@ -49,6 +51,7 @@ def quotes() -> list[tuple[str, str, str, str]]:
                     match["number"],
                     match["file"],
                     match["path"],
+                    float(match["scale"] or 1.0),
                 )
             )
     return found
@@ -89,16 +92,18 @@ def test_the_docs_quote_numbers_with_their_source() -> None:
     assert len(quotes()) >= 20
 
 
-@pytest.mark.parametrize(("page", "number", "name", "path"), quotes())
-def test_quoted_number_matches_its_json(page: str, number: str, name: str, path: str) -> None:
+@pytest.mark.parametrize(("page", "number", "name", "path", "scale"), quotes())
+def test_quoted_number_matches_its_json(
+    page: str, number: str, name: str, path: str, scale: float
+) -> None:
     assert (DATA / name).is_file(), f"{page}: {number} quotes {name}, which is not in docs/data/"
     value = lookup(_load(name), path)
     assert isinstance(value, int | float) and not isinstance(value, bool), (page, path, value)
-    assert agrees(number, float(value)), f"{page}: {number} quotes {name} {path} = {value}"
+    assert agrees(number, scale * float(value)), f"{page}: {number} quotes {name} {path} = {value}"
 
 
 def _commands() -> dict[str, dict[str, Any]]:
-    return yaml.safe_load((DATA / "commands.yaml").read_text(encoding="utf-8"))
+    return yaml.safe_load((DATA / "commands.yaml").read_text(encoding="utf-8")) or {}
 
 
 def test_every_data_file_names_its_command() -> None:
@@ -106,28 +111,43 @@ def test_every_data_file_names_its_command() -> None:
     assert names == set(_commands()), "docs/data/commands.yaml lists each data file once"
 
 
-def _quick() -> list[str]:
-    return sorted(name for name, entry in _commands().items() if entry.get("rerun") == "test")
+def _kind(kind: str) -> list[str]:
+    return sorted(name for name, entry in _commands().items() if entry.get("rerun") == kind)
 
 
-@pytest.mark.parametrize("name", _quick())
-def test_quoted_numbers_have_not_drifted(name: str, tmp_path: Path) -> None:
-    entry = _commands()[name]
+def _drift(name: str, tmp_path: Path) -> None:
     out = tmp_path / name
-    argv = [part.replace("{out}", str(out)) for part in shlex.split(entry["command"])]
-    if argv[0] == "python":
-        argv[0] = sys.executable
-    subprocess.run(argv, cwd=ROOT, check=True, capture_output=True, timeout=300)
+    subprocess.run(
+        [sys.executable, "research/docs_data.py", name, "--out-dir", str(tmp_path)],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        timeout=900,
+    )
     fresh = json.loads(out.read_text(encoding="utf-8"))
     stored = _load(name)
-    for page, number, quoted, path in quotes():
+    checked = 0
+    for page, number, quoted, path, scale in quotes():
         if quoted != name:
             continue
         now = lookup(fresh, path)
-        assert agrees(number, float(now)), (
+        checked += 1
+        assert agrees(number, scale * float(now)), (
             f"{page}: {number} ({name} {path}) drifted: the command gives {now}, "
             f"the stored file {lookup(stored, path)}"
         )
+    assert checked, f"no page quotes {name}"
+
+
+@pytest.mark.parametrize("name", _kind("test"))
+def test_quoted_numbers_have_not_drifted(name: str, tmp_path: Path) -> None:
+    _drift(name, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", _kind("research"))
+def test_research_numbers_have_not_drifted(name: str, tmp_path: Path) -> None:
+    _drift(name, tmp_path)
 
 
 def test_agrees_reads_the_digits_shown() -> None:

@@ -49,7 +49,8 @@ class TestSynthetic:
         )
         assert plan.take_file("forward_iter0_1") == "results/synthetic/forward_iter0_1.csv"
         # files of iterations 0 ... 3, each with its two probes
-        assert len(plan.targets()) == 4 * 3
+        assert len(plan.loop_files()) == 4 * 3
+        assert set(plan.loop_files()) < set(plan.targets())
 
     def test_batches_never_mix_iterations(self, tmp_path) -> None:
         plan = RunPlan(_cfg(tmp_path, synthetic_iterations=1, casts=["forward", "back"]))
@@ -67,7 +68,7 @@ class TestRaw:
         plan = RunPlan(cfg)
         assert not plan.synthetic and plan.trials == []
         assert plan.casts["forward"].next_iteration == 0
-        assert plan.targets() == [
+        assert plan.loop_files() == [
             "results/trajectories/forward_iter0.csv",
             "results/trajectories/forward_iter0_probe_slow.csv",
             "results/trajectories/forward_iter0_probe_fast.csv",

@@ -25,6 +25,7 @@ matplotlib.use("Agg")
 
 import pandas as pd
 import pytest
+from paths import SHARED
 from report_fixtures import (
     MARKERS,
     REFUSED_REASON,
@@ -131,7 +132,7 @@ class TestPaperTable3:
 
     def test_values_are_the_papers(self):
         """The paper's Table 3: 1.10 1.12 1.27 (1.16) before, 0.190 0.178 0.169 (0.179) after."""
-        paper = Path(__file__).resolve().parents[1].parent / "shared" / "paper"
+        paper = SHARED / "paper"
         texts = sorted(paper.glob("*.txt")) if paper.is_dir() else []
         if not texts:
             pytest.skip("the paper's text is not in ../shared/paper")
@@ -645,7 +646,8 @@ class TestBuildContent:
         content = build_content(**kw)
         studies = content.sections[3].blocks
         failed = next(b for b in studies if isinstance(b, Table) and "failed" in b.title)
-        assert failed.rows == (("rebound", "analysis failed with no message"),)
+        ((name, error),) = failed.rows
+        assert name == "rebound" and error.startswith("flycast study rebound: error: shaping.beta")
         assert any(
             isinstance(b, Text) and "Missing study results: absent" in b.text for b in studies
         )
@@ -729,6 +731,7 @@ class TestWriteReport:
         _, kw = results
         rc = main(
             [
+                "pipeline",
                 "report",
                 "--analyses",
                 *map(str, kw["analyses"]),
@@ -788,49 +791,13 @@ class TestWriteReport:
             assert not any(is_placeholder(c) for r in tab.rows for c in r), tab.title
 
 
-class TestReject:
-    def test_last_line_of_log(self, tmp_path):
-        log = tmp_path / "a.log"
-        log.write_text("some warning\nflycast analyze: error: x.csv: line 3: bad\n\n")
-        out = tmp_path / "a.json"
-        assert main(["reject", "--trial", "a", "--log", str(log), "--out", str(out)]) == 0
-        assert json.loads(out.read_text()) == {
-            "trial": "a",
-            "status": "rejected",
-            "error": "flycast analyze: error: x.csv: line 3: bad",
-        }
-
-    def test_empty_track(self, tmp_path):
-        out = tmp_path / "a.parquet"
-        assert (
-            main(
-                [
-                    "reject",
-                    "--trial",
-                    "a",
-                    "--log",
-                    str(tmp_path / "none"),
-                    "--out",
-                    str(tmp_path / "a.json"),
-                    "--track-out",
-                    str(out),
-                ]
-            )
-            == 0
-        )
-        assert pd.read_parquet(out).empty
-        assert json.loads((tmp_path / "a.json").read_text())["error"] == (
-            "analysis failed with no message"
-        )
-
-
 class TestSnakemakeReportCaptions:
     """workflow/report/figure.rst has a caption for every figure name the report writes."""
 
     def test_every_study_view_has_a_caption(self):
         from pathlib import Path
 
-        rst = (Path(__file__).parents[1] / "workflow" / "report" / "figure.rst").read_text()
+        rst = (Path(__file__).parents[2] / "workflow" / "report" / "figure.rst").read_text()
         for name in STUDY_VIEWS:
             assert f'"study-{name}":' in rst, name
         assert '"loop":' in rst and '"modal":' in rst

@@ -72,6 +72,9 @@ def _project(tmp_path, takes, sheet_rows=(), **workflow):
     sheet.parent.mkdir()
     sheet.write_text(SHEET_HEADER + "".join("\t".join(r) + "\n" for r in sheet_rows))
     cfg = load_config()
+    # the casts the takes name (the sheet's takes are forward ones), as a lab's config would
+    named = sorted({t.split("_")[0] for t in takes} & {"forward", "back"})
+    workflow.setdefault("casts", named or ["forward"])
     cfg["workflow"] = {
         **cfg["workflow"],
         "raw_dir": str(raw),
@@ -311,6 +314,7 @@ class TestWriteTables:
         paths = _write_jsons(tmp_path, [_ok(t, 0.03) for t in takes])
         rc = main(
             [
+                "pipeline",
                 "tables",
                 "--config",
                 str(config),
@@ -339,6 +343,7 @@ class TestWriteTables:
         bad.write_text("{")
         rc = main(
             [
+                "pipeline",
                 "tables",
                 "--analyses",
                 str(bad),

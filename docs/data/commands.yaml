@@ -1,0 +1,28 @@
+# The command that writes each file of docs/data/, from the repository's root ({out}: the file).
+# rerun: test     -- the docs test runs it again and the quoted numbers must not drift;
+#        workflow -- the end-to-end workflow test compares its own run with it;
+#        research -- a long research script: `pytest -m slow tests/docs` reruns it;
+#        timing   -- wall times of this machine: quoted, not rerun.
+
+modes.json:
+  command: flycast modes --json
+  rerun: test
+table2.json:
+  command: flycast study iterations --quiet -o {out}
+  rerun: test
+table2-fixed-end.json:
+  command: flycast study iterations --quiet --config {config} -o {out}
+  config: {shaping: {interval_reading: fixed_end}}
+  rerun: test
+table2-sysid-paper.json:
+  command: flycast study iterations --quiet --config {config} -o {out}
+  config: {studies: {sysid_method: paper}}
+  rerun: test
+table2-fit-0.6s.json:
+  command: flycast study iterations --quiet --config {config} -o {out}
+  config: {studies: {fit_window_s: 0.6}}
+  rerun: test
+table2-from-rsp.json:
+  command: flycast study iterations --quiet --config {config} -o {out}
+  config: {studies: {peak_to_peak_reading: rsp}}
+  rerun: test
