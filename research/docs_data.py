@@ -2,7 +2,8 @@
 
 Question: what do the commands the docs quote give on today's code? Each entry
 of ``docs/data/commands.yaml`` names a command (``{out}``: the file to write;
-``{config}``: a YAML file written from the entry's ``config`` mapping) and how
+``{config}``: a YAML file written from the entry's ``config`` mapping;
+``{tmp}``: a temporary folder for the files a command writes beside) and how
 it is checked (``rerun``: ``test``, ``workflow``, ``research``, ``timing``).
 This script runs the entries named on the command line (all but ``timing``
 ones by default) from the repository's root and writes their output to
@@ -46,7 +47,7 @@ def regenerate(name: str, out: Path, timeout_s: float = 1800.0) -> None:
         # figures beside the JSON); only the JSON is kept
         written = Path(tmp) / name
         command = entry["command"].format(
-            out=shlex.quote(str(written)), config=shlex.quote(str(config))
+            out=shlex.quote(str(written)), config=shlex.quote(str(config)), tmp=shlex.quote(tmp)
         )
         argv = shlex.split(command)
         if argv[0] == "python":

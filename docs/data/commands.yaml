@@ -26,3 +26,26 @@ table2-from-rsp.json:
   command: flycast study iterations --quiet --config {config} -o {out}
   config: {studies: {peak_to_peak_reading: rsp}}
   rerun: test
+shape-simulate-twin.json:
+  command: flycast shape --simulate --cast forward --iteration 3 -o {tmp}/f.csv --json --quiet
+  rerun: test
+shape-simulate-ilc.json:
+  command: flycast shape --simulate --cast forward --iteration 3 -o {tmp}/f.csv --json --quiet --config {config}
+  config: {loop: {update: ilc}}
+  rerun: test
+shape-simulate-paper.json:
+  command: flycast shape --simulate --cast forward --iteration 3 -o {tmp}/f.csv --json --quiet --config {config}
+  config: {loop: {update: paper}}
+  rerun: test
+hidden-rods.json:
+  command: python research/lab_loop_hidden_rods.py --jobs 2
+  rerun: research
+default-run.json:
+  command: python research/default_run.py
+  rerun: workflow
+robustness.json:
+  command: flycast study robustness --quiet -o {out}
+  rerun: test
+budget.json:
+  command: flycast study budget --quiet -o {out}
+  rerun: research

@@ -85,7 +85,7 @@ def register(sub: Any) -> None:
         help="when the loop refuses the step (a calibration that does not fit, missing takes), "
         "write the refusal's outputs (sidecars saying why; no robot file) and exit 0",
     )
-    p.add_argument("--json", action="store_true", help="print the step's record as JSON")
+    p.add_argument("--json", action="store_true", help="print the written file's sidecar (JSON)")
     p.add_argument("--quiet", action="store_true", help="no progress on standard error")
     p.set_defaults(func=run_shape)
 
@@ -248,9 +248,8 @@ def run_shape(args: argparse.Namespace) -> int:
         print(f"flycast shape: refused: {out}: {exc}", file=sys.stderr)
         return 0
     if args.json:
-        import json
-
-        print(json.dumps(design.record, indent=1, sort_keys=True, default=str))
+        # the main file's sidecar as written: its provenance, the loop's record, the checks
+        sys.stdout.write(written[0].with_suffix(".json").read_text(encoding="utf-8"))
     else:
         print(_summary_line(written[0], design))
     return 0

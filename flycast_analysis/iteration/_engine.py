@@ -301,7 +301,8 @@ def iterate(
                 on_step(it)
             nxt = loop_step(out.history, update, ctx, acceptance=acceptance)
         except FlycastError as exc:
-            msg = f"iteration {k + 1 if len(out.history) > k else k}: {exc}"
+            played = len(out.history) > k  # the failure is in designing the next file
+            msg = f"designing iteration {k + 1}: {exc}" if played else f"iteration {k}: {exc}"
             if on_failure == "raise":
                 raise type(exc)(msg) from None
             out.stopped = msg

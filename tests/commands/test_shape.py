@@ -91,11 +91,13 @@ class TestShape:
         assert np.abs(qd[-1]).max() < np.radians(0.5)
         assert _run("check-trajectory", loop["it1"]) == 0
 
-    def test_json_prints_the_record(self, loop, capsys, tmp_path) -> None:
-        step = [a if a != loop["it1"] else tmp_path / "it1.csv" for a in loop["step"]]
+    def test_json_prints_the_sidecar(self, loop, capsys, tmp_path) -> None:
+        out = tmp_path / "it1.csv"
+        step = [a if a != loop["it1"] else out for a in loop["step"]]
         assert _run(*step, "--json") == 0
         rec = json.loads(capsys.readouterr().out)
-        assert rec["iteration"] == 1 and rec["twin"]["calibration"]["n_tracks"] == 4
+        assert rec == json.loads(out.with_suffix(".json").read_text())
+        assert rec["iteration"] == 1 and rec["loop"]["twin"]["calibration"]["n_tracks"] == 4
 
     def test_a_refused_step_leaves_no_robot_file(self, loop, tmp_path, capsys) -> None:
         cfg = tmp_path / "tight.yaml"

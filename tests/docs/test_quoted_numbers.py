@@ -58,13 +58,23 @@ def quotes() -> list[tuple[str, str, str, str, float]]:
 
 
 def lookup(document: Any, path: str) -> Any:
-    """The value at a dotted path (``a.b.0.c``) of a JSON document."""
-    value = document
-    for part in path.split("."):
+    """The value at a dotted path (``a.b.0.c``) of a JSON document.
+
+    A key that itself holds dots (``k_x0.81``) is matched whole: at each level
+    the longest run of the remaining parts that names a key wins.
+    """
+    value, parts = document, path.split(".")
+    while parts:
         if isinstance(value, list):
-            value = value[int(part)]
+            value, parts = value[int(parts[0])], parts[1:]
+            continue
+        for n in range(len(parts), 0, -1):
+            key = ".".join(parts[:n])
+            if key in value:
+                value, parts = value[key], parts[n:]
+                break
         else:
-            value = value[part]
+            raise KeyError(f"{path}: no key {parts[0]!r}")
     return value
 
 

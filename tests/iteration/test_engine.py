@@ -182,7 +182,7 @@ class TestIterate:
                 raise LoopError("no model")
 
         res = iterate(FakePlant(), Broken(), ctx, _traj(10.0), 3)
-        assert res.stopped == "iteration 1: no model"
+        assert res.stopped == "designing iteration 1: no model"
         assert len(res.history) == 1
-        with pytest.raises(LoopError, match="iteration 1: no model"):
+        with pytest.raises(LoopError, match="designing iteration 1: no model"):
             iterate(FakePlant(), Broken(), ctx, _traj(10.0), 3, on_failure="raise")
