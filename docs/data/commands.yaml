@@ -48,4 +48,4 @@ robustness.json:
   rerun: test
 budget.json:
   command: flycast study budget --quiet -o {out}
-  rerun: research
+  rerun: test
