@@ -54,6 +54,18 @@ def nan_to_none(obj: Any) -> Any:
     return obj
 
 
+def setting(section: Mapping[str, Any], name: str, key: str) -> Any:
+    """``section[name]``, or a ConfigError naming the dotted ``key`` when it is missing.
+
+    The package defaults define every key, and a config is always merged over
+    them, so a missing key is a caller's error, never a place for a fallback.
+    """
+    try:
+        return section[name]
+    except KeyError:
+        raise ConfigError(f"missing config key {key}") from None
+
+
 def require_choice(value: Any, key: str, choices: tuple[str, ...]) -> str:
     """Return ``value`` if it is one of ``choices``, else raise naming ``key``."""
     if not isinstance(value, str) or value not in choices:

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from .._validate import require_choice, require_positive
+from .._validate import require_choice, require_positive, setting
 from ..errors import ConfigError
 from ._events import ARM_STOP_SMOOTH_S, ARM_STOP_THRESHOLD_RAD_S
 from ._metrics import WINDOW_S
@@ -176,38 +176,36 @@ def settings_from_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     if hm is not None and out["handle_rigid_body"] is not None:
         raise ConfigError("tracks.handle_markers and tracks.handle_rigid_body are exclusive")
     out["max_gap_s"] = require_positive(
-        tr.get("max_gap_s", MAX_GAP_S), "tracks.max_gap_s", allow_zero=True
+        setting(tr, "max_gap_s", "tracks.max_gap_s"), "tracks.max_gap_s", allow_zero=True
     )
     lp = tr.get("lowpass_hz")
     out["lowpass_hz"] = None if lp is None else require_positive(lp, "tracks.lowpass_hz")
-    out["up_axis"] = require_choice(tr.get("up_axis", "Y"), "tracks.up_axis", ("Y", "Z"))
-    out["tip_fallback"] = require_choice(
-        tr.get("tip_fallback", "refuse"), "tracks.tip_fallback", TIP_FALLBACKS
+    out["up_axis"] = require_choice(
+        setting(tr, "up_axis", "tracks.up_axis"), "tracks.up_axis", ("Y", "Z")
     )
-    out["method"] = require_choice(an.get("method", "nls"), "analysis.method", METHODS)
-    for key, default in (
-        ("fit_window_s", FIT_WINDOW_S),
-        ("window_s", WINDOW_S),
-        ("shaping_interval_s", SHAPING_INTERVAL_S),
-        ("min_bend_deg", MIN_BEND_DEG),
-        ("arm_stop_threshold_rad_s", ARM_STOP_THRESHOLD_RAD_S),
-        ("arm_stop_smooth_s", ARM_STOP_SMOOTH_S),
+    out["tip_fallback"] = require_choice(
+        setting(tr, "tip_fallback", "tracks.tip_fallback"), "tracks.tip_fallback", TIP_FALLBACKS
+    )
+    out["method"] = require_choice(
+        setting(an, "method", "analysis.method"), "analysis.method", METHODS
+    )
+    for key in (
+        "fit_window_s",
+        "window_s",
+        "shaping_interval_s",
+        "min_bend_deg",
+        "arm_stop_threshold_rad_s",
+        "arm_stop_smooth_s",
+        "max_out_of_plane_m",
+        "max_stroke_pause_s",
     ):
-        out[key] = require_positive(an.get(key, default), f"analysis.{key}")
+        out[key] = require_positive(setting(an, key, f"analysis.{key}"), f"analysis.{key}")
     hold = an.get("arm_stop_hold_s")
     out["arm_stop_hold_s"] = (
         None if hold is None else require_positive(hold, "analysis.arm_stop_hold_s")
     )
-    for key, default in (
-        ("max_out_of_plane_m", MAX_OUT_OF_PLANE_M),
-        ("max_stroke_pause_s", MAX_STROKE_PAUSE_S),
-    ):
-        out[key] = require_positive(an.get(key, default), f"analysis.{key}")
-    for key, default in (
-        ("max_rate_mismatch", MAX_RATE_MISMATCH),
-        ("rod_length_tolerance", ROD_LENGTH_TOLERANCE),
-    ):
-        v = require_positive(an.get(key, default), f"analysis.{key}")
+    for key in ("max_rate_mismatch", "rod_length_tolerance"):
+        v = require_positive(setting(an, key, f"analysis.{key}"), f"analysis.{key}")
         if not v < 1:  # a relative tolerance of 1 or more lets a zero or absent length pass
             raise ConfigError(f"analysis.{key} must be in (0, 1), got {an.get(key)!r}")
         out[key] = v

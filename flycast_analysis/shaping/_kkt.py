@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BPoly
 from scipy.special import comb
 
-from .._validate import is_number
+from .._validate import is_number, setting
 from ..analysis import SecondOrderModel
 from ..errors import ConfigError, ShapingError
 
@@ -169,13 +169,13 @@ class ShapingDesign:
         n_rows = {"paper": 2, "velocity": 3, "velocity+acceleration": 4}[terminal]
         # the robot's design key pairs with its terminal key (robot_terminal -> robot_design)
         design_key = "robot_design" if terminal_key == "robot_terminal" else "design"
-        design = section.get(design_key, "paper")
+        design = setting(section, design_key, f"shaping.{design_key}")
         if design not in ("paper", "robust"):
             raise ConfigError(f"shaping.{design_key} must be paper or robust, got {design!r}")
-        robust_order = section.get("robust_order", 1)
+        robust_order = setting(section, "robust_order", "shaping.robust_order")
         if robust_order not in (1, 2) or isinstance(robust_order, bool):
             raise ConfigError(f"shaping.robust_order must be 1 or 2, got {robust_order!r}")
-        robust_x0 = section.get("robust_x0", "fixed")
+        robust_x0 = setting(section, "robust_x0", "shaping.robust_x0")
         if robust_x0 not in ("fixed", "model", "model_delta"):
             raise ConfigError(
                 f"shaping.robust_x0 must be fixed, model or model_delta, got {robust_x0!r}"

@@ -455,5 +455,9 @@ class TestSettings:
         bad = dict(cfg, rod=dict(cfg["rod"], length_mm=[328, -1]))
         with pytest.raises(ConfigError, match=r"rod.length_mm\[1\] must be > 0"):
             AnalysisSettings.from_config(bad)
-        s = AnalysisSettings.from_config({"analysis": {}, "tracks": {}})  # no rod: Table 1
+        s = AnalysisSettings.from_config({**cfg, "rod": {}})  # no rod lengths: Table 1
         assert s.rod_length_m == pytest.approx(ROD_M)
+        with pytest.raises(ConfigError, match=r"missing config key analysis.window_s"):
+            AnalysisSettings.from_config(
+                {**cfg, "analysis": {k: v for k, v in cfg["analysis"].items() if k != "window_s"}}
+            )
