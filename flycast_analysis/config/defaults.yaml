@@ -64,7 +64,7 @@ export:
   yaw_deg: 30.0            # casting plane yaw about world +Y [deg] (+ turns cast +x toward -Z);
                            #   our choice: off-axis, so readers must fit the plane, not assume it
   interpolation: cubic     # resampling of the 1 ms steps: cubic (spline) or linear; linear errs
-                           #   ~0.5 mm at the tip of the table1 cast (io/_synthetic.py docstring)
+                           #   ~0.5 mm at the tip of the table1 cast (io/_motive_writer.py docstring)
   origin_m: null           # shoulder in the world [m], [x, y, z]; null: [0, arm.shoulder_height_m, 0]
   stations: null           # rod markers: Jk, tip, or fractions of the rod length (0.5 -> Rod:S050);
                            #   null: J0 ... J(n-1) and the tip (Rod:J0 ... Rod:J4, Rod:Tip)

@@ -10,7 +10,7 @@
   :class:`MotiveTake` and a :class:`C3DMeta`; :func:`read_take` (``_takes``)
   chooses the reader by the file's suffix (:data:`TAKE_SUFFIXES`).
 * :func:`export_motive_csv` writes a simulated cast as a Motive export
-  (``_synthetic_markers`` places the markers); :func:`export_c3d`
+  (``_motive_writer_markers`` places the markers); :func:`export_c3d`
   (``_c3d_export``) writes the same markers as a C3D file.
 * :func:`read_trajectory_csv`, :func:`write_trajectory_csv`: the robot's joint
   trajectory CSV and its JSON sidecar, which states the angle convention, units
@@ -50,6 +50,8 @@ if TYPE_CHECKING:
     )
     from ._motive_header import parse_header
     from ._motive_take import MotiveTake, column_keys, column_values
+    from ._motive_writer import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
+    from ._motive_writer_markers import parse_stations
     from ._raw_folder import RawScan, classify_entry, printable_name, scan_raw_dir
     from ._robot_export import (
         ROUND_TRIP_TOL,
@@ -83,8 +85,6 @@ if TYPE_CHECKING:
     )
     from ._run_lock import RUN_LOCK, RunLockedError, acquire_run_lock, release_run_lock
     from ._sheet import SHEET_COLUMNS, TRIAL_NAME_RE, read_trials_sheet, split_markers
-    from ._synthetic import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
-    from ._synthetic_markers import parse_stations
     from ._takes import TAKE_SUFFIXES, read_take
     from ._trajectory import (
         ANGLE_CONVENTIONS,

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from ..errors import ConfigError
 from ._atomic import atomic_open
 from ._motive import marker_positions, read_motive_take
-from ._synthetic import export_motive_csv
+from ._motive_writer import export_motive_csv
 
 if TYPE_CHECKING:
     import pandas as pd

@@ -10,8 +10,7 @@ The model shaped against is the identification's own
 * ``_design``: :func:`design_correction` (one correction on a grid),
   :func:`apply_correction`, :func:`interval_T`, :func:`residual_state`.
 * ``_step``: :class:`ShapingSettings` from the config, :func:`shape_step` (one
-  correction of a joint trajectory from an RSP and a model) and
-  :func:`shape_from_trial` (the next robot trajectory from analysed trials).
+  correction of a joint trajectory from an RSP and a model).
 * ``_wrist_poly``: :class:`WristPolynomial`, a post-RSP wrist correction with its
   C^2 joins built in (for designs searched against a simulator), and
   :class:`WristCorrector`, which applies it to a cast.
@@ -58,7 +57,6 @@ if TYPE_CHECKING:
         interval_length,
         sample_on_grid,
         sample_trajectory,
-        shape_from_trial,
         shape_step,
         trajectory_to_dict,
     )
@@ -94,7 +92,6 @@ __all__ = [
     "sample_trajectory",
     "sensitivity_kernels",
     "shape_cast",
-    "shape_from_trial",
     "shape_step",
     "shaper",
     "solve_kkt",

@@ -7,15 +7,15 @@ returns the next trajectory, sampled at the controller rate, with the
 shoulder and elbow unchanged and every sample before t_s bit-identical; with a
 velocity terminal (the robot's) the wrist is at rest at its last row, where the
 arm holds (see :func:`shape_step`, Notes).
-:func:`shape_from_trial` does the same from measured trial analyses
-(:mod:`flycast_analysis.analysis` JSON). The iteration on the simulator is
-:mod:`flycast_analysis.studies`.
+The paper's and the ILC's updates of the lab's loop
+(:mod:`flycast_analysis.iteration`) make their steps with it, from takes or on
+the simulator.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..analysis import SecondOrderModel
-from ..errors import ConfigError, EventNotFound, IdentificationError, ShapingError
+from ..errors import ConfigError, ShapingError
 from ..sim import JointTrajectory, SampledTrajectory
 from ._design import apply_correction, design_correction, design_grid, interval_T
 from ._kkt import Correction, ShapingDesign
@@ -368,102 +368,3 @@ def shape_step(
 
 
 # ------------------------------------------------------ from measured trials
-def _trial_value(analysis: Mapping[str, Any], key: str, label: str) -> float:
-    v = analysis.get(key)
-    if key == "rsp_time_s" and v is None:
-        raise EventNotFound(f"{label}: no rod straight position (rsp_time_s is missing or null)")
-    try:
-        x = float(v)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        x = math.nan
-    if not math.isfinite(x):
-        cls = EventNotFound if key == "rsp_time_s" else IdentificationError
-        raise cls(
-            f"{label}: the model was not identified ({key} = {v!r}); cannot shape from this trial"
-        )
-    return x
-
-
-def shape_from_trial(
-    analyses: Sequence[Mapping[str, Any]],
-    trajectory: JointTrajectory,
-    *,
-    settings: ShapingSettings,
-    labels: Sequence[str] | None = None,
-    name: str = "shaped",
-) -> tuple[SampledTrajectory, dict[str, Any]]:
-    """The next shaped trajectory from measured trial analyses, as on the simulator.
-
-    Parameters
-    ----------
-    analyses : sequence of mapping
-        Trial analyses (the JSON of ``flycast analyze``): each needs
-        ``rsp_time_s`` [s], ``omega_n_rad_s`` [rad/s], ``zeta`` [1], ``L2_m``
-        [m], ``delta0`` [rad], ``delta_dot0`` [rad/s].
-    trajectory : JointTrajectory
-        The commanded trajectory the trials were recorded with.
-    settings : ShapingSettings
-    labels : sequence of str, optional
-        A name per analysis for messages and the sidecar (e.g. its file).
-    name : str
-        Label of the new trajectory.
-
-    Returns
-    -------
-    trajectory : SampledTrajectory
-        The shaped trajectory.
-    sidecar : dict
-        Provenance: the trials, the parameters each gave and their means, the
-        shaping settings, T and the correction summary.
-
-    Raises
-    ------
-    EventNotFound
-        A trial has no RSP.
-    IdentificationError
-        A trial's model is missing or not finite.
-    ShapingError
-        No trials, or the step cannot be designed (e.g. T too short).
-
-    Notes
-    -----
-    Several trials are combined by the mean of each parameter (t_s, omega_n,
-    zeta, delta0, delta_dot0) across trials; the sidecar says so and lists
-    the per-trial values.
-    """
-    if not analyses:
-        raise ShapingError("shape_from_trial needs at least one trial analysis")
-    labs = list(labels) if labels is not None else [f"trial {i}" for i in range(len(analyses))]
-    if len(labs) != len(analyses):
-        raise ShapingError(f"{len(labs)} labels for {len(analyses)} analyses")
-    per_trial: list[dict[str, float]] = []
-    for a, lab in zip(analyses, labs, strict=True):
-        if not isinstance(a, Mapping):
-            raise IdentificationError(f"{lab}: a trial analysis must be a JSON object")
-        per_trial.append({k: _trial_value(a, k, lab) for k in TRIAL_FIELDS})
-    mean = {k: float(np.mean([p[k] for p in per_trial])) for k in TRIAL_FIELDS}
-    step = shape_step(
-        trajectory,
-        t_s=mean["rsp_time_s"],
-        omega_n_rad_s=mean["omega_n_rad_s"],
-        zeta=mean["zeta"],
-        delta0=mean["delta0"],
-        delta_dot0=mean["delta_dot0"],
-        settings=settings,
-        name=name,
-    )
-    sidecar = {
-        "source": {
-            "kind": "trials",
-            "trials": labs,
-            "n_trials": len(labs),
-            "combined_by": "mean of each parameter across trials"
-            if len(labs) > 1
-            else "single trial",
-            "commanded_trajectory": trajectory_to_dict(trajectory),
-        },
-        "identified": {**mean, "per_trial": per_trial},
-        "shaping": settings.to_dict(),
-        "step": step.to_dict(),
-    }
-    return step.trajectory, sidecar

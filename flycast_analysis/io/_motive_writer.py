@@ -31,7 +31,7 @@ acceleration, h = the step): the tip of the Table 1 cast reaches
 times the 0.1 mm marker noise. The not-a-knot cubic spline (error O(h**4))
 measured at most 0.02 mm at h = 2 ms on the same cast (against the 1 ms
 steps in between), hence ~0.001 mm at 1 ms. ``interpolation="linear"``
-stays available (it never overshoots). tests/test_io_synthetic.py measures
+stays available (it never overshoots). tests/io/test_synthetic.py measures
 both, on an analytic motion and on a simulated cast.
 
 Time
@@ -59,8 +59,8 @@ from scipy.interpolate import CubicSpline
 from .._validate import require_choice
 from ..errors import ConfigError, SimulationError
 from ._atomic import atomic_open
-from ._synthetic_header import Block, header_lines
-from ._synthetic_markers import (
+from ._motive_writer_header import Block, header_lines
+from ._motive_writer_markers import (
     handle_quaternion,
     joints_of,
     n_links,
