@@ -219,12 +219,12 @@ def run_shape(args: argparse.Namespace) -> int:
     probes = UPDATES[cfg["loop"]["update"]].probes
     prov = _provenance(cfg, args)
     excluded: dict[str, str] = {}
+    extra: dict[str, Any] = {}
     try:
         if args.simulate:
             ctx, design, extra = _simulated_loop(cfg, args, k)
         else:
             ctx = _context(cfg, args.cast)
-            extra: dict[str, Any] = {}
             if k == 0:
                 design = _commanded(cfg, args, ctx.dt_s)
             else:

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 from ..errors import FlycastError
-from ..sim import JointTrajectory, SampledTrajectory
+from ..sim import JointTrajectory
 from ._history import Design, Iteration, LoopContext
 from ._take import Take
 
@@ -208,7 +208,7 @@ def loop_step(
 class Plant(Protocol):
     """Plays robot files and returns what was measured (the simulator playing the lab)."""
 
-    def play(self, trajectory: SampledTrajectory, *, name: str, purpose: str) -> Take: ...
+    def play(self, trajectory: JointTrajectory, *, name: str, purpose: str) -> Take: ...
 
 
 @dataclass

@@ -34,13 +34,15 @@ def blend_trajectories(
     """
     end = max(float(base.t_end_s), float(other.t_end_s))
     n = int(np.ceil(end / dt_s - 1e-9))
-    t = np.arange(n + 1) * dt_s
+    t = np.arange(n + 1, dtype=np.float64) * dt_s
     qa, qda, qdda = base.evaluate(t)
     qb, qdb, qddb = other.evaluate(t)
     a = float(fraction)
-    return SampledTrajectory(
-        t, qa + a * (qb - qa), qda + a * (qdb - qda), qdda + a * (qddb - qdda), name=name
+    q, qd, qdd = (
+        np.asarray(x, dtype=np.float64)
+        for x in (qa + a * (qb - qa), qda + a * (qdb - qda), qdda + a * (qddb - qdda))
     )
+    return SampledTrajectory(t, q, qd, qdd, name=name)
 
 
 class PaperUpdate:

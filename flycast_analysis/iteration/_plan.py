@@ -99,8 +99,8 @@ def iteration_takes(
     """
     have = set(have)
     ok = set(have if accepted is None else accepted)
-    mine = {n: parse_take_name(n) for n in have}
-    mine = {n: p for n, p in mine.items() if p and p.cast == cast and p.iteration == k}
+    parsed = {n: parse_take_name(n) for n in have}
+    mine = {n: p for n, p in parsed.items() if p and p.cast == cast and p.iteration == k}
     rows: list[PlannedTake] = []
     n_ok = sum(1 for n, p in mine.items() if p.purpose == "repeat" and n in ok)
     i = 1

@@ -277,7 +277,7 @@ _TRACK_COLUMNS = ("t", "tip_x", "tip_y", "handle_x", "handle_y", "handle_angle",
 
 
 def _number(analysis: Mapping[str, Any], key: str, source: str) -> float:
-    v = analysis.get(key)
+    v: Any = analysis.get(key)
     if not is_number(v) or not math.isfinite(v):
         raise TakeError(f"{source}: {key} must be a finite number, got {v!r}")
     return float(v)
