@@ -1,4 +1,4 @@
-"""Benchmark: ``flycast analyze`` on a 30-minute take (issue 6, "Scale").
+"""Benchmark: ``flycast analyze`` on a 30-minute take.
 
 Writes (in a temporary folder, deleted afterwards) a 30-minute take at 120 Hz
 (216,000 frames) with 20 labeled markers, format 1.25, Millimeters, CRLF:

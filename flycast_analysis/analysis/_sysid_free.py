@@ -238,7 +238,7 @@ def fit_free_decay(
         (default) or the paper's y / L2.
     window : {"tail", "record"}
         Read the mode from the record's tail (:func:`tail_start`; default) or
-        from the whole record (the reading before issue 11's item 1 was met).
+        from the whole record (the package's earlier reading).
 
     Returns
     -------

@@ -1,4 +1,4 @@
-"""Checks a robot joint trajectory must pass before it is written or sent (issue 9).
+"""Checks a robot joint trajectory must pass before it is written or sent.
 
 :func:`check_trajectory` lists every problem of a sampled joint trajectory, one
 line each naming the row, the joint, the value and the limit: time steps at
@@ -40,13 +40,13 @@ _ABS_SLACK = 1e-7
 ROUND_REL = 5e-9
 #: The first and last rows are "at rest" when every |velocity| is below this
 #: [deg/s] and every |acceleration| below REST_ACCELERATION_DEG_S2 [deg/s²]
-#: (issue 9: the arm holds the last row's angles with velocity and acceleration
+#: (the arm holds the last row's angles with velocity and acceleration
 #: 0, so what the last row leaves is a velocity step of at most 0.5 deg/s and
 #: an acceleration step of 100 deg/s², below any jerk limit x 1 ms).
 REST_VELOCITY_DEG_S = 0.5
 REST_ACCELERATION_DEG_S2 = 100.0
 #: Largest disagreement between the central difference of the angle column and
-#: the velocity column [deg/s] (issue 9; see :func:`consistency_tolerances`).
+#: the velocity column [deg/s] (see :func:`consistency_tolerances`).
 ANGLE_RATE_TOL_DEG_S = 1.0
 #: Largest disagreement between the velocity change since row 1 and the
 #: trapezoid integral of the acceleration column [deg/s], and the same for the
@@ -295,7 +295,7 @@ def consistency_tolerances(
 
     * angle: the central difference of q is the mean of qd over
       [t_{k-1}, t_{k+1}]; with |q'''| <= J it misses qd_k by at most J h² / 6
-      (0.17 deg/s at J = 1e6 deg/s³, h = 1 ms). The tolerance is the issue's
+      (0.17 deg/s at J = 1e6 deg/s³, h = 1 ms). The tolerance is the
       fixed 1 deg/s (ANGLE_RATE_TOL_DEG_S) plus round-off.
     * velocity: the central difference of qd is the mean of qdd over
       [t_{k-1}, t_{k+1}] (qd is qdd's integral), and |qdd(t) - qdd_k| <=

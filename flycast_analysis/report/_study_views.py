@@ -345,7 +345,7 @@ def rebound_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]
     )
 
 
-# -------------------------------------------------------------- robustness (issue 11)
+# ----------------------------------------------------------------------- robustness
 _COST_COLUMNS: tuple[tuple[str, str, int], ...] = (
     ("tip_speed_at_rsp_m_s", "tip speed at RSP [m/s]", 2),
     ("rsp_time_s", "t_RSP [s]", 3),

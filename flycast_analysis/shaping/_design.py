@@ -17,7 +17,7 @@ The iteration of section 4.6 and the simulations live elsewhere
 
 Units: delta [rad] (y [m] = L2 [m] delta), u [rad/s^2], so gamma_in [1].
 
-Terminal rows (issue 4 item 5, ``ShapingDesign.terminal``): "paper" keeps the
+Terminal rows (``ShapingDesign.terminal``): "paper" keeps the
 paper's two rows; "velocity" adds zero wrist velocity at t_s + T, written for
 the *applied* correction beta u_corr (rhs / beta), so the wrist stops whatever
 beta is while the x rows keep the paper's beta = 1 design; and
@@ -155,7 +155,7 @@ def design_correction(
         when ``design.terminal`` is not "paper". theta'_w,nom(t_s + T) stops
         the wrist at t_s + T; since the velocity offset beta dv is constant
         afterwards, :func:`flycast_analysis.shaping.shape_step` passes the
-        nominal rate at the last row of the written trajectory (issue 9).
+        nominal rate at the last row of the written trajectory.
     x0_domega : array_like, shape (2,), optional
         d x0 / d omega_n for the robust rows (:func:`flycast_analysis.shaping.robust_rows`).
 

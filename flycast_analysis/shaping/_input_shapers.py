@@ -17,7 +17,7 @@ undamped natural frequency, T_d = 1 / (f_n sqrt(1 - zeta^2)) the damped period):
 
 :func:`shape_cast` convolves the whole commanded cast (every joint) with a
 shaper: the cast gets longer by the shaper's duration, and its early part is
-changed too (the price the issue's ``cast_cost`` reports).
+changed too (the price the robustness study's ``cast_cost`` reports).
 
 References
 ----------
@@ -42,7 +42,7 @@ from ..sim import JointTrajectory, SampledTrajectory
 _F64 = NDArray[np.float64]
 Shaper = tuple[_F64, _F64]
 
-#: Tolerable residual vibration of the EI shaper [1] (issue 11: 5 %).
+#: Tolerable residual vibration of the EI shaper [1] (5 %).
 EI_V = 0.05
 
 

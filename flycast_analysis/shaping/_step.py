@@ -349,7 +349,7 @@ def shape_step(
     # nominal acceleration plus the constant offset beta dv, so its rate at t[-1]
     # is qd_nom(t[-1]) + beta dv. When the nominal still moves after t_s + T (a
     # shaped nominal whose previous interval was longer), targeting
-    # qd_nom(t_s + T) left the file ending at -qd_nom(t_s + T) (issue 9).
+    # qd_nom(t_s + T) left the file ending at -qd_nom(t_s + T) (a file must end at rest).
     corr = design_correction(
         model,
         np.asarray(x0),

@@ -143,7 +143,7 @@ def handle_from_noisy_markers(theta, rng):
 
 
 class TestDetectRodStraightExtremeInput:
-    """Regressions found by tests/test_fuzz_analyze.py (issue 6)."""
+    """Regressions found by tests/analysis/test_pipeline_fuzz.py."""
 
     def test_huge_time_scale(self):
         # a take whose Export Frame Rate reads 1e-300 Hz has t ~ 1e300 s: the cubic

@@ -1,4 +1,4 @@
-"""Property-based tests of ``flycast analyze`` on broken takes (issue 6, "Fuzzed").
+"""Property-based tests of ``flycast analyze`` on broken takes.
 
 Every example starts from a valid take (one 2 s forward cast simulated once
 per session with :func:`simulate_cast` and exported by

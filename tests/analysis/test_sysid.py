@@ -195,7 +195,7 @@ class TestFitSecondOrder:
         with pytest.raises(IdentificationError, match="chord"):
             quiet_fit(t, y, 0.0)
 
-    # Regressions found by tests/test_fuzz_analyze.py (issue 6): a take with
+    # Regressions found by tests/analysis/test_pipeline_fuzz.py: a take with
     # 1e305 m coordinates gave OverflowError in the standard-error propagation.
     @pytest.mark.parametrize(
         ("what", "scale_y", "chord"),

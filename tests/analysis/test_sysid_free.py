@@ -1,4 +1,4 @@
-"""Issue 11 item 1: the free-decay identification (bend angle, record tail, backbone).
+"""The free-decay identification (bend angle, record tail, backbone).
 
 Known answers: closed-form damped sinusoids; the first-order averaged solution
 of an oscillator with amplitude-dependent damping zeta(A) = z0 + z2 A^2 (its
@@ -199,7 +199,7 @@ def test_nominal_cast_4s_record_reads_the_rods_damping(nominal_exports) -> None:
     res, t, bend = out[4.0]
     fit = res.fit
     lin = linear_modes(rod, math.pi / 2)[0]  # the handle holds at 90 deg after the cast
-    # the issue's target, and an error bar that covers the linear first mode
+    # the target (0.0115 +- 0.004), and an error bar that covers the linear first mode
     assert abs(fit.zeta - 0.0115) <= 0.004
     assert abs(fit.zeta - lin.zeta) <= fit.stderr["zeta"]
     # against the peak-based decrements of the simulated bend angle in the tail

@@ -166,7 +166,7 @@ class TestExtractTrack:
             track, _ = extract_track(data, meta)
         assert track["handle_gap"][:40].all()
 
-    # Regressions found by tests/test_fuzz_analyze.py (issue 6): each used to
+    # Regressions found by tests/analysis/test_pipeline_fuzz.py: each used to
     # raise a non-project exception (or overflow downstream).
     @pytest.mark.parametrize("value", [1e305, -1e5, math.inf])
     def test_implausible_coordinate_refused(self, signals, value):

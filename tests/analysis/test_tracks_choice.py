@@ -1,4 +1,4 @@
-"""Takes without their tip marker, or without rod markers (issue 12 items 2 and 8).
+"""Takes without their tip marker, or without rod markers.
 
 The default (``tracks.tip_fallback: refuse``) rejects a take with no marker
 named like *tip* with a reason naming the markers found; ``farthest`` keeps

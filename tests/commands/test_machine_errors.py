@@ -1,4 +1,4 @@
-"""A failure of the machine is not a property of the data (issue 12 item 4).
+"""A failure of the machine is not a property of the data.
 
 A disk full (ENOSPC), a quota (EDQUOT), an I/O error (EIO), a read-only file
 system (EROFS) while ``flycast analyze`` writes or reads must fail the step

@@ -1,4 +1,4 @@
-"""Property-based tests of the config check on hostile YAML documents (issue 12).
+"""Property-based tests of the config check on hostile YAML documents.
 
 Documents: the defaults with 1-4 values replaced (wrong types, huge or tiny
 numbers, inf/nan, negative counts, long lists, nested mappings), unknown

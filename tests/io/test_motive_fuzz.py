@@ -1,4 +1,4 @@
-"""Property-based tests of the Motive reader on broken inputs (issue 6, "Fuzzed").
+"""Property-based tests of the Motive reader on broken inputs.
 
 Each test mutates the valid fixtures in tests/data/motive/ (truncation, shuffled,
 deleted or duplicated descriptor rows, wrong-type cells, huge numbers, nan/inf

@@ -1,4 +1,4 @@
-"""Round trip of issue 3: simulate a cast, export it as Motive CSV, analyse it.
+"""Round trip: simulate a cast, export it as Motive CSV, analyse it.
 
 One forward cast (2 s) is simulated once; it is exported with 0.1 mm noise and a
 short tip gap, in m and mm, formats 1.23 and 1.25, casting plane at yaw 30 deg.

@@ -166,7 +166,7 @@ class TestCheckTrajectory:
 
 
 class TestAtRest:
-    """The first and last rows: the arm holds the last row's angles afterwards (issue 9)."""
+    """The first and last rows: the arm holds the last row's angles afterwards."""
 
     def test_cut_file_ends_moving(self, limits):
         t, q, qd, qdd = (a[:500] for a in _traj())

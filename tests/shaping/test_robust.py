@@ -1,4 +1,4 @@
-"""Issue 11: free-decay identification, robust KKT rows, classic input shapers."""
+"""The robust KKT rows, the free-decay identification of shaped casts, the classic input shapers."""
 
 from __future__ import annotations
 
@@ -248,7 +248,7 @@ def test_robust_iteration_is_never_worse_and_keeps_the_cast_before_the_rsp(
             r.sim.tip_x[:k] - recs[0].sim.tip_x[:k], r.sim.tip_y[:k] - recs[0].sim.tip_y[:k]
         )
         assert float(np.max(d)) <= 1e-3
-    # the rod's damping is re-identified on the shaped casts (issue: <= 0.03)
+    # the rod's damping is re-identified on the shaped casts (within 0.03)
     for r in recs[1:]:
         assert r.measurement.fit is not None and r.measurement.fit.zeta <= 0.03
 
@@ -300,7 +300,7 @@ def test_stiffness_scale_moves_the_first_mode_by_the_error(error: float) -> None
 
 
 @pytest.mark.slow
-def test_robustness_cli_writes_the_issue_json(tmp_path) -> None:
+def test_robustness_cli_writes_its_json(tmp_path) -> None:
     import json
 
     from flycast_analysis.cli import main

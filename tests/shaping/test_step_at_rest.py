@@ -1,4 +1,4 @@
-"""Every shaped robot trajectory ends at rest (issue 9): shape_step on its own, no simulator.
+"""Every shaped robot trajectory ends at rest: shape_step on its own, no simulator.
 
 The model parameters below are those the simulator identifies on the Table 1
 cast in iterations 1 and 2 (``flycast shape --simulate`` sidecar): they give a
@@ -40,7 +40,7 @@ def limits(cfg):
 
 
 def _settings(cfg, **over):
-    """The robot's settings with the paper's design (the case of issue 9) unless overridden."""
+    """The robot's settings with the paper's design (a file that once ended with the wrist turning) unless overridden."""
     sec = {**cfg["shaping"], "robot_design": "paper", **over}
     return ShapingSettings.from_config(sec, terminal_key="robot_terminal", grid_dt_s=1e-3)
 

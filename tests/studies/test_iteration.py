@@ -248,7 +248,7 @@ class TestStudyLoop:
 
 
 class TestTable2Requirement:
-    # Issue 4: >= 80 % below n_max = 0 at the best n_max (the paper: 2.804 -> 0.470 m,
+    # >= 80 % below n_max = 0 at the best n_max (the paper: 2.804 -> 0.470 m,
     # 83 %), and the paper's trend: the minimum at n_max = 3, rising after it.
     # Measured with the defaults: 3.43 -> 1.66 -> 0.86 -> 0.44 -> 0.47 -> 0.48 m (87 %).
     def test_80_percent_reduction(self, setup):
