@@ -5,7 +5,8 @@ RK4 integrator (``_integrate``), linear modes (``_modes``), arm kinematics
 (``_arm``), cast trajectories (``_casts``), the front end that simulates a
 cast and writes its Parquet file (``_simulate``), and the batch simulator
 that runs many casts, each its own rod and trajectory, in one compiled call,
-one cast per SIMD lane (``_batch``, kernels in ``_batch_kernel``).
+one cast per SIMD lane (``_batch``, kernels in ``_batch_kernel``), and the
+count of casts simulated (``_counter``, for the benchmarks).
 
 Simulation result convention (``SimResult.to_frame()``, and the Parquet file
 ``flycast simulate`` writes), one row per integration step, float64:
@@ -34,7 +35,7 @@ from .._lazy import attach
 
 if TYPE_CHECKING:
     from ._arm import ArmParams, from_link_angles, hand_kinematics, to_link_angles
-    from ._batch import BatchResult, simulate_batch
+    from ._batch import BatchResult, simulate_batch, single_thread_batches
     from ._casts import (
         TRAJECTORY_CSV_COLUMNS,
         GaussianCast,
@@ -43,6 +44,7 @@ if TYPE_CHECKING:
         cast_from_config,
         list_casts,
     )
+    from ._counter import CastCount, count_casts, record_casts
     from ._dynamics import (
         chain_coefficients,
         free_accelerations,
@@ -75,6 +77,7 @@ __all__ = [
     "ArmParams",
     "BaseMotion",
     "BatchResult",
+    "CastCount",
     "GaussianCast",
     "JointTrajectory",
     "Mode",
@@ -87,6 +90,7 @@ __all__ = [
     "cast_from_config",
     "chain_coefficients",
     "check_initial",
+    "count_casts",
     "free_accelerations",
     "free_accelerations_kernel",
     "from_link_angles",
@@ -97,12 +101,14 @@ __all__ = [
     "mechanical_energy",
     "modal_system",
     "read_sim_parquet",
+    "record_casts",
     "simulate_batch",
     "simulate_cast",
     "simulate_casts",
     "simulate_rod",
     "simulate_rod_batch",
     "simulate_rod_reference",
+    "single_thread_batches",
     "static_equilibrium",
     "to_link_angles",
 ]

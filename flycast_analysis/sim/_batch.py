@@ -9,6 +9,11 @@ wrist (J0) of every cast as (N, samples) arrays, with a per-cast failure
 record instead of an exception. Each cast equals ``simulate_cast`` of that
 cast to rounding (the kernel's sin, cos, exp and erf are not libm's and
 numpy's, bit for bit; the tests hold the tip to 1e-12 m).
+
+The casts may have their own lengths (``duration_s`` a sequence): the kernel
+runs them all to the longest, and each cast is then read to its own end, as
+its own ``simulate_cast`` would have recorded it (the steps before a cast's
+end do not depend on how long it runs on).
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from ..errors import ConfigError
 from ._arm import ArmParams
 from ._batch_kernel import KIND_GAUSSIAN, KIND_HERMITE, LANES, batch_kernel
 from ._casts import GaussianCast, JointTrajectory, SampledTrajectory
+from ._counter import record_casts
 from ._dynamics import chain_coefficients
 from ._params import RodParams
 from ._simulate import SimResult, check_steps, sim_metadata
@@ -42,13 +48,14 @@ class BatchResult:
     Attributes
     ----------
     t : ndarray, shape (S,)
-        Sample times [s]: every ``stride``-th integration step, t = k dt.
+        Sample times [s]: every ``stride``-th integration step, t = k dt, to
+        the longest cast's end.
     tip_x, tip_y : ndarray, shape (N, S)
         Rod tip (J_n) in the cast frame [m]; NaN from a failed cast's failing
-        step on.
+        step on, and after a shorter cast's own end.
     wrist_x, wrist_y : ndarray, shape (N, S)
         Wrist (J0, the handle's butt end) [m] (the prescribed arm motion, so
-        finite even for a failed cast).
+        finite even for a failed cast; NaN after a shorter cast's own end).
     failed_step : ndarray of int64, shape (N,)
         -1 for a cast that ran to the end; else the first integration step k
         (t = k dt) whose state is not finite or has blown up (a link angle
@@ -62,9 +69,12 @@ class BatchResult:
     dt_s : float
         Integration step [s].
     duration_s : float
-        Simulated time N dt [s].
+        Simulated time N dt of the longest cast [s].
     stride : int
         Integration steps per output sample.
+    n_steps : ndarray of int64, shape (N,), optional
+        Each cast's own integration steps (its record is steps 0 ... n_steps);
+        None when every cast runs the whole ``duration_s``.
     """
 
     t: _F64
@@ -77,6 +87,7 @@ class BatchResult:
     dt_s: float
     duration_s: float
     stride: int
+    n_steps: NDArray[np.int64] | None = None
 
     @property
     def n_casts(self) -> int:
@@ -92,6 +103,32 @@ class BatchResult:
     def failed_t_s(self) -> _F64:
         """When each cast failed [s] (NaN for a cast that did not), shape (N,)."""
         return np.where(self.failed_step < 0, np.nan, self.failed_step * self.dt_s)
+
+    def failure(self, c: int) -> str | None:
+        """Why cast ``c`` failed, worded as simulate_cast words it (None: it did not)."""
+        step = int(self.failed_step[c])
+        if step < 0:
+            return None
+        if step == 0:
+            return "the rod has no static equilibrium at the cast's initial handle angle"
+        return (
+            f"rod simulation state became non-finite at t = {step * self.dt_s:.6g} s "
+            f"(step {step}, dt_s = {self.dt_s!r}); the step may be too large for the rod"
+        )
+
+
+#: Whether this process runs its batches on the threaded kernel (:func:`single_thread_batches`).
+_THREADED = [True]
+
+
+def single_thread_batches() -> None:
+    """Run this process's later batches on one thread (no threading layer).
+
+    For a worker process forked from one that may have run a batch: GNU
+    OpenMP, numba's threading layer here, aborts a forked child that uses it
+    again. A pool of such workers gets its parallelism from its processes.
+    """
+    _THREADED[0] = False
 
 
 def _as_list(value: Any, name: str, kind: type) -> list[Any] | None:
@@ -252,7 +289,7 @@ def simulate_batch(
     arm: ArmParams,
     trajs: JointTrajectory | Sequence[JointTrajectory],
     dt_s: float = 1e-3,
-    duration_s: float = 2.0,
+    duration_s: float | Sequence[float] = 2.0,
     *,
     stride: int = 1,
     full: bool = False,
@@ -270,9 +307,12 @@ def simulate_batch(
         One trajectory per cast, or one for all rods.
     dt_s : float
         RK4 step [s] (shared).
-    duration_s : float
-        Simulated time [s] (shared; N = round(duration_s / dt_s) steps); after
-        its end each trajectory holds its final angles.
+    duration_s : float or sequence of float
+        Simulated time [s], shared or one per cast (N = round(duration_s /
+        dt_s) steps); after its end each trajectory holds its final angles.
+        Casts of different lengths all run to the longest; each is read to its
+        own end (module docstring), so one batch can hold a file and its
+        time-scaled probes.
     stride : int
         Output every ``stride``-th step (1: every step).
     full : bool
@@ -288,7 +328,7 @@ def simulate_batch(
     ------
     ConfigError
         ``dt_s`` or ``duration_s`` not > 0, ``stride`` not in 1 ... N steps, an
-        empty batch, rods and trajs of different lengths, a rod that is not a
+        empty batch, rods, trajs or durations of different lengths, a rod that is not a
         RodParams or has another link count than ``rods[0]``, or a trajectory
         that is not a JointTrajectory. The message names the argument and value.
 
@@ -308,12 +348,19 @@ def simulate_batch(
     for name, value in (("dt_s", dt_s), ("duration_s", duration_s)):
         if isinstance(value, bool):
             raise ConfigError(f"{name} must be a number > 0, got {value!r}")
-    n_steps = check_steps(dt_s, duration_s)
-    stride = _check_stride(stride, n_steps)
+    # the arguments in the order of the signature (per-cast durations once the casts are known)
+    if _is_number_like(duration_s):
+        _check_stride(stride, check_steps(dt_s, duration_s))  # type: ignore[arg-type]
+    else:
+        check_steps(dt_s, dt_s)
     if not isinstance(arm, ArmParams):
         raise ConfigError(f"arm must be an ArmParams, got {type(arm).__name__}")
     rod_list, traj_list = _check_casts(rods, trajs)
     n_casts = len(traj_list)
+    own_steps = _check_durations(duration_s, dt_s, n_casts)
+    n_steps = int(own_steps.max())
+    stride = _check_stride(stride, n_steps)
+    record_casts(batched=n_casts, batches=1, steps=int(own_steps.sum()))
     n_links = rod_list[0].n_links
     padded = -(-n_casts // LANES) * LANES
     # pad lanes repeat cast 0; their outputs are dropped
@@ -332,7 +379,7 @@ def simulate_batch(
     out_om = np.empty((rows, n_steps + 1, n_links))
     out_q, out_qd, out_qdd = (np.empty((rows, n_steps + 1, 3)) for _ in range(3))
     out_arm = np.empty((rows, n_steps + 1, 4))
-    batch_kernel(n_links)(
+    batch_kernel(n_links, _THREADED[0])(
         n_steps,
         float(dt_s),
         stride,
@@ -352,6 +399,15 @@ def simulate_batch(
         out_arm,
     )
     failed_step = failed[:n_casts].copy()
+    uneven = bool((own_steps != n_steps).any())
+    tip_x, tip_y = tip[0, :n_casts], tip[1, :n_casts]
+    wrist_x, wrist_y = wrist[0, :n_casts], wrist[1, :n_casts]
+    if uneven:
+        # a cast failing after its own end ran to its end; nothing is read past it
+        failed_step[failed_step > own_steps] = -1
+        past = np.arange(n_out)[None, :] * stride > own_steps[:, None]
+        for a in (tip_x, tip_y, wrist_x, wrist_y):
+            a[past] = np.nan
     duration = n_steps * float(dt_s)
     results = None
     if full:
@@ -361,22 +417,49 @@ def simulate_batch(
             traj_list,
             failed_step,
             float(dt_s),
-            duration,
-            n_steps,
+            own_steps,
             (out_th, out_om, out_q, out_qd, out_qdd, out_arm),
         )
     return BatchResult(
         t=np.arange(0, n_steps + 1, stride, dtype=np.float64) * float(dt_s),
-        tip_x=tip[0, :n_casts],
-        tip_y=tip[1, :n_casts],
-        wrist_x=wrist[0, :n_casts],
-        wrist_y=wrist[1, :n_casts],
+        tip_x=tip_x,
+        tip_y=tip_y,
+        wrist_x=wrist_x,
+        wrist_y=wrist_y,
         failed_step=failed_step,
         results=results,
         dt_s=float(dt_s),
         duration_s=duration,
         stride=stride,
+        n_steps=own_steps if uneven else None,
     )
+
+
+def _is_number_like(value: Any) -> bool:
+    """A single duration (anything but a sequence of them; check_steps judges it)."""
+    return isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray)
+
+
+def _check_durations(
+    duration_s: float | Sequence[float], dt_s: float, n_casts: int
+) -> NDArray[np.int64]:
+    """Each cast's integration steps from a shared or per-cast ``duration_s`` [s]."""
+    if _is_number_like(duration_s):
+        return np.full(n_casts, check_steps(dt_s, duration_s), dtype=np.int64)  # type: ignore[arg-type]
+    values = list(duration_s)  # type: ignore[arg-type]
+    if len(values) != n_casts:
+        raise ConfigError(
+            f"duration_s must be one number or one per cast ({n_casts}), got {len(values)} values"
+        )
+    steps = np.empty(n_casts, dtype=np.int64)
+    for i, v in enumerate(values):
+        if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
+            raise ConfigError(f"duration_s[{i}] must be a number > 0, got {v!r}")
+        try:
+            steps[i] = check_steps(dt_s, float(v))
+        except ConfigError as exc:
+            raise ConfigError(f"duration_s[{i}]: {exc}") from None
+    return steps
 
 
 def _full_results(
@@ -385,14 +468,14 @@ def _full_results(
     trajs: list[JointTrajectory],
     failed_step: NDArray[np.int64],
     dt_s: float,
-    duration_s: float,
-    n_steps: int,
+    own_steps: NDArray[np.int64],
     out: tuple[_F64, ...],
 ) -> tuple[SimResult | None, ...]:
-    """Each cast's SimResult from the kernel's full outputs (joint positions as simulate_cast)."""
+    """Each cast's SimResult from the kernel's full outputs (joint positions as simulate_cast),
+    each to its own end (``own_steps``)."""
     out_th, out_om, out_q, out_qd, out_qdd, out_arm = out
     n = len(trajs)
-    t = np.arange(n_steps + 1, dtype=np.float64) * dt_s
+    t_all = np.arange(int(own_steps.max()) + 1, dtype=np.float64) * dt_s
     theta = out_th[:n]
     length = np.stack([r.length for r in rods])[:, None, :]
     # RodTrajectory.joint_positions, over the whole batch at once
@@ -405,19 +488,22 @@ def _full_results(
         if failed_step[c] >= 0:
             results.append(None)
             continue
+        k = int(own_steps[c])
+        rows = slice(0, k + 1)
+        # copies: a result must not keep the whole batch's (padded) arrays alive
         results.append(
             SimResult(
-                t=t.copy(),
-                theta=out_th[c],
-                omega=out_om[c],
-                joint_x=jx[c],
-                joint_y=jy[c],
-                elbow_x=out_arm[c, :, 0].copy(),
-                elbow_y=out_arm[c, :, 1].copy(),
-                q=out_q[c],
-                qd=out_qd[c],
-                qdd=out_qdd[c],
-                metadata=sim_metadata(rods[c], arm, trajs[c], dt_s, duration_s, n_steps),
+                t=t_all[rows].copy(),
+                theta=out_th[c, rows].copy(),
+                omega=out_om[c, rows].copy(),
+                joint_x=jx[c, rows].copy(),
+                joint_y=jy[c, rows].copy(),
+                elbow_x=out_arm[c, rows, 0].copy(),
+                elbow_y=out_arm[c, rows, 1].copy(),
+                q=out_q[c, rows].copy(),
+                qd=out_qd[c, rows].copy(),
+                qdd=out_qdd[c, rows].copy(),
+                metadata=sim_metadata(rods[c], arm, trajs[c], dt_s, k * dt_s, k),
             )
         )
     return tuple(results)

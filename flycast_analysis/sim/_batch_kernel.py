@@ -556,8 +556,13 @@ def _emit(  # type: ignore[no-untyped-def]
 
 
 @cache
-def batch_kernel(n_links: int) -> Callable[..., Any]:
+def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
     """The compiled batch integrator for rods of ``n_links`` links (compiled once per n, cached).
+
+    ``threaded`` False builds the same kernel without the threading layer (the
+    chunks one after another on the calling thread): for a worker process
+    forked from one that has run the threaded kernel, where GNU OpenMP, the
+    threading layer, would abort the worker.
 
     Call signature (P = padded number of casts, a multiple of LANES; S =
     number of output samples; every per-cast array has the casts last)::
@@ -584,8 +589,9 @@ def batch_kernel(n_links: int) -> Callable[..., Any]:
     """
     n = int(n_links)
     m = n - 1
+    threads = bool(threaded)
 
-    @numba.njit(parallel=True, cache=True, error_model="numpy")
+    @numba.njit(parallel=threads, cache=True, error_model="numpy")
     def kernel(  # type: ignore[no-untyped-def]
         n_steps,
         dt,
@@ -619,7 +625,9 @@ def batch_kernel(n_links: int) -> Callable[..., Any]:
         out_qdd,
         out_arm,
     ):
-        n_chunks = A.shape[2] // LANES
+        # ``threads`` is read so that it is a cell of the closure: numba keys its disk
+        # cache on the cells' values, which keeps the two builds apart
+        n_chunks = A.shape[2] // LANES if threads else A.shape[2] // LANES  # noqa: RUF034
         h2 = 0.5 * dt
         dt6 = dt / 6.0
         for chunk in numba.prange(n_chunks):

@@ -16,12 +16,9 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 from numpy.typing import NDArray
 
 from .. import __version__
@@ -30,9 +27,13 @@ from ..errors import ConfigError, SimulationError
 from ..io import atomic_path
 from ._arm import ArmParams, HandKinematics, hand_kinematics
 from ._casts import JointTrajectory
+from ._counter import record_casts
 from ._integrate import BaseMotion, RodTrajectory, simulate_rod, simulate_rod_batch
 from ._modes import static_equilibrium
 from ._params import RodParams
+
+if TYPE_CHECKING:  # the tables are made on request: a study that only simulates never loads them
+    import pandas as pd
 
 #: Key of the JSON metadata in the Arrow schema of a simulation Parquet file.
 METADATA_KEY = b"flycast"
@@ -175,6 +176,8 @@ class SimResult:
 
     def to_frame(self) -> pd.DataFrame:
         """The result as a DataFrame in the convention of :mod:`flycast_analysis.sim`."""
+        import pandas as pd
+
         n = self.n_links
         cols: dict[str, NDArray[np.float64]] = {"t": self.t}
         for i in range(n):
@@ -202,6 +205,9 @@ class SimResult:
         under the key ``b"flycast"`` of the Arrow schema metadata; read it back
         with :func:`read_sim_parquet`.
         """
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
         meta = {**self.metadata, **(dict(metadata) if metadata else {})}
         table = pa.Table.from_pandas(self.to_frame(), preserve_index=False)
         schema_meta = dict(table.schema.metadata or {})
@@ -235,6 +241,9 @@ def read_sim_parquet(path: str | Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     SimulationError
         The file is not Parquet or has no ``flycast`` metadata.
     """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     p = Path(path)
     try:
         table = pq.read_table(p)
@@ -396,7 +405,9 @@ def simulate_cast(
     base, commanded, hk = _arm_motion(arm, traj, dt_s, duration_s)
     theta0, omega0 = _initial_state(rod, base)
     rt = simulate_rod(rod, base, theta0, omega0)
-    duration = check_steps(dt_s, duration_s) * dt_s
+    n_steps = check_steps(dt_s, duration_s)
+    record_casts(single=1, steps=n_steps)
+    duration = n_steps * dt_s
     return _result(rod, arm, traj, base, rt, dt_s, duration, (commanded, hk))
 
 
@@ -419,7 +430,9 @@ def simulate_casts(
     theta0 = np.stack([th for th, _ in init])
     omega0 = np.stack([om for _, om in init])
     rts = simulate_rod_batch(rod, bases, theta0, omega0)
-    dur = check_steps(dt_s, duration_s) * dt_s
+    n_steps = check_steps(dt_s, duration_s)
+    record_casts(batched=len(trajs), batches=1, steps=n_steps * len(trajs))
+    dur = n_steps * dt_s
     return [
         _result(rod, arm, tr, b, rt, dt_s, dur) for tr, b, rt in zip(trajs, bases, rts, strict=True)
     ]

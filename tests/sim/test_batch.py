@@ -17,8 +17,11 @@ from flycast_analysis.sim import (
     RodParams,
     SampledTrajectory,
     cast_from_config,
+    count_casts,
+    record_casts,
     simulate_batch,
     simulate_cast,
+    single_thread_batches,
     static_equilibrium,
 )
 
@@ -255,3 +258,96 @@ class TestSimulateBatch:
             simulate_batch(ROD, ARM, "table1", DT, 1.0)
         with pytest.raises(ConfigError, match=r"arm must be an ArmParams, got NoneType"):
             simulate_batch(ROD, None, [TABLE1], DT, 1.0)
+
+
+class TestDurations:
+    """Casts of their own lengths in one batch: each read to its own end."""
+
+    def test_each_cast_to_its_own_end(self):
+        durations = [1.0, 1.5, 0.6]
+        rods = [ROD, ROD.with_damping_scale(2.0), replace(ROD, stiffness=ROD.stiffness * 1.1)]
+        trajs = [TABLE1, FORWARD, BACK]
+        res = simulate_batch(rods, ARM, trajs, DT, durations, full=True)
+        assert res.duration_s == pytest.approx(1.5)
+        assert res.n_steps.tolist() == [1000, 1500, 600]
+        assert res.t.size == 1501
+        for c, (rod, tr, d) in enumerate(zip(rods, trajs, durations, strict=True)):
+            ref = simulate_cast(rod, ARM, tr, DT, d)
+            sim = res.results[c]
+            assert (
+                sim.t.size == ref.t.size
+                and sim.metadata["duration_s"] == ref.metadata["duration_s"]
+            )
+            np.testing.assert_allclose(sim.tip_x, ref.tip_x, rtol=0, atol=TIP_ATOL_M)
+            np.testing.assert_allclose(sim.tip_y, ref.tip_y, rtol=0, atol=TIP_ATOL_M)
+            k = ref.t.size
+            np.testing.assert_allclose(res.tip_x[c, :k], ref.tip_x, rtol=0, atol=TIP_ATOL_M)
+            # nothing is read past a cast's own end
+            assert np.isnan(res.tip_x[c, k:]).all() and np.isnan(res.wrist_y[c, k:]).all()
+
+    def test_same_bits_whatever_the_batch(self):
+        """A cast's lane does not depend on its neighbours or on how long the batch runs."""
+        alone = simulate_batch(ROD, ARM, [TABLE1], DT, 1.0)
+        mixed = simulate_batch(
+            [ROD.with_damping_scale(3.0), ROD, ROD],
+            ARM,
+            [FORWARD, TABLE1, BACK],
+            DT,
+            [1.4, 1.0, 0.8],
+        )
+        np.testing.assert_array_equal(alone.tip_x[0], mixed.tip_x[1, :1001])
+        np.testing.assert_array_equal(alone.tip_y[0], mixed.tip_y[1, :1001])
+
+    def test_stride(self):
+        res = simulate_batch(ROD, ARM, [TABLE1, TABLE1], DT, [1.0, 0.5], stride=10)
+        assert res.t.size == 101
+        assert np.isfinite(res.tip_x[1, :51]).all() and np.isnan(res.tip_x[1, 51:]).all()
+
+    @pytest.mark.parametrize(
+        "durations,match",
+        [
+            ([1.0], r"one number or one per cast \(2\), got 1 values"),
+            ([1.0, 0.0], r"duration_s\[1\]: duration_s must be > 0, got 0.0"),
+            ([1.0, "2"], r"duration_s\[1\] must be a number > 0, got '2'"),
+            ([1.0, True], r"duration_s\[1\] must be a number > 0, got True"),
+        ],
+        ids=["length", "zero", "string", "bool"],
+    )
+    def test_exceptions(self, durations, match):
+        with pytest.raises(ConfigError, match=match):
+            simulate_batch(ROD, ARM, [TABLE1, TABLE1], DT, durations)
+
+
+class TestCountCasts:
+    def test_counts(self):
+        with count_casts() as outer:
+            simulate_cast(ROD, ARM, TABLE1, DT, 0.5)
+            with count_casts() as inner:
+                simulate_batch(ROD, ARM, [TABLE1] * 3, DT, [0.5, 0.5, 1.0])
+        assert inner.to_dict() == {
+            "casts": 3, "single": 0, "batched": 3, "batches": 1, "steps": 2000
+        }  # fmt: skip
+        assert outer.casts == 4 and outer.single == 1 and outer.steps == 2500
+
+    def test_record_casts(self):
+        with count_casts() as c:
+            record_casts(batched=5, batches=1, steps=10)
+        assert c.batched == 5 and c.steps == 10
+        record_casts(single=1)  # no count open: nothing to add to
+
+
+def test_single_thread_batches_in_a_forked_worker():
+    """A worker forked after the threaded kernel ran gets the same casts on one thread."""
+    import multiprocessing as mp
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("fork")
+    ref = simulate_batch([ROD] * 20, ARM, [TABLE1] * 20, DT, 0.5)  # the threaded kernel
+    with mp.get_context("fork").Pool(1, initializer=single_thread_batches) as pool:
+        tip = pool.apply(_tip_end)
+    assert tip == float(ref.tip_x[3, -1])
+
+
+def _tip_end() -> float:
+    return float(simulate_batch([ROD] * 20, ARM, [TABLE1] * 20, DT, 0.5).tip_x[3, -1])
