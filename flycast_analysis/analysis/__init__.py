@@ -73,8 +73,10 @@ if TYPE_CHECKING:
         PEAK_TO_PEAK_READINGS,
         PeakToPeakReading,
         SimMeasurement,
+        chain_signals,
         measure_sim,
         sim_signals,
+        stop_peak_to_peak,
         tip_lag,
     )
     from ._sysid import (
@@ -129,6 +131,7 @@ __all__ = [
     "analyze_take",
     "angular_speed",
     "butter_lowpass_sos",
+    "chain_signals",
     "check_plausibility",
     "decay_rate",
     "deflection_stats",
@@ -155,6 +158,7 @@ __all__ = [
     "savgol_filter_interp",
     "sim_signals",
     "sosfiltfilt",
+    "stop_peak_to_peak",
     "tip_lag",
     "track_columns",
     "wrap_angle",

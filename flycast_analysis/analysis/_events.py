@@ -209,6 +209,53 @@ def detect_rod_straight(
     )
 
 
+#: Results that depend on the handle's motion alone, by the exact bytes of their
+#: inputs. A study measures one trajectory on many rods (on the simulator the
+#: handle's motion is prescribed: the same samples for every rod), and the
+#: handle's smoothed speed is most of what finding the RSP and the arm stop costs.
+_HANDLE_MEMO: dict[tuple[Any, ...], Any] = {}
+#: Entries kept (a study's handful of trajectories in flight).
+_HANDLE_MEMO_SIZE = 16
+
+
+def _handle_memo(key: tuple[Any, ...], compute: Any) -> Any:
+    """``compute()``, or its value for the same ``key`` (arrays as their bytes) computed before."""
+    hit = _HANDLE_MEMO.get(key)
+    if hit is None:
+        hit = compute()
+        if len(_HANDLE_MEMO) >= _HANDLE_MEMO_SIZE:
+            _HANDLE_MEMO.pop(next(iter(_HANDLE_MEMO)))  # the oldest
+        _HANDLE_MEMO[key] = hit
+    return hit
+
+
+def _read_only(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    a.setflags(write=False)  # shared by every caller of the memo
+    return a
+
+
+def _stroke(
+    ts: NDArray[np.float64], hs: NDArray[np.float64], min_bend_rad: float
+) -> tuple[int, int, int, float] | None:
+    """The stroke of the handle angle ``hs`` [rad] at times ``ts`` [s]: (first, end, index of
+    the peak speed, direction of the rotation), or None with no net rotation."""
+    speed = np.abs(angular_speed(ts, hs, smooth_s=_STROKE_SMOOTH_S))
+    peak = float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
+    rotation = float(np.unwrap(hs)[-1] - np.unwrap(hs)[0])
+    if not (peak > 0 and abs(rotation) > min_bend_rad):
+        return None
+    # the stroke: the *first* run of samples turning at >= STROKE_SPEED_FRAC of the
+    # peak speed (a correction after the RSP may turn the handle faster than the
+    # cast did, e.g. the twin design's 60-110 deg wrist swing, but it comes later)
+    fast = np.nan_to_num(speed, nan=0.0) >= STROKE_SPEED_FRAC * peak
+    first = int(np.argmax(fast))
+    slow_after = np.flatnonzero(~fast[first:])
+    end = first + int(slow_after[0]) if slow_after.size else ts.size
+    k_pk = first + int(np.argmax(speed[first:end]))
+    direction = math.copysign(1.0, float(np.gradient(np.unwrap(hs), ts)[k_pk]))
+    return first, end, k_pk, direction
+
+
 def _loading_max_index(
     ts: NDArray[np.float64], b: NDArray[np.float64], hs: NDArray[np.float64], min_bend_rad: float
 ) -> int:
@@ -229,22 +276,13 @@ def _loading_max_index(
     # >= STROKE_SPEED_FRAC of the record's peak speed; heuristic), and the
     # maximum is taken from the record start up to the first straightening
     # after that anchor.
-    speed = np.abs(angular_speed(ts, hs, smooth_s=_STROKE_SMOOTH_S))
-    peak = float(np.nanmax(speed)) if np.isfinite(speed).any() else 0.0
-    rotation = float(np.unwrap(hs)[-1] - np.unwrap(hs)[0])
-    if not (peak > 0 and abs(rotation) > min_bend_rad):
+    key = ("stroke", ts.tobytes(), hs.tobytes(), float(min_bend_rad))
+    stroke_of = _handle_memo(key, lambda: _stroke(ts, hs, min_bend_rad))
+    if stroke_of is None:
         # no net rotation (e.g. a clamped-rod release): fall back to max |bend|
         return int(np.argmax(np.abs(b)))
-    # the stroke: the *first* run of samples turning at >= STROKE_SPEED_FRAC of the
-    # peak speed (a correction after the RSP may turn the handle faster than the
-    # cast did, e.g. the twin design's 60-110 deg wrist swing, but it comes later)
-    fast = np.nan_to_num(speed, nan=0.0) >= STROKE_SPEED_FRAC * peak
-    first = int(np.argmax(fast))
-    slow_after = np.flatnonzero(~fast[first:])
-    end = first + int(slow_after[0]) if slow_after.size else ts.size
+    first, end, k_pk, direction = stroke_of
     stroke = np.arange(first, end)
-    k_pk = first + int(np.argmax(speed[first:end]))
-    direction = math.copysign(1.0, float(np.gradient(np.unwrap(hs), ts)[k_pk]))
     lag = -direction * b
     k_ref = k_pk
     if lag[k_pk] <= 0:
@@ -390,8 +428,9 @@ def detect_arm_stop(
         raise EventNotFound(f"threshold_rad_s must be > 0, got {threshold_rad_s!r}")
     if not smooth_s > 0:
         raise EventNotFound(f"smooth_s must be > 0, got {smooth_s!r}")
-    tt, _ = _check_series(t, handle_angle)
-    w = np.abs(angular_speed(tt, handle_angle, smooth_s=smooth_s))
+    tt, h = _check_series(t, handle_angle)
+    key = ("speed", tt.tobytes(), h.tobytes(), float(smooth_s))
+    w = _handle_memo(key, lambda: _read_only(np.abs(angular_speed(tt, h, smooth_s=smooth_s))))
     # NaN speed (occlusion) neither passes nor breaks the test
     fast = np.where(np.isfinite(w), w >= threshold_rad_s, False)
     cand = np.nonzero(tt >= after_t_s)[0]

@@ -64,8 +64,47 @@ def sim_signals(sim: SimResult) -> RodSignals:
     The handle angle is theta_1, the chord J0 -> Jn and the lag deflection that
     of :func:`tip_lag`; the tip is Jn.
     """
-    lag, chord, chord_len = tip_lag(sim)
-    return RodSignals(sim.t, sim.theta[:, 0], chord, lag, chord_len, sim.tip_x, sim.tip_y)
+    return chain_signals(
+        sim.t, sim.theta[:, 0], sim.joint_x[:, 0], sim.joint_y[:, 0], sim.tip_x, sim.tip_y
+    )
+
+
+def chain_signals(
+    t: _F64, handle_angle: _F64, butt_x: _F64, butt_y: _F64, tip_x: _F64, tip_y: _F64
+) -> RodSignals:
+    """The :class:`RodSignals` of a simulated rod from its handle angle [rad], butt J0 and
+    tip Jn [m] at the times ``t`` [s] (what :func:`sim_signals` reads off a
+    SimResult; a batch's light tip and wrist tracks give the same)."""
+    dx = tip_x - butt_x
+    dy = tip_y - butt_y
+    perp = -np.sin(handle_angle) * dx + np.cos(handle_angle) * dy
+    return RodSignals(t, handle_angle, np.arctan2(dy, dx), -perp, np.hypot(dx, dy), tip_x, tip_y)
+
+
+def stop_peak_to_peak(
+    signals: RodSignals, traj_end_s: float, *, window_s: float = WINDOW_S
+) -> tuple[PeakToPeak, RodStraightEvent, float]:
+    """The peak-to-peak over ``window_s`` from the arm stop, as :func:`measure_sim` reads it.
+
+    Only the steps that reading needs (the RSP, the arm stop after it, the
+    window), so a study of many casts pays no identification and no RSP
+    reading. Returns the peak-to-peak, the RSP and the arm stop time [s].
+
+    Raises
+    ------
+    EventNotFound
+        The rod never straightens.
+    TrackError
+        No finite tip sample in the window.
+    """
+    rsp = detect_rsp(signals)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataQualityWarning)  # measure_sim lists them; none here
+        stop = detect_arm_stop(
+            signals.t, signals.handle_angle, after_t_s=rsp.t_s, fallback_t_s=float(traj_end_s)
+        )
+        p2p = residual_peak_to_peak(signals.tip_x, signals.tip_y, signals.t, stop.t_s, window_s)
+    return p2p, rsp, float(stop.t_s)
 
 
 @dataclass(frozen=True)
@@ -141,7 +180,7 @@ def measure_sim(
     sim: SimResult,
     traj_end_s: float,
     *,
-    sysid_method: str = "nls",
+    sysid_method: str | None = "nls",
     window_s: float = WINDOW_S,
     sysid_rate_hz: float | None = None,
     fit_start: str = "rsp",
@@ -154,7 +193,10 @@ def measure_sim(
     sim : SimResult
     traj_end_s : float
         End of the commanded trajectory [s] (fallback for the arm stop).
-    sysid_method : {"nls", "pencil", "paper"}
+    sysid_method : {"nls", "pencil", "paper", "free"} or None
+        Identification method; None identifies nothing (``fit`` None): what a
+        study needs that reads only the events and the peak-to-peak, and the
+        identification is most of a measurement's cost.
     window_s : float
         Peak-to-peak window from the arm stop [s].
     sysid_rate_hz : float, optional
@@ -208,10 +250,13 @@ def measure_sim(
         err: str | None = None
         # the record is samples k ... k_end - 1 (its last time, or empty)
         t_last = float(t[k_end - 1]) if k_end > k else t0 - 1.0
-        try:
-            fit = identify_after(sig, t0, t_last, sysid_method, step)  # type: ignore[arg-type]
-        except IdentificationError as exc:
-            err = str(exc)
+        if sysid_method is None:
+            err = "not identified (no identification method asked for)"
+        else:
+            try:
+                fit = identify_after(sig, t0, t_last, sysid_method, step)  # type: ignore[arg-type]
+            except IdentificationError as exc:
+                err = str(exc)
         p_rsp = residual_peak_to_peak(sig.tip_x, sig.tip_y, t, rsp.t_s, float(t[-1] - rsp.t_s))
         p_stop = residual_peak_to_peak(sig.tip_x, sig.tip_y, t, stop.t_s, window_s)
     for w in caught:
