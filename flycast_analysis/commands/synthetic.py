@@ -49,26 +49,27 @@ def register(sub: Any) -> None:
 
 
 def _make_trial(args: argparse.Namespace) -> int:
-    from ..iteration import make_trial
+    from ..iteration import TrialSpec, make_trials
 
     cfg = load_config(args.config)
+    specs = []
     for name, trajectory, seed in args.take:
         try:
             seed_value = int(seed)
         except ValueError:
             raise ConfigError(f"--take {name}: the seed must be an integer, got {seed!r}") from None
-        make_trial(
-            cfg,
-            take=name,
-            seed=seed_value,
-            out_path=Path(args.out_dir) / f"{name}.csv",
-            trajectory=trajectory,
-            perturbation_frac=args.perturbation_frac,
-            noise_mm=args.noise_mm,
-            format_version=args.format_version,
-            units=args.units,
-        )
-        print(f"wrote {Path(args.out_dir) / name}.csv (plays {trajectory})")
+        specs.append(TrialSpec(name, seed_value, Path(args.out_dir) / f"{name}.csv", trajectory))
+    # the takes' casts in one batch of the simulator
+    make_trials(
+        cfg,
+        specs,
+        perturbation_frac=args.perturbation_frac,
+        noise_mm=args.noise_mm,
+        format_version=args.format_version,
+        units=args.units,
+    )
+    for spec in specs:
+        print(f"wrote {Path(args.out_dir) / spec.take}.csv (plays {spec.trajectory})")
     return 0
 
 

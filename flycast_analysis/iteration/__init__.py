@@ -6,6 +6,10 @@ over two plants (the lab's takes, measured by the analysis,
 :class:`SimulatorPlant`) and an update rule picked by name (``_updates``:
 :data:`UPDATES`, "paper", "ilc", "twin").
 
+The engine runs one loop (:func:`iterate`) or several in step on one plant
+(:func:`iterate_many`: a study's many loops, each iteration's takes of all of
+them simulated as one batch).
+
 * ``_take``: :class:`Take`, one measured take on its file's clock, from an
   analysis or a simulation, and :func:`align_take` (the take's clock offset
   and whether its handle follows its file).
@@ -31,11 +35,15 @@ if TYPE_CHECKING:
     from ._bounds import CorrectionBounds, correction_bounds
     from ._engine import (
         LoopResult,
+        LoopRun,
         Plant,
+        TakeRequest,
         Update,
         Verdict,
         best_iteration,
         iterate,
+        iterate_many,
+        iteration_requests,
         judge,
         judge_values,
         loop_step,
@@ -66,7 +74,14 @@ if TYPE_CHECKING:
     from ._plants import SimulatorPlant, jittered_rod, take_seed
     from ._probes import PROBES, probe_scale, time_scaled
     from ._settings import UPDATE_NAMES, LoopSettings, TwinSettings
-    from ._synthetic_lab import Perturbation, make_trial, perturb_rod, trial_seed
+    from ._synthetic_lab import (
+        Perturbation,
+        TrialSpec,
+        make_trial,
+        make_trials,
+        perturb_rod,
+        trial_seed,
+    )
     from ._take import (
         PURPOSES,
         Alignment,
@@ -102,6 +117,7 @@ __all__ = [
     "Iteration",
     "LoopContext",
     "LoopResult",
+    "LoopRun",
     "LoopSettings",
     "ModelEstimate",
     "PaperUpdate",
@@ -112,7 +128,9 @@ __all__ = [
     "Take",
     "TakeFiles",
     "TakeName",
+    "TakeRequest",
     "TipTrack",
+    "TrialSpec",
     "TwinCalibration",
     "TwinSettings",
     "TwinUpdate",
@@ -125,6 +143,8 @@ __all__ = [
     "calibrate_twin",
     "correction_bounds",
     "iterate",
+    "iterate_many",
+    "iteration_requests",
     "iteration_takes",
     "jittered_rod",
     "judge",
@@ -133,6 +153,7 @@ __all__ = [
     "load_take",
     "loop_step",
     "make_trial",
+    "make_trials",
     "make_update",
     "mean_peak_to_peak",
     "parse_take_name",

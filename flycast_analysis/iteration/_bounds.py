@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,14 +66,26 @@ class CorrectionBounds:
         i = int(np.argmax(v))
         return float(v[i]), self.kind[i], float(self.t[i])
 
+    @cached_property
+    def _groups(self) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """The rows sorted by kind (kinds in sorted order), and where each kind starts."""
+        names = sorted(set(self.kind))
+        index = {name: i for i, name in enumerate(names)}
+        which = np.array([index[k] for k in self.kind], dtype=np.intp)
+        order = np.argsort(which, kind="stable")
+        starts = np.searchsorted(which[order], np.arange(len(names)))
+        return order, starts
+
     def penalty(self, c: _F64) -> _F64:
-        """One residual per kind of bound: its largest relative violation, or 0 [1]."""
+        """One residual per kind of bound (kinds sorted by name): its largest relative
+        violation, or 0 [1]."""
         if self.b.size == 0:
             return np.zeros(0)
         v = self.violation(c)
-        kinds = sorted(set(self.kind))
-        k = np.array(self.kind)
-        return np.array([max(0.0, float(v[k == name].max())) for name in kinds])
+        # the design calls this for every trial of its search: one reduction, no per-kind masks
+        order, starts = self._groups
+        worst = np.maximum.reduceat(v[order], starts)
+        return np.where(worst > 0.0, worst, 0.0)  # max(0, x) as Python's max reads a NaN
 
     def largest_step(self, c0: _F64, c1: _F64) -> float:
         """Largest a in [0, 1] with c0 + a (c1 - c0) inside every bound (c0 must be inside)."""

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, Protocol
 
 from ..errors import FlycastError
-from ..sim import JointTrajectory, SampledTrajectory
+from ..sim import JointTrajectory
 from ._history import Design, Iteration, LoopContext
 from ._take import Take
 
@@ -205,10 +205,21 @@ def loop_step(
 
 
 # ------------------------------------------------------------ the whole loop
-class Plant(Protocol):
-    """Plays robot files and returns what was measured (the simulator playing the lab)."""
+#: One take to play: (trajectory, take name, purpose).
+TakeRequest = tuple[JointTrajectory, str, str]
 
-    def play(self, trajectory: SampledTrajectory, *, name: str, purpose: str) -> Take: ...
+
+class Plant(Protocol):
+    """Plays robot files and returns what was measured (the simulator playing the lab).
+
+    A plant that can play several takes at once (the simulator: one batch of
+    casts) also has ``play_many([(trajectory, name, purpose), ...])``, returning
+    for each take its :class:`Take` or the :class:`~flycast_analysis.errors.FlycastError`
+    that measuring it raised; :func:`play_iteration` and :func:`iterate_many`
+    then play all the takes they need in one call.
+    """
+
+    def play(self, trajectory: JointTrajectory, *, name: str, purpose: str) -> Take: ...
 
 
 @dataclass
@@ -240,6 +251,68 @@ class LoopResult:
         return sum(len(it.takes) for it in self.history)
 
 
+def iteration_requests(
+    k: int, trajectory: JointTrajectory, update: Update, ctx: LoopContext
+) -> list[TakeRequest]:
+    """Iteration k's takes as the plan lists them (repeats, then the update's probes)."""
+    from ._plan import iteration_takes
+
+    requests = []
+    for row in iteration_takes(ctx.cast, k, ctx.settings.repeats, update.probes):
+        traj = trajectory
+        if row.purpose != "repeat":
+            from ._probes import probe_scale, time_scaled
+
+            traj = time_scaled(
+                trajectory, probe_scale(row.purpose, ctx.settings.twin.band), ctx.dt_s
+            )
+        requests.append((traj, row.take, row.purpose))
+    return requests
+
+
+def _play_groups(
+    plant: Plant, groups: Sequence[Sequence[TakeRequest]]
+) -> list[list[Take | FlycastError]]:
+    """Each group's takes (or their errors): all in one call where the plant plays many at once.
+
+    One take at a time, a group stops at its first take that cannot be measured.
+    """
+    play_many = getattr(plant, "play_many", None)
+    if play_many is not None:
+        flat = list(play_many([req for group in groups for req in group]))
+        out, at = [], 0
+        for group in groups:
+            out.append(flat[at : at + len(group)])
+            at += len(group)
+        return out
+    played = []
+    for group in groups:
+        takes: list[Take | FlycastError] = []
+        for tr, name, purpose in group:
+            try:
+                takes.append(plant.play(tr, name=name, purpose=purpose))
+            except FlycastError as exc:
+                takes.append(exc)
+                break
+        played.append(takes)
+    return played
+
+
+def _iteration(
+    k: int,
+    trajectory: JointTrajectory,
+    played: Sequence[Take | FlycastError],
+    design: Design | None,
+) -> Iteration:
+    """Iteration k from its played takes; the first take that failed raises its error."""
+    for tk in played:
+        if isinstance(tk, FlycastError):
+            raise tk
+    record = design.record if design is not None else {}
+    details = design.details if design is not None else None
+    return Iteration(k, trajectory, tuple(played), record, details)  # type: ignore[arg-type]
+
+
 def play_iteration(
     plant: Plant,
     k: int,
@@ -249,21 +322,34 @@ def play_iteration(
     design: Design | None = None,
 ) -> Iteration:
     """Play iteration k's takes (the plan: repeats, then the update's probes) on the plant."""
-    from ._plan import iteration_takes
+    played = _play_groups(plant, [iteration_requests(k, trajectory, update, ctx)])[0]
+    return _iteration(k, trajectory, played, design)
 
-    takes = []
-    for row in iteration_takes(ctx.cast, k, ctx.settings.repeats, update.probes):
-        traj = trajectory
-        if row.purpose != "repeat":
-            from ._probes import probe_scale, time_scaled
 
-            traj = time_scaled(
-                trajectory, probe_scale(row.purpose, ctx.settings.twin.band), ctx.dt_s
-            )
-        takes.append(plant.play(traj, name=row.take, purpose=row.purpose))
-    record = design.record if design is not None else {}
-    details = design.details if design is not None else None
-    return Iteration(k, trajectory, tuple(takes), record, details)
+@dataclass(frozen=True)
+class LoopRun:
+    """One loop of :func:`iterate_many`: what :func:`iterate` takes besides the plant.
+
+    Attributes
+    ----------
+    update : Update
+    ctx : LoopContext
+    start : JointTrajectory
+        Iteration 0's file.
+    acceptance : str
+        "never_worse" or "all" (:func:`loop_step`).
+    first : Iteration, optional
+        Iteration 0, already played.
+    on_step : callable, optional
+        Called with each iteration once it is measured.
+    """
+
+    update: Update
+    ctx: LoopContext
+    start: JointTrajectory
+    acceptance: Acceptance = "never_worse"
+    first: Iteration | None = None
+    on_step: Callable[[Iteration], None] | None = None
 
 
 def iterate(
@@ -286,27 +372,55 @@ def iterate(
     loop (``stopped`` says why, the history so far is kept) or, with
     ``on_failure="raise"``, raises the error with the iteration in its message.
     """
-    out = LoopResult()
-    traj: JointTrajectory = start
-    design: Design | None = None
+    run = LoopRun(update, ctx, start, acceptance, first, on_step)
+    return iterate_many(plant, [run], n_max, on_failure=on_failure)[0]
+
+
+def iterate_many(
+    plant: Plant,
+    runs: Sequence[LoopRun],
+    n_max: int,
+    *,
+    on_failure: Literal["raise", "stop"] = "stop",
+) -> list[LoopResult]:
+    """Run several loops in step on one plant: :func:`iterate` for each, the takes played together.
+
+    Each loop is exactly the loop :func:`iterate` runs (its own update,
+    context, acceptance and stop); iteration k's takes of every loop still
+    running are played in one call (on the simulator, one batch of casts), so
+    a study of many loops (a sweep's cells, a study's casts) simulates many
+    casts at once instead of one after another. ``on_failure="raise"`` raises
+    the first loop's error.
+    """
+    outs = [LoopResult() for _ in runs]
+    trajs: list[JointTrajectory] = [run.start for run in runs]
+    designs: list[Design | None] = [None] * len(runs)
+    active = list(range(len(runs)))
     for k in range(int(n_max) + 1):
-        try:
-            it = (
-                first
-                if (k == 0 and first is not None)
-                else play_iteration(plant, k, traj, update, ctx, design)
-            )
-            out.history.append(it)
-            if on_step is not None:
-                on_step(it)
-            nxt = loop_step(out.history, update, ctx, acceptance=acceptance)
-        except FlycastError as exc:
-            msg = f"iteration {k + 1 if len(out.history) > k else k}: {exc}"
-            if on_failure == "raise":
-                raise type(exc)(msg) from None
-            out.stopped = msg
-            return out
-        if k == n_max:
-            out.next_design = nxt
-        traj, design = nxt.trajectory, nxt
-    return out
+        to_play = [i for i in active if not (k == 0 and runs[i].first is not None)]
+        groups = [iteration_requests(k, trajs[i], runs[i].update, runs[i].ctx) for i in to_play]
+        played = dict(zip(to_play, _play_groups(plant, groups), strict=True))
+        running = []
+        for i in active:
+            run, out = runs[i], outs[i]
+            try:
+                if k == 0 and run.first is not None:
+                    it = run.first
+                else:
+                    it = _iteration(k, trajs[i], played[i], designs[i])
+                out.history.append(it)
+                if run.on_step is not None:
+                    run.on_step(it)
+                nxt = loop_step(out.history, run.update, run.ctx, acceptance=run.acceptance)
+            except FlycastError as exc:
+                msg = f"iteration {k + 1 if len(out.history) > k else k}: {exc}"
+                if on_failure == "raise":
+                    raise type(exc)(msg) from None
+                out.stopped = msg
+                continue
+            if k == n_max:
+                out.next_design = nxt
+            trajs[i], designs[i] = nxt.trajectory, nxt
+            running.append(i)
+        active = running
+    return outs

@@ -7,20 +7,26 @@ is one simulated cast on the plant's rod, optionally with a seeded
 trial-to-trial perturbation of the rod (a real rig's variation), measured
 either directly on the simulation (:func:`~flycast_analysis.analysis.measure_sim`)
 or, with ``via_motive``, through a synthetic Motive export and the same
-analysis a lab take gets.
+analysis a lab take gets. :meth:`SimulatorPlant.play_many` plays an
+iteration's takes (its repeats and probes) as one batch of casts
+(:func:`~flycast_analysis.sim.simulate_batch`), each the same take
+:meth:`~SimulatorPlant.play` makes.
 """
 
 from __future__ import annotations
 
 import hashlib
 import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..analysis import measure_sim
-from ..sim import ArmParams, JointTrajectory, RodParams, simulate_cast
+from ..errors import FlycastError, SimulationError
+from ..sim import ArmParams, JointTrajectory, RodParams, SimResult, simulate_batch, simulate_cast
+from ._engine import TakeRequest
 from ._take import Take, take_from_analysis, take_from_simulation
 
 
@@ -76,6 +82,14 @@ class SimulatorPlant:
         a lab take is analysed, instead of measuring the simulation directly.
     noise_mm : float
         Marker noise with ``via_motive`` [mm].
+    batch_always : bool
+        :meth:`play_many` plays even a lone take on the batch kernel (else
+        :meth:`play` plays it: a batch of one cast gains nothing). For a study
+        of many loops whose groups may hold one loop: its numbers then do not
+        depend on how its loops are grouped (the two kernels agree to ~1e-15 m,
+        not to the bit).
+    casts_played : int
+        Takes simulated so far.
     """
 
     rod: RodParams
@@ -93,18 +107,66 @@ class SimulatorPlant:
     seed: int = 0
     via_motive: bool = False
     noise_mm: float = 0.1
+    batch_always: bool = False
     casts_played: int = 0
 
     def rod_of(self, name: str) -> RodParams:
         """The rod take ``name`` is played on (the plant's, jittered by its own seed)."""
         return jittered_rod(self.rod, self.jitter_frac, take_seed(self.seed, name))
 
+    def duration_of(self, trajectory: JointTrajectory) -> float:
+        """The record of a take of ``trajectory`` [s] (module docstring)."""
+        return max(self.duration_s, float(trajectory.t_end_s) + self.after_end_s)
+
     def play(self, trajectory: JointTrajectory, *, name: str, purpose: str) -> Take:
         """One take of ``trajectory``: simulated, then measured (module docstring)."""
         rod = self.rod_of(name)
-        duration = max(self.duration_s, float(trajectory.t_end_s) + self.after_end_s)
+        duration = self.duration_of(trajectory)
         sim = simulate_cast(rod, self.arm, trajectory, dt_s=self.dt_s, duration_s=duration)
         self.casts_played += 1
+        return self._measure(sim, trajectory, name, purpose)
+
+    def play_many(self, requests: Sequence[TakeRequest]) -> list[Take | FlycastError]:
+        """The takes ``(trajectory, name, purpose)``, simulated in one batch, measured in order.
+
+        Each take is the one :meth:`play` makes (to the simulator's rounding; a
+        single request is played by :meth:`play` itself);
+        a take that cannot be made gives the error :meth:`play` would raise
+        (a :class:`~flycast_analysis.errors.SimulationError` for a cast that
+        fails, an ``EventNotFound`` for one whose rod never straightens, ...).
+        """
+        if len(requests) == 1 and not self.batch_always:
+            # one cast gains nothing from a batch (its SIMD chunk of 16 lanes costs
+            # about two single casts): played as play plays it, to the bit
+            traj, name, purpose = requests[0]
+            try:
+                return [self.play(traj, name=name, purpose=purpose)]
+            except FlycastError as exc:
+                return [exc]
+        if not requests:
+            return []
+        trajs = [tr for tr, _, _ in requests]
+        batch = simulate_batch(
+            [self.rod_of(name) for _, name, _ in requests], self.arm, trajs,
+            dt_s=self.dt_s, duration_s=[self.duration_of(tr) for tr in trajs], full=True,
+        )  # fmt: skip
+        assert batch.results is not None
+        out: list[Take | FlycastError] = []
+        for c, (traj, name, purpose) in enumerate(requests):
+            sim = batch.results[c]
+            self.casts_played += 1
+            if sim is None:
+                out.append(SimulationError(str(batch.failure(c))))
+                continue
+            try:
+                out.append(self._measure(sim, traj, name, purpose))
+            except FlycastError as exc:
+                out.append(exc)
+        return out
+
+    def _measure(
+        self, sim: SimResult, trajectory: JointTrajectory, name: str, purpose: str
+    ) -> Take:
         if self.via_motive:
             return self._via_motive(sim, trajectory, name, purpose)
         meas = measure_sim(

@@ -7,14 +7,15 @@ dampings and link masses are each perturbed by a seeded relative amount
 (uniform in [-frac, +frac]; a link's inertia follows its mass, so the link's
 radius of gyration is unchanged), and the marker noise uses the same seed.
 A JSON sidecar beside the CSV records what was commanded (cast, trajectory
-file, seed, perturbation factors), for provenance.
+file, seed, perturbation factors), for provenance. :func:`make_trials` makes
+several takes at once, their casts simulated as one batch.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -127,6 +128,28 @@ def _export_kwargs(export: Mapping[str, Any]) -> dict[str, Any]:
     return kw
 
 
+@dataclass(frozen=True)
+class TrialSpec:
+    """One synthetic take of :func:`make_trials`.
+
+    Attributes
+    ----------
+    take : str
+        The take's name (as the plan names it: its cast, iteration and purpose).
+    seed : int
+        Seed of the rod perturbation and of the marker noise.
+    out_path : str or Path
+        The CSV to write; the sidecar is the same path with ``.json``.
+    trajectory : str or Path, optional
+        The robot file the take plays; default: the cast preset the take's name gives.
+    """
+
+    take: str
+    seed: int
+    out_path: str | Path
+    trajectory: str | Path | None = None
+
+
 def make_trial(
     cfg: Mapping[str, Any],
     *,
@@ -173,52 +196,99 @@ def make_trial(
     ConfigError
         Unknown cast, or no trajectory for a take that is not the commanded cast's.
     """
+    return make_trials(
+        cfg,
+        [TrialSpec(take, seed, out_path, trajectory)],
+        perturbation_frac=perturbation_frac,
+        noise_mm=noise_mm,
+        format_version=format_version,
+        units=units,
+    )[0]
+
+
+def make_trials(
+    cfg: Mapping[str, Any],
+    specs: Sequence[TrialSpec],
+    *,
+    perturbation_frac: float = 0.02,
+    noise_mm: float = 0.1,
+    format_version: str = "1.25",
+    units: str = "mm",
+) -> list[dict[str, Any]]:
+    """:func:`make_trial` for several takes, their casts simulated as one batch.
+
+    Each take is the one :func:`make_trial` writes (its own perturbed rod,
+    trajectory and marker noise; the casts equal the single-cast simulation
+    to the simulator's rounding, far below the files' printed precision).
+    Every take is checked (its trajectory read or its cast known) before
+    anything is simulated; the takes are written in order.
+
+    Raises
+    ------
+    ConfigError
+        As :func:`make_trial`, naming the take.
+    SimulationError
+        A take's cast fails (non-finite state).
+    """
+    from ..errors import SimulationError
     from ..io import export_motive_csv
-    from ..sim import ArmParams, SampledTrajectory, cast_from_config, simulate_cast
+    from ..sim import ArmParams, SampledTrajectory, cast_from_config, simulate_batch
     from ._plan import parse_take_name
 
     noise = require_positive(noise_mm, "--noise-mm", allow_zero=True)
-    if trajectory is not None:
-        traj: Any = SampledTrajectory.from_csv(trajectory)
-    else:
-        parsed = parse_take_name(take)
+    trajs: list[Any] = []
+    for spec in specs:
+        if spec.trajectory is not None:
+            trajs.append(SampledTrajectory.from_csv(spec.trajectory))
+            continue
+        parsed = parse_take_name(spec.take)
         if parsed is None or parsed.iteration != 0 or parsed.purpose != "repeat":
             raise ConfigError(
-                f"take {take!r}: --trajectory is needed (only a repeat of iteration 0 plays the "
-                "cast preset its name gives)"
+                f"take {spec.take!r}: --trajectory is needed (only a repeat of iteration 0 plays "
+                "the cast preset its name gives)"
             )
-        traj = cast_from_config(cfg, parsed.cast)
-    rod, pert = perturb_rod(RodParams.from_config(cfg["rod"]), perturbation_frac, seed)
+        trajs.append(cast_from_config(cfg, parsed.cast))
+    if not specs:
+        return []
+    nominal = RodParams.from_config(cfg["rod"])
+    perturbed = [perturb_rod(nominal, perturbation_frac, spec.seed) for spec in specs]
     arm = ArmParams.from_config(cfg["arm"])
     sim_cfg = cfg["simulation"]
     dt = require_positive(sim_cfg["dt_s"], "simulation.dt_s")
     duration = require_positive(sim_cfg["duration_s"], "simulation.duration_s")
-    res = simulate_cast(rod, arm, traj, dt, duration)
-    out = Path(out_path)
-    export_motive_csv(
-        res.to_frame(),
-        out,
-        format_version=format_version,  # type: ignore[arg-type]
-        units=units,  # type: ignore[arg-type]
-        noise_mm=noise,
-        seed=int(seed),
-        meta=res.metadata,
-        take_name=out.stem,
-        **_export_kwargs(cfg.get("export", {}) or {}),
-    )
-    sidecar = {
-        "take": take,
-        "trajectory": str(trajectory) if trajectory is not None else None,
-        "seed": int(seed),
-        "perturbation_frac": float(perturbation_frac),
-        "perturbation": pert.to_dict(),
-        "noise_mm": noise,
-        "format_version": format_version,
-        "units": units,
-        "dt_s": dt,
-        "duration_s": duration,
-    }
-    write_text_atomic(
-        out.with_suffix(".json"), json.dumps(sidecar, indent=2, sort_keys=True) + "\n"
-    )
-    return sidecar
+    batch = simulate_batch([rod for rod, _ in perturbed], arm, trajs, dt, duration, full=True)
+    assert batch.results is not None
+    sidecars = []
+    for c, (spec, (_, pert)) in enumerate(zip(specs, perturbed, strict=True)):
+        res = batch.results[c]
+        if res is None:
+            raise SimulationError(f"take {spec.take}: {batch.failure(c)}")
+        out = Path(spec.out_path)
+        export_motive_csv(
+            res.to_frame(),
+            out,
+            format_version=format_version,  # type: ignore[arg-type]
+            units=units,  # type: ignore[arg-type]
+            noise_mm=noise,
+            seed=int(spec.seed),
+            meta=res.metadata,
+            take_name=out.stem,
+            **_export_kwargs(cfg.get("export", {}) or {}),
+        )
+        sidecar = {
+            "take": spec.take,
+            "trajectory": str(spec.trajectory) if spec.trajectory is not None else None,
+            "seed": int(spec.seed),
+            "perturbation_frac": float(perturbation_frac),
+            "perturbation": pert.to_dict(),
+            "noise_mm": noise,
+            "format_version": format_version,
+            "units": units,
+            "dt_s": dt,
+            "duration_s": duration,
+        }
+        write_text_atomic(
+            out.with_suffix(".json"), json.dumps(sidecar, indent=2, sort_keys=True) + "\n"
+        )
+        sidecars.append(sidecar)
+    return sidecars

@@ -1,4 +1,4 @@
-"""The twin update: a wrist correction designed on a calibrated nonlinear twin, corrected from takes.
+"""The twin update: a wrist correction designed on a calibrated twin, corrected from the takes.
 
 Why: one post-RSP wrist correction can cancel the ringing on the lab's rod and
 stay >= 85 % on rods whose first mode is off by +-10 %, but the path there is
@@ -38,7 +38,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
-from ..errors import FlycastError, LoopError
+from ..errors import LoopError, SimulationError
 from ..shaping import WristCorrector, WristPolynomial
 from ..sim import ArmParams, JointTrajectory, RodParams, linear_modes, simulate_cast
 from ._bounds import CorrectionBounds, correction_bounds
@@ -97,33 +97,37 @@ def batch_deviations(
     """:func:`twin_deviation` of every (rod, scale) member for every trajectory, batched [m].
 
     Returns an array (len(trajs), len(rods), 2 n) (n samples of x and of y); a
-    member whose simulation fails is NaN. The casts of one time scale run as one
-    :func:`~flycast_analysis.sim.simulate_batch` call (one length each).
+    member whose simulation fails is NaN. Every cast runs in one
+    :func:`~flycast_analysis.sim.simulate_batch` call, each to its own record
+    (the scales' records differ in length), so a design's Jacobian (11 files x
+    3 members) fills the lanes of both cores at once.
     """
     from ..sim import simulate_batch
 
     n = round(window_s / DEVIATION_DT_S)
     out = np.full((len(trajs), len(rods), 2 * n), np.nan)
-    for scale in sorted(set(scales)):
-        idx = [j for j, c in enumerate(scales) if c == scale]
-        played = [tr if scale == 1.0 else time_scaled(tr, scale, dt_s) for tr in trajs]
-        end = max(float(tr.t_end_s) for tr in played)
-        batch = simulate_batch(
-            [rods[j] for _ in played for j in idx],
-            arm,
-            [tr for tr in played for _ in idx],
-            dt_s=dt_s,
-            duration_s=end + window_s * scale + 0.1,
-        )
-        for k, tr in enumerate(played):
-            t = float(tr.t_end_s) + np.arange(n) * DEVIATION_DT_S * scale
-            for m, j in enumerate(idx):
-                row = k * len(idx) + m
-                if batch.failed_step[row] >= 0:
-                    continue
-                x = np.interp(t, batch.t, batch.tip_x[row])
-                y = np.interp(t, batch.t, batch.tip_y[row])
-                out[k, j] = np.concatenate([x - x.mean(), y - y.mean()])
+    played = {
+        scale: [tr if scale == 1.0 else time_scaled(tr, scale, dt_s) for tr in trajs]
+        for scale in sorted(set(scales))
+    }
+    cases = [(k, j) for k in range(len(trajs)) for j in range(len(rods))]
+    batch = simulate_batch(
+        [rods[j] for _, j in cases],
+        arm,
+        [played[scales[j]][k] for k, j in cases],
+        dt_s=dt_s,
+        duration_s=[
+            float(played[scales[j]][k].t_end_s) + window_s * scales[j] + 0.1 for k, j in cases
+        ],
+    )
+    for row, (k, j) in enumerate(cases):
+        if batch.failed_step[row] >= 0:
+            continue
+        scale = scales[j]
+        t = float(played[scale][k].t_end_s) + np.arange(n) * DEVIATION_DT_S * scale
+        x = np.interp(t, batch.t, batch.tip_x[row])
+        y = np.interp(t, batch.t, batch.tip_y[row])
+        out[k, j] = np.concatenate([x - x.mean(), y - y.mean()])
     return out
 
 
@@ -225,8 +229,9 @@ class TwinUpdate:
         if not cal.rms_m <= self.tw.calibration_max_rms_m:
             raise LoopError(
                 f"twin calibration refused: the calibrated twin's tip misses the {cal.n_tracks} "
-                f"takes of iteration 0 by {cal.rms_m:.3f} m RMS (uncalibrated {cal.rms_start_m:.3f} "
-                f"m), above loop.twin.calibration_max_rms_m = {self.tw.calibration_max_rms_m:g} m: "
+                f"takes of iteration 0 by {cal.rms_m:.3f} m RMS (uncalibrated "
+                f"{cal.rms_start_m:.3f} m), above loop.twin.calibration_max_rms_m = "
+                f"{self.tw.calibration_max_rms_m:g} m: "
                 "check the rod and arm sections against the rig, and the takes' markers"
             )
         return cal
@@ -267,7 +272,7 @@ class TwinUpdate:
         offsets: list[_F64],
         evaluations: int,
     ) -> tuple[_F64, dict[str, Any]]:
-        """The correction minimising the twin's offset deviations within the bounds, from c0 [rad]."""
+        """The correction minimising the twin's offset deviations in the bounds, from c0 [rad]."""
         ctx = self.ctx
         n_eval = [0]
         rods = [rod for rod, _, _ in members]
@@ -334,13 +339,23 @@ class TwinUpdate:
         traj = corrector.trajectory(c)
         end = float(traj.t_end_s)
         offsets, used = [], {}
-        for purpose, scale, _ in self.members:
-            takes = it.of(purpose)
-            if not takes:
+        for purpose, _, _ in self.members:
+            if not it.of(purpose):
                 raise LoopError(
                     f"iteration {it.k} has no accepted {purpose} take: the twin update needs one "
                     "(next_trials.csv lists it)"
                 )
+        # the twin's deviation of the file at each member's time scale, one batch
+        scales = [scale for _, scale, _ in self.members]
+        preds = batch_deviations(
+            [twin] * len(scales), scales, ctx.arm, [traj], ctx.window_s, ctx.dt_s
+        )[0]
+        if not np.all(np.isfinite(preds)):
+            raise SimulationError(
+                f"iteration {it.k}: the twin's simulation of its file failed (non-finite state)"
+            )
+        for (purpose, scale, _), pred in zip(self.members, preds, strict=True):
+            takes = it.of(purpose)
             meas = np.mean(
                 [
                     tk.tip_deviation(end * scale, ctx.window_s, DEVIATION_DT_S, scale)
@@ -348,7 +363,6 @@ class TwinUpdate:
                 ],
                 axis=0,
             )
-            pred = twin_deviation(twin, ctx.arm, traj, scale, ctx.window_s, ctx.dt_s)
             offsets.append(meas - pred)
             used[purpose] = {
                 "takes": [tk.name for tk in takes],

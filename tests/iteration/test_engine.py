@@ -19,10 +19,12 @@ from flycast_analysis.iteration import (
     Design,
     Iteration,
     LoopContext,
+    LoopRun,
     LoopSettings,
     Take,
     best_iteration,
     iterate,
+    iterate_many,
     judge_values,
     loop_step,
 )
@@ -95,12 +97,12 @@ class FakeUpdate:
     step: float = 1.0
     calls: list[tuple[str, int]] = field(default_factory=list)
 
-    def design(self, history, base) -> Design:  # noqa: ANN001
+    def design(self, history, base) -> Design:
         self.calls.append(("design", base))
         level = float(history[base].trajectory.q[0, 2]) - self.step
         return Design(_traj(level), {"level": level})
 
-    def blend(self, history, base, last, fraction) -> Design:  # noqa: ANN001
+    def blend(self, history, base, last, fraction) -> Design:
         self.calls.append(("blend", base))
         a = float(history[base].trajectory.q[0, 2])
         b = float(history[last].trajectory.q[0, 2])
@@ -153,7 +155,7 @@ class FakePlant:
 
     played: list[str] = field(default_factory=list)
 
-    def play(self, trajectory, *, name, purpose) -> Take:  # noqa: ANN001
+    def play(self, trajectory, *, name, purpose) -> Take:
         self.played.append(name)
         return _take(abs(float(trajectory.q[0, 2])) / 10.0, name, purpose)
 
@@ -178,7 +180,7 @@ class TestIterate:
 
     def test_an_update_that_cannot_design_stops_the_loop(self, ctx) -> None:
         class Broken(FakeUpdate):
-            def design(self, history, base):  # noqa: ANN001
+            def design(self, history, base):
                 raise LoopError("no model")
 
         res = iterate(FakePlant(), Broken(), ctx, _traj(10.0), 3)
@@ -186,3 +188,69 @@ class TestIterate:
         assert len(res.history) == 1
         with pytest.raises(LoopError, match="iteration 1: no model"):
             iterate(FakePlant(), Broken(), ctx, _traj(10.0), 3, on_failure="raise")
+
+
+@dataclass
+class FakeBatchPlant(FakePlant):
+    """FakePlant that also plays many takes at once; a level of exactly 99 cannot be measured."""
+
+    calls: list[int] = field(default_factory=list)
+
+    def play_many(self, requests):
+        self.calls.append(len(requests))
+        out = []
+        for traj, name, purpose in requests:
+            if float(traj.q[0, 2]) == 99.0:
+                out.append(LoopError(f"{name}: not measured"))
+            else:
+                out.append(self.play(traj, name=name, purpose=purpose))
+        return out
+
+
+class TestIterateMany:
+    @pytest.mark.parametrize("plant_type", [FakePlant, FakeBatchPlant], ids=["one", "many"])
+    def test_each_loop_as_iterate_runs_it(self, ctx, plant_type) -> None:
+        starts, steps = (10.0, -3.0, 7.0), (6.0, 1.0, 2.5)
+        alone = [
+            iterate(FakePlant(), FakeUpdate(step=s), ctx, _traj(x), 4)
+            for x, s in zip(starts, steps, strict=True)
+        ]
+        runs = [
+            LoopRun(FakeUpdate(step=s), ctx, _traj(x)) for x, s in zip(starts, steps, strict=True)
+        ]
+        plant = plant_type()
+        many = iterate_many(plant, runs, 4)
+        for a, m in zip(alone, many, strict=True):
+            assert [float(it.trajectory.q[0, 2]) for it in m.history] == [
+                float(it.trajectory.q[0, 2]) for it in a.history
+            ]
+            assert [it.peak_to_peak()[0] for it in m.history] == [
+                it.peak_to_peak()[0] for it in a.history
+            ]
+            assert m.next_design.record == a.next_design.record
+        if plant_type is FakeBatchPlant:
+            # every iteration's takes of the three loops in one call
+            assert plant.calls == [3 * ctx.settings.repeats] * 5
+
+    def test_a_loop_that_fails_stops_alone(self, ctx) -> None:
+        # the second loop's iteration 1 plays level 99: not measured; the others go on
+        runs = [
+            LoopRun(FakeUpdate(step=1.0), ctx, _traj(10.0)),
+            LoopRun(FakeUpdate(step=1.0), ctx, _traj(100.0)),
+            LoopRun(FakeUpdate(step=2.0), ctx, _traj(10.0)),
+        ]
+        plant = FakeBatchPlant()
+        a, b, c = iterate_many(plant, runs, 3)
+        assert a.stopped is None and c.stopped is None and len(a.history) == 4
+        assert b.stopped == "iteration 1: fake_iter1_1: not measured" and len(b.history) == 1
+        assert plant.calls[2:] == [2 * ctx.settings.repeats] * 2  # loop b no longer plays
+        with pytest.raises(LoopError, match="iteration 1: fake_iter1_1: not measured"):
+            iterate_many(FakeBatchPlant(), runs, 3, on_failure="raise")
+
+    def test_first_iteration_given(self, ctx) -> None:
+        first = Iteration(0, _traj(10.0), (_take(1.0),))
+        runs = [LoopRun(FakeUpdate(step=1.0), ctx, _traj(10.0), first=first)]
+        plant = FakeBatchPlant()
+        (res,) = iterate_many(plant, runs, 2)
+        assert res.history[0] is first
+        assert plant.calls == [0, ctx.settings.repeats, ctx.settings.repeats]
