@@ -25,10 +25,10 @@ from typing import Any
 import numpy as np
 
 from ..analysis import measure_sim
-from ..errors import DataQualityWarning, FlycastError
+from ..errors import DataQualityWarning, FlycastError, SimulationError
 from ..iteration import stiffness_scale_for
 from ..shaping import SHAPERS, shape_cast, shaper
-from ..sim import JointTrajectory, RodParams, simulate_cast
+from ..sim import JointTrajectory, RodParams, SimResult, simulate_batch, simulate_cast
 
 #: First-mode errors of the issue [%].
 OMEGA_ERRORS_PCT: tuple[float, ...] = (-20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0)
@@ -64,9 +64,54 @@ def tip_p2p(
     """
     duration = float(traj.t_end_s) + window_s + extra_s
     sim = simulate_cast(rod, arm, traj, dt_s=dt_s, duration_s=duration)
+    return _p2p_and_cost(sim, traj, window_s, identify=True)
+
+
+def tip_p2p_batch(
+    casts: Sequence[tuple[RodParams, JointTrajectory, bool]],
+    arm: Any,
+    *,
+    window_s: float,
+    dt_s: float = 1e-3,
+    extra_s: float = 0.5,
+) -> list[tuple[float, dict[str, float]] | FlycastError]:
+    """:func:`tip_p2p` of every ``(rod, trajectory, identify)`` cast, simulated in one batch.
+
+    Each cast's record is its own t_end + W + ``extra_s`` [s]. ``identify``
+    False leaves out the free-decay identification (the cost numbers then
+    have no ``f_n_hz``, ``zeta``): it is most of a measurement's time, and the
+    peak-to-peak does not depend on it. A cast that cannot be measured (its
+    simulation fails, no RSP, ...) gives its error instead of a result.
+    """
+    if not casts:
+        return []
+    trajs = [tr for _, tr, _ in casts]
+    batch = simulate_batch(
+        [rod for rod, _, _ in casts], arm, trajs, dt_s=dt_s,
+        duration_s=[float(tr.t_end_s) + window_s + extra_s for tr in trajs], full=True,
+    )  # fmt: skip
+    assert batch.results is not None
+    out: list[tuple[float, dict[str, float]] | FlycastError] = []
+    for c, (_, traj, identify) in enumerate(casts):
+        sim = batch.results[c]
+        if sim is None:
+            out.append(SimulationError(str(batch.failure(c))))
+            continue
+        try:
+            out.append(_p2p_and_cost(sim, traj, window_s, identify=identify))
+        except FlycastError as exc:
+            out.append(exc)
+    return out
+
+
+def _p2p_and_cost(
+    sim: SimResult, traj: JointTrajectory, window_s: float, *, identify: bool
+) -> tuple[float, dict[str, float]]:
+    """The p2p [m] and cost numbers of one simulated cast (:func:`tip_p2p`)."""
     meas = measure_sim(
-        sim, traj.t_end_s, sysid_method="free", window_s=window_s, sysid_rate_hz=120.0
-    )
+        sim, traj.t_end_s, sysid_method="free" if identify else None, window_s=window_s,
+        sysid_rate_hz=120.0,
+    )  # fmt: skip
     k = int(np.searchsorted(sim.t, meas.rsp.t_s))
     vx = np.gradient(sim.tip_x, sim.t)
     vy = np.gradient(sim.tip_y, sim.t)
@@ -182,17 +227,30 @@ def robustness_study(
             rods.append((f"omega{e:+g}", replace(rod, stiffness=rod.stiffness * s)))
         for zs in zeta_scales:
             rods.append((f"zeta_x{zs:g}", replace(rod, damping=rod.damping * zs)))
+        # every (trajectory, rod) cast in one batch; only the casts whose cost
+        # numbers keep the identified mode (the nominal rod's) are identified
+        names = [name for name in methods if name in trajs]
+        casts: list[tuple[RodParams, JointTrajectory, bool]] = [(rod, cast, True)]
+        casts += [(r, cast, False) for _, r in rods]
+        for name in names:
+            casts += [(r, trajs[name], label == "omega+0") for label, r in rods]
+        measured = tip_p2p_batch(casts, arm, window_s=W)
+        nominal, rest = measured[0], measured[1:]
         base: list[float | None] = []
-        for _, r in rods:
-            try:
-                base.append(tip_p2p(r, arm, cast, window_s=W)[0])
-            except FlycastError as exc:
+        for (label, _), m in zip(rods, rest[: len(rods)], strict=True):
+            if isinstance(m, FlycastError):
                 base.append(None)
-                notes.append(f"nominal cast on rod {_}: {exc}")
+                notes.append(f"nominal cast on rod {label}: {m}")
+            else:
+                base.append(m[0])
         out: dict[str, dict[str, list[float | None]]] = {}
         cost: dict[str, dict[str, float]] = {}
-        _, c0 = tip_p2p(rod, arm, cast, window_s=W)
-        cost["nominal"] = {**c0, "added_duration_s": 0.0}
+        if isinstance(nominal, FlycastError):
+            raise nominal
+        cost["nominal"] = {**nominal[1], "added_duration_s": 0.0}
+        by_method = {
+            name: rest[len(rods) * (1 + i) : len(rods) * (2 + i)] for i, name in enumerate(names)
+        }
         for name in methods:
             p2ps: list[float | None] = []
             red: list[float | None] = []
@@ -202,14 +260,13 @@ def robustness_study(
                 continue
             tr = trajs[name]
             tick()
-            for (label, r), b in zip(rods, base, strict=True):
-                try:
-                    p, c = tip_p2p(r, arm, tr, window_s=W)
-                except FlycastError as exc:
-                    notes.append(f"{name} on rod {label}: {exc}")
+            for (label, _), b, m in zip(rods, base, by_method[name], strict=True):
+                if isinstance(m, FlycastError):
+                    notes.append(f"{name} on rod {label}: {m}")
                     p2ps.append(None)
                     red.append(None)
                     continue
+                p, c = m
                 p2ps.append(p)
                 red.append(None if b is None or b <= 0 else 1.0 - p / b)
                 if label == "omega+0":

@@ -29,7 +29,7 @@ from ..sim import (
     to_link_angles,
 )
 from ._iteration import IterationRecord, IterativeResult
-from ._study_settings import StudySettings
+from ._study_settings import StudySettings, StudyVariant
 
 _F64 = NDArray[np.float64]
 
@@ -245,11 +245,14 @@ def terminal_angle_study(
     ends: list[float] = []
     news: list[float | None] = []
     fails: list[str | None] = []
+    casts = []
     for sc in scales_deg:
         scale = cast.theta_scale.copy()
         scale[2] = math.radians(float(sc))
-        c = replace(cast, theta_scale=scale, name=f"{cast.name}_w{float(sc):g}")
-        res = settings.run(n_max, cast=c, on_failure="stop")
+        casts.append(replace(cast, theta_scale=scale, name=f"{cast.name}_w{float(sc):g}"))
+    # every scale's loop in step: each iteration's casts of all scales in one batch
+    runs = settings.run_many(n_max, [StudyVariant(cast=c) for c in casts], on_failure="stop")
+    for c, res in zip(casts, runs, strict=True):
         last = res.records[-1]
         end = float(c.evaluate([c.t_end_s])[0][0, 2])
         ends.append(math.degrees(end))

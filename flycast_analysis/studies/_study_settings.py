@@ -11,7 +11,7 @@ reports them), the robust design's ``studies.robust_iteration`` ("ilc" or
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -22,9 +22,10 @@ from ..io import JointLimits
 from ..iteration import (
     Iteration,
     LoopContext,
+    LoopRun,
     LoopSettings,
     SimulatorPlant,
-    iterate,
+    iterate_many,
     make_update,
     perturbed_model,
 )
@@ -37,6 +38,25 @@ ROBUST_ITERATIONS: tuple[str, ...] = ("ilc", "twin")
 #: Record after a robust iteration's file ends [s]: the window W (1.2 s) and ~1.3 s
 #: of free decay for the free-decay identification the ILC reads.
 ROBUST_AFTER_END_S = 2.5
+
+
+@dataclass(frozen=True)
+class StudyVariant:
+    """One loop of :meth:`StudySettings.run_many`: what differs from the study's own settings.
+
+    Attributes
+    ----------
+    cast : JointTrajectory, optional
+        Iteration 0's file (default: the study's cast).
+    shaping : ShapingSettings, optional
+        The designer's parameters (default: the study's).
+    nominal : Iteration, optional
+        Iteration 0 already played (the paper's update only; a sweep shares it).
+    """
+
+    cast: JointTrajectory | None = None
+    shaping: ShapingSettings | None = None
+    nominal: Iteration | None = None
 
 
 @dataclass(frozen=True)
@@ -99,11 +119,12 @@ class StudySettings:
         shp = shaping if shaping is not None else self.shaping
         return "paper" if shp.design.design == "paper" else self.robust_iteration
 
-    def plant(self, update: str = "paper") -> SimulatorPlant:
+    def plant(self, update: str = "paper", *, batch_always: bool = False) -> SimulatorPlant:
         """The simulator playing the lab: this study's rod, record and identification.
 
         The paper's iteration records ``duration_s`` (the paper's 2 s); a robust
         update's takes also record the window and a free decay past each file's end.
+        ``batch_always``: see :class:`~flycast_analysis.iteration.SimulatorPlant`.
         """
         robust = update != "paper"
         return SimulatorPlant(
@@ -112,7 +133,7 @@ class StudySettings:
             sysid_method="free" if robust else self.sysid_method,
             sysid_rate_hz=self.sysid_rate_hz, fit_start=self.fit_start,
             fit_window_s=None if robust else self.fit_window_s,
-            x0_source="measured" if robust else self.x0_source,
+            x0_source="measured" if robust else self.x0_source, batch_always=batch_always,
         )  # fmt: skip
 
     def context(self, shaping: ShapingSettings, update: str) -> LoopContext:
@@ -144,30 +165,68 @@ class StudySettings:
 
         ``progress(done, total)`` is called after each iteration is measured.
         """
-        shaping = shaping if shaping is not None else self.shaping
-        cast = cast if cast is not None else self.cast
-        update = self.update_name(shaping)
-        acceptance = "all" if update == "paper" else "never_worse"
-        if update == "twin" and shaping.robust_band_pct:
-            raise ConfigError(
-                f"shaping.robust_band_pct = {shaping.robust_band_pct:g} is the ILC's band; the "
-                "twin's band is loop.twin.band_pct (set robust_band_pct: 0, or robust_iteration: ilc)"
-            )
-        ctx = self.context(shaping, update)
+        variant = StudyVariant(cast=cast, shaping=shaping, nominal=nominal)
+        on_step = None if progress is None else (lambda it: progress(it.k + 1, n_max + 1))
+        return self.run_many(
+            n_max, [variant], on_failure=on_failure, on_step=on_step, batch_always=False
+        )[0]
+
+    def run_many(
+        self,
+        n_max: int,
+        variants: Sequence[StudyVariant],
+        *,
+        on_failure: str = "raise",
+        on_step: Callable[[Iteration], None] | None = None,
+        batch_always: bool = True,
+    ) -> list[IterativeResult]:
+        """:meth:`run` for each variant (its cast, shaping, nominal), the loops in step.
+
+        The loops of one update rule run together
+        (:func:`~flycast_analysis.iteration.iterate_many`): each iteration's takes
+        of all of them are simulated as one batch. Each result is the one
+        :meth:`run` gives that variant, to the simulator's rounding: with
+        ``batch_always`` (the default) every take is played on the batch
+        kernel, so the results do not depend on how a study groups its
+        variants; :meth:`run` plays a lone take on the single-cast kernel.
+        """
+        prepared = []
+        for v in variants:
+            shaping = v.shaping if v.shaping is not None else self.shaping
+            update = self.update_name(shaping)
+            if update == "twin" and shaping.robust_band_pct:
+                raise ConfigError(
+                    f"shaping.robust_band_pct = {shaping.robust_band_pct:g} is the ILC's band; "
+                    "the twin's band is loop.twin.band_pct (set robust_band_pct: 0, or "
+                    "robust_iteration: ilc)"
+                )
+            prepared.append((v, shaping, update))
         loop = replace(self.loop, repeats=1)  # one take per file: the study's rod is the truth
-        ctx = replace(ctx, settings=loop)
-        res = iterate(
-            self.plant(update), make_update(update, ctx), ctx, cast, n_max,
-            acceptance=acceptance,  # type: ignore[arg-type]
-            first=nominal if update == "paper" else None,
-            on_failure=on_failure,  # type: ignore[arg-type]
-            on_step=None if progress is None else (lambda it: progress(it.k + 1, n_max + 1)),
-        )  # fmt: skip
-        return result_from_loop(
-            res, shaping, update=update, worse_by_points=loop.worse_by_points,
-            acceptance=acceptance, sysid_method=self.plant(update).sysid_method,
-            x0_source=self.plant(update).x0_source, fit_start=self.fit_start,
-        )  # fmt: skip
+        results: list[IterativeResult | None] = [None] * len(prepared)
+        for update in dict.fromkeys(u for _, _, u in prepared):
+            idx = [i for i, (_, _, u) in enumerate(prepared) if u == update]
+            acceptance = "all" if update == "paper" else "never_worse"
+            runs = []
+            for i in idx:
+                v, shaping, _ = prepared[i]
+                ctx = replace(self.context(shaping, update), settings=loop)
+                runs.append(
+                    LoopRun(
+                        make_update(update, ctx), ctx,
+                        v.cast if v.cast is not None else self.cast,
+                        acceptance,  # type: ignore[arg-type]
+                        first=v.nominal if update == "paper" else None, on_step=on_step,
+                    )
+                )  # fmt: skip
+            plant = self.plant(update, batch_always=batch_always)
+            outs = iterate_many(plant, runs, n_max, on_failure=on_failure)  # type: ignore[arg-type]
+            for i, res in zip(idx, outs, strict=True):
+                results[i] = result_from_loop(
+                    res, prepared[i][1], update=update, worse_by_points=loop.worse_by_points,
+                    acceptance=acceptance, sysid_method=plant.sysid_method,
+                    x0_source=plant.x0_source, fit_start=self.fit_start,
+                )  # fmt: skip
+        return [r for r in results if r is not None]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able description (the settings block of every study JSON)."""

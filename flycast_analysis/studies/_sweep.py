@@ -5,6 +5,11 @@ pair and reports the peak-to-peak after the last shaping. The nominal
 simulation (iteration 0) does not depend on gamma_in or beta, so it is run
 once in the parent and handed to the workers.
 
+The cells are shaped in groups of up to :data:`GROUP_CELLS`, each group's loops
+in step (:meth:`StudySettings.run_many`: one batch of casts per iteration);
+with ``workers`` > 1 the groups go to forked worker processes, each running
+its batches on one thread.
+
 :func:`sweep_cases` runs any subset of the grid's cells, which is how the
 workflow splits the sweep into scheduler jobs
 (``_sweep_chunks``).
@@ -23,7 +28,8 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..iteration import Iteration
-from ._study_settings import StudySettings
+from ..sim import record_casts
+from ._study_settings import StudySettings, StudyVariant
 
 #: A progress callback: (cases done, cases in all).
 Progress = Callable[[int, int], None]
@@ -111,23 +117,68 @@ def _other(reading: str) -> str:
     return "rsp" if reading == "arm_stop" else "arm_stop"
 
 
+#: Cells of one lockstep group: one batch of casts per iteration (the batch
+#: kernel's 16 SIMD lanes; a smaller group leaves lanes empty).
+GROUP_CELLS = 16
+
+
 def _init_worker(settings: StudySettings, nominal: Iteration, n_max: int) -> None:
     _WORKER.update(settings=settings, nominal=nominal, n_max=n_max)
 
 
-def _case(
-    task: tuple[int, int, float, float],
-) -> tuple[int, int, float | None, float | None, str | None]:
-    i, j, gamma, beta = task
+def _in_worker() -> None:
+    """A forked worker runs its batches on one thread (the pool is the parallelism)."""
+    from ..sim import single_thread_batches
+
+    single_thread_batches()
+
+
+def _init_forked_worker(settings: StudySettings, nominal: Iteration, n_max: int) -> None:
+    _in_worker()
+    _init_worker(settings, nominal, n_max)
+
+
+def _cases(
+    tasks: Sequence[tuple[int, int, float, float]],
+) -> tuple[list[CaseResult], dict[str, int]]:
+    """A group of cells shaped in step (one batch of casts per iteration), and the casts spent."""
+    from ..sim import count_casts
+
     st: StudySettings = _WORKER["settings"]
-    shp = replace(st.shaping, gamma_in=gamma, design=replace(st.shaping.design, beta=beta))
-    res = st.run(_WORKER["n_max"], shaping=shp, nominal=_WORKER["nominal"], on_failure="stop")
-    # A case whose iteration stops early (a negative re-identified zeta, the arm
-    # never stopping, ...) still has a number: the peak-to-peak of the last
-    # trajectory that was measured, the one a lab would keep; the reason is
-    # returned with it (issue 11: "a number with a reason, never a crash").
-    m = res.records[-1].measurement
-    return i, j, m.peak_to_peak_m(st.reading), m.peak_to_peak_m(_other(st.reading)), res.stopped
+    variants = [
+        StudyVariant(
+            shaping=replace(
+                st.shaping, gamma_in=gamma, design=replace(st.shaping.design, beta=beta)
+            ),
+            nominal=_WORKER["nominal"],
+        )
+        for _, _, gamma, beta in tasks
+    ]
+    with count_casts() as count:
+        results = st.run_many(_WORKER["n_max"], variants, on_failure="stop")
+    out: list[CaseResult] = []
+    for (i, j, _, _), res in zip(tasks, results, strict=True):
+        # A case whose iteration stops early (a negative re-identified zeta, the arm
+        # never stopping, ...) still has a number: the peak-to-peak of the last
+        # trajectory that was measured, the one a lab would keep; the reason is
+        # returned with it (issue 11: "a number with a reason, never a crash").
+        m = res.records[-1].measurement
+        out.append(
+            (i, j, m.peak_to_peak_m(st.reading), m.peak_to_peak_m(_other(st.reading)), res.stopped)
+        )
+    return out, count.to_dict()
+
+
+def _groups(tasks: list[tuple[int, int, float, float]], workers: int) -> list[list[Any]]:
+    """The cells in groups, largest first: at most GROUP_CELLS each, shrinking towards the end
+    (guided scheduling: the workers run out of work at about the same time)."""
+    out, at = [], 0
+    while at < len(tasks):
+        left = len(tasks) - at
+        n = GROUP_CELLS if workers <= 1 else max(1, min(GROUP_CELLS, -(-left // (2 * workers))))
+        out.append(tasks[at : at + n])
+        at += n
+    return out
 
 
 def sweep_study(
@@ -218,21 +269,30 @@ def sweep_cases(
     tasks = [(k // nb, k % nb, float(gammas[k // nb]), float(betas[k % nb])) for k in cells]
     total = len(tasks)
     out: list[CaseResult] = []
-    results: Iterable[CaseResult]
+    groups = _groups(tasks, int(workers))
+    results: Iterable[tuple[list[CaseResult], dict[str, int]]]
     if workers == 1:
         _init_worker(settings, nominal, n_max)
-        results = map(_case, tasks)
+        results = map(_cases, groups)
         pool = None
     else:
         # fork where available: the workers inherit the compiled simulator kernels
         ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-        pool = ctx.Pool(int(workers), initializer=_init_worker, initargs=(settings, nominal, n_max))
-        results = pool.imap_unordered(_case, tasks, chunksize=1)
+        pool = ctx.Pool(
+            int(workers), initializer=_init_forked_worker, initargs=(settings, nominal, n_max)
+        )
+        results = pool.imap_unordered(_cases, groups, chunksize=1)
     try:
-        for done, case in enumerate(results, start=1):
-            out.append(case)
+        for cases, casts in results:
+            out.extend(cases)
+            if pool is not None:
+                # the workers' casts reach this process's counts (the benchmarks read them)
+                record_casts(
+                    single=casts["single"], batched=casts["batched"], batches=casts["batches"],
+                    steps=casts["steps"],
+                )  # fmt: skip
             if progress is not None:
-                progress(done, total)
+                progress(len(out), total)
     finally:
         if pool is not None:
             if sys.exc_info()[0] is not None:
