@@ -4,7 +4,10 @@
 * ``fig6``: Fig. 6, the full model against the identified second-order model;
 * ``sweep``: Fig. 8, the peak-to-peak over a gamma_in x beta grid;
 * ``terminal-angle``: Fig. 9, theta_w,new against theta_w(t_end);
-* ``rebound``: Fig. 10, the link angular velocities and the rebound test.
+* ``rebound``: Fig. 10, the link angular velocities and the rebound test;
+* ``robustness``: every method's reduction on rods whose first mode or damping is off;
+* ``montecarlo``: the robot's design, ZVD and EI on N rods drawn from ``studies.montecarlo``;
+* ``budget``: the reduction against a bound on the wrist correction.
 
 Every study writes ``--json OUT`` last (after its CSV and figures, which go to
 ``--out-dir``, default the JSON's folder), so a JSON that exists means a
@@ -80,7 +83,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: Any) -> None:
-    """Add ``study`` with its five subcommands."""
+    """Add ``study`` with its subcommands."""
     p = sub.add_parser(
         "study",
         help="simulation studies (Table 2, Figs. 6-10, robustness, budget)",
@@ -135,6 +138,14 @@ def register(sub: Any) -> None:
     _common(ro)
     ro.add_argument("--n", type=int, default=3, help="iterations of paper_n / robust_n (3)")
     ro.set_defaults(func=_run_study, study_func=run_robustness)
+
+    mc = ss.add_parser(
+        "montecarlo",
+        help="the robot's design, ZVD and EI on N rods drawn from studies.montecarlo",
+    )
+    _common(mc)
+    mc.add_argument("--n", type=int, help="rods drawn (default studies.montecarlo.n)")
+    mc.set_defaults(func=_run_study, study_func=run_montecarlo)
 
     bu = ss.add_parser(
         "budget", help="reduction against a bound on the wrist correction (the twin's design)"
@@ -439,14 +450,12 @@ def run_rebound(args: argparse.Namespace) -> int:
     return _done(out_json, files)
 
 
-def run_robustness(args: argparse.Namespace) -> int:
-    """``flycast study robustness``: the reductions per method and rod, JSON and a figure."""
+def _method_settings(cfg: dict[str, Any], args: argparse.Namespace, st: Any) -> tuple[Any, ...]:
+    """The study settings of the paper's iteration, the robust design's ILC and its twin."""
     from dataclasses import replace
 
-    from ..report import robustness_sensitivity
-    from ..studies import robustness_study, robustness_table, study_settings
+    from ..studies import study_settings
 
-    cfg, st, out_json, out_dir = _setup(args)
     paper = replace(
         st, shaping=replace(st.shaping, design=replace(st.shaping.design, design="paper"))
     )
@@ -459,6 +468,16 @@ def run_robustness(args: argparse.Namespace) -> int:
         st, shaping=robust_sh, sysid_method="free", x0_source="measured", robust_iteration="ilc"
     )
     twin = replace(robust, robust_iteration="twin")
+    return paper, robust, twin
+
+
+def run_robustness(args: argparse.Namespace) -> int:
+    """``flycast study robustness``: the reductions per method and rod, JSON and a figure."""
+    from ..report import robustness_sensitivity
+    from ..studies import robustness_study, robustness_table
+
+    cfg, st, out_json, out_dir = _setup(args)
+    paper, robust, twin = _method_settings(cfg, args, st)
     with progress_bar("robustness", quiet=args.quiet) as progress:
         study = robustness_study(paper, robust, twin, n=int(args.n), progress=progress)
     stem = out_json.stem
@@ -469,12 +488,48 @@ def run_robustness(args: argparse.Namespace) -> int:
     return _done(out_json, files)
 
 
+def run_montecarlo(args: argparse.Namespace) -> int:
+    """``flycast study montecarlo``: the reductions on N drawn rods, JSON and a per-rod CSV."""
+    from ..studies import GROUPS, MonteCarloSettings, montecarlo_study
+
+    cfg, st, out_json, out_dir = _setup(args)
+    if args.n is not None and args.n < 1:
+        raise ConfigError(f"--n must be an integer >= 1, got {args.n}")
+    mc = MonteCarloSettings.from_config(cfg["studies"]["montecarlo"], n=args.n)
+    _, robust, twin = _method_settings(cfg, args, st)
+    # the robot's design: the robust design iterated as studies.robust_iteration says
+    robot = twin if st.robust_iteration == "twin" else robust
+    workers = int(_studies_cfg(cfg, "workers", None))
+    with progress_bar("montecarlo", quiet=args.quiet, unit="rod") as progress:
+        study = montecarlo_study(robot, mc, workers=workers, progress=progress)
+    d = study.to_dict()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, list[Any]] = {"rod": list(range(mc.n))}
+    for g in GROUPS:
+        rows[f"{g}_scale"] = d["per_rod"]["scales"][g]
+    rows["baseline_peak_to_peak_m"] = d["per_rod"]["baseline_peak_to_peak_m"]
+    for m, v in d["per_rod"]["reduction_pct"].items():
+        rows[f"{m}_reduction_pct"] = v
+    csv_path = out_dir / f"{out_json.stem}.csv"
+    write_csv(csv_path, rows)
+    write_json(out_json, d)
+    if not args.json:
+        for m, summ in d["methods"].items():
+            pct = summ.get("percentiles_pct", {})
+            print(
+                f"{m}: median {pct.get('p50', math.nan):.1f} %, 5th percentile "
+                f"{pct.get('p5', math.nan):.1f} %, above 85 %: "
+                f"{100 * summ.get('fraction_above_85_pct', math.nan):.1f} % of {summ['rods']} rods"
+            )
+    return _done(out_json, [str(csv_path)])
+
+
 def run_budget(args: argparse.Namespace) -> int:
     """``flycast study budget``: reduction against the correction's bound, JSON and a figure."""
     from ..report import budget_figure
     from ..studies import BOUNDS_DEG, budget_study
 
-    cfg, st, out_json, out_dir = _setup(args)
+    _, st, out_json, out_dir = _setup(args)
     bounds = tuple(args.bounds_deg) if args.bounds_deg else BOUNDS_DEG
     with progress_bar("budget", quiet=args.quiet, unit="bound") as progress:
         study = budget_study(st, bounds, progress=progress)

@@ -307,6 +307,22 @@ studies:
   rebound_threshold_rad_s: 0.25  # least rise of the handle rate from its first minimum after
                                # the RSP to the next maximum that counts as a rebound [rad/s]
                                # (heuristic: 3 % of the 7.8 rad/s peak; round-off is ~1e-9)
+  montecarlo:                  # flycast study montecarlo: the robot's design (the robust design
+                               # iterated by robust_iteration), ZVD and EI played unchanged on n rods
+                               # drawn here; each rod scales every k, every c, every m (with its I)
+                               # and every link length (with its centre of mass) by one factor per
+                               # group; the reduction per rod is against the unshaped cast on it
+    n: 1000                    # rods drawn [count] (<= 100000; 1000 rods: ~4000 casts)
+    seed: 2026                 # seed of the draws (the same seed, the same rods)
+    iterations: 1              # iterations of the robot's loop whose file is played (>= 1; the
+                               # robustness study's twin_1; twin_n is within 1 point of it)
+    # per group: range_pct [%] is the half-width of a uniform factor 1 + r U(-1, 1) (<= 90) or the
+    # standard deviation of a normal one 1 + r Z, Z truncated at 3 sd (<= 30): factors stay > 0.1.
+    # Our choice, not the paper's: a rod a lab might mount, +-10 % stiff, damping +-50 %
+    stiffness: {range_pct: 10.0, distribution: uniform}
+    damping: {range_pct: 50.0, distribution: uniform}
+    mass: {range_pct: 5.0, distribution: uniform}
+    length: {range_pct: 2.0, distribution: uniform}
 
 workflow:
   # The Snakemake workflow (snakemake --cores 2): what it runs on and what it makes. Checked

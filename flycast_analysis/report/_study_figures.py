@@ -249,3 +249,58 @@ def budget_figure(study: Mapping[str, Any]) -> Figure:
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return fig
+
+
+#: Colours of the Monte Carlo study's methods (the robot's design first).
+MONTECARLO_COLOURS = {"robot": "#d62728", "zvd": "#1f77b4", "ei": "#2ca02c"}
+#: Labels of the Monte Carlo study's methods.
+MONTECARLO_LABELS = {"robot": "robot's design", "zvd": "ZVD shaper", "ei": "EI shaper"}
+
+
+def montecarlo_figure(study: Mapping[str, Any]) -> Figure:
+    """The Monte Carlo study (its JSON): each method's reduction as a CDF over the drawn rods.
+
+    The share of the rods [%] whose reduction is at most x, per method; the
+    thresholds the study reports (85 %, 95 %) as dashed lines, and each
+    method's reduction on the nominal rod as a dot on its curve. Rods whose
+    casts could not be measured are left out (their count is in the legend).
+    """
+    per_rod = study["per_rod"]["reduction_pct"]
+    thresholds = study.get("settings", {}).get("thresholds_pct", [85.0, 95.0])
+    nominal = study.get("nominal_rod", {}).get("reduction_pct", {})
+    fig = Figure(figsize=(6.4, 3.8))
+    ax = fig.add_subplot()
+    lows = []
+    order = [m for m in MONTECARLO_LABELS if m in per_rod] + sorted(
+        m for m in per_rod if m not in MONTECARLO_LABELS
+    )
+    for name in order:
+        values = per_rod[name]
+        r = np.sort(np.array([v for v in values if v is not None], dtype=float))
+        if r.size == 0:
+            continue
+        share = 100.0 * np.arange(1, r.size + 1) / r.size
+        missing = len(values) - r.size
+        label = str(MONTECARLO_LABELS.get(name, name)) + (
+            f" ({missing} not measured)" if missing else ""
+        )
+        colour = MONTECARLO_COLOURS.get(name)
+        ax.step(r, share, where="post", color=colour, label=label)
+        nom = nominal.get(name)
+        if nom is not None:
+            ax.plot(
+                [nom], [100.0 * np.searchsorted(r, nom, side="right") / r.size], "o",
+                color=colour, markersize=4,
+            )  # fmt: skip
+        lows.append(float(r[0]))
+    for thr in thresholds:
+        ax.axvline(float(thr), color="0.5", linestyle="--", linewidth=0.8)
+    ax.set_xlabel("reduction of the peak-to-peak on a drawn rod [%]")
+    ax.set_ylabel("rods with at most this reduction [%]")
+    ax.set_xlim(max(0.0, min(lows, default=80.0) - 2.0), 100.0)
+    ax.set_ylim(0.0, 100.0)
+    ax.set_title(f"{study.get('n_rods', '?')} rods drawn; dots: the nominal rod", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="center left", fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -26,7 +26,9 @@ The consumers checked:
 * ``robot``: :meth:`flycast_analysis.io.RobotSettings.from_config`, and with a
   move-to-start segment its home within the joint limits
   (:func:`flycast_analysis.io.home_within_limits`, in the arm's reading);
-* ``studies``: :func:`flycast_analysis.studies.study_settings`.
+* ``studies``: :func:`flycast_analysis.studies.study_settings`, and
+  ``studies.montecarlo``: :meth:`flycast_analysis.studies.MonteCarloSettings.from_config`
+  (its count, seed, iterations and each group's range and distribution).
 
 A few keys are read as they are by the commands that use them (``shaping.n_max``
 by ``flycast shape``, the study sizes and ranges by ``flycast study``); their
@@ -73,6 +75,7 @@ _UPPER: dict[str, tuple[float, str]] = {
     "studies.sweep_n_gamma": (101, "grid points"),
     "studies.sweep_n_beta": (101, "grid points"),
     "studies.workers": (64, "processes"),
+    "studies.montecarlo.n": (100_000, "rods"),
     "simulation.duration_s": (60.0, "s"),
     "analysis.fit_window_s": (60.0, "s"),
     "analysis.window_s": (60.0, "s"),
@@ -284,6 +287,9 @@ def _check_studies(cfg: Config) -> None:
     thr = _get(cfg, "studies.rebound_threshold_rad_s")
     if not is_number(thr) or not (math.isfinite(thr) and thr > 0):
         raise ConfigError(f"studies.rebound_threshold_rad_s must be a number > 0, got {thr!r}")
+    from ..studies import MonteCarloSettings
+
+    MonteCarloSettings.from_config(_get(cfg, "studies.montecarlo"))
 
 
 def _check_workflow_casts(cfg: Config) -> None:

@@ -12,6 +12,8 @@ with the simulator as the plant; none keeps a copy of the loop.
   chunks of cells (one Snakemake job each) and gathers them;
 * ``_robustness``: every method's trajectory played unchanged on rods whose
   first mode or damping is off;
+* ``_montecarlo``: the robot's design and the classic shapers played on N rods
+  drawn from a stated spread of stiffness, damping, mass and length;
 * ``_budget``: the twin's first design against a bound on the wrist correction.
 """
 
@@ -24,7 +26,21 @@ from .._lazy import attach
 if TYPE_CHECKING:
     from ._budget import BOUNDS_DEG, BudgetStudy, budget_study
     from ._iteration import IterationRecord, IterativeResult, result_from_loop
-    from ._robustness import RobustnessStudy, robustness_study, robustness_table, tip_p2p
+    from ._montecarlo import (
+        GROUPS,
+        MonteCarloSettings,
+        MonteCarloStudy,
+        draw_scales,
+        montecarlo_study,
+        scaled_rod,
+    )
+    from ._robustness import (
+        RobustnessStudy,
+        robustness_study,
+        robustness_table,
+        tip_p2p,
+        tip_p2p_batch,
+    )
     from ._studies import (
         IterationsStudy,
         ModelComparison,
@@ -36,41 +52,49 @@ if TYPE_CHECKING:
         rebound_study,
         terminal_angle_study,
     )
-    from ._study_settings import ROBUST_ITERATIONS, StudySettings, study_settings
+    from ._study_settings import ROBUST_ITERATIONS, StudySettings, StudyVariant, study_settings
     from ._sweep import SweepResult, grid_axis, sweep_study
     from ._sweep_chunks import SweepChunk, chunk_cells, gather_sweep, sweep_chunk
 
 
 __all__ = [
     "BOUNDS_DEG",
+    "GROUPS",
     "ROBUST_ITERATIONS",
     "BudgetStudy",
     "IterationRecord",
     "IterationsStudy",
     "IterativeResult",
     "ModelComparison",
+    "MonteCarloSettings",
+    "MonteCarloStudy",
     "ReboundStudy",
     "RobustnessStudy",
     "StudySettings",
+    "StudyVariant",
     "SweepChunk",
     "SweepResult",
     "TerminalAngleStudy",
     "budget_study",
     "chunk_cells",
     "detect_rebound",
+    "draw_scales",
     "gather_sweep",
     "grid_axis",
     "iterations_study",
     "model_comparison",
+    "montecarlo_study",
     "rebound_study",
     "result_from_loop",
     "robustness_study",
     "robustness_table",
+    "scaled_rod",
     "study_settings",
     "sweep_chunk",
     "sweep_study",
     "terminal_angle_study",
     "tip_p2p",
+    "tip_p2p_batch",
 ]
 
 __getattr__, __dir__ = attach(__name__, __file__)
