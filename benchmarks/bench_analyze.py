@@ -1,7 +1,7 @@
 """Benchmark: the in-process analysis of one 2 s synthetic take (issue 14, target <= 15 ms).
 
-Writes (in a temporary folder) the default synthetic "before" trial of the
-forward cast (``flycast make-trial``'s take: 2.0 s at 120 Hz, 241 frames, 8
+Writes (in a temporary folder) the default synthetic take of the forward cast
+(``forward_iter0_1``, ``flycast pipeline make-takes``'s: 2.0 s at 120 Hz, 241 frames, 8
 labeled markers Rod:J0 ... Rod:J4, Rod:Tip, Arm:Shoulder, Arm:Elbow; 0.1 mm
 noise), then times ``analyze_file`` (read, track, RSP, identification,
 peak-to-peak; the defaults of the package config) ``--repeat`` times after one
@@ -15,7 +15,9 @@ workflow job (Snakemake sets them to the job's threads): on these matrices
 (a 113 x 58 Hankel SVD) more threads only spin and add CPU time.
 
 Prints one JSON object: ms_per_trial (minimum CPU time [ms]), wall_ms_min
-(minimum wall time [ms]), repeats, frames, markers, blas_threads.
+(minimum wall time [ms]), repeats, frames, markers, blas_threads and the
+1-minute load average. (``benchmarks/bench_startup.py`` times the same take
+in a fresh ``flycast analyze`` process.)
 
 Usage: ``python benchmarks/bench_analyze.py [--repeat 30]``
 """
@@ -37,7 +39,7 @@ from pathlib import Path  # noqa: E402
 from flycast_analysis.analysis import AnalysisSettings, analyze_file  # noqa: E402
 from flycast_analysis.config import load_config  # noqa: E402
 from flycast_analysis.io import list_markers, read_motive_csv  # noqa: E402
-from flycast_analysis.studies import make_trial  # noqa: E402
+from flycast_analysis.iteration import make_trial  # noqa: E402
 
 
 def main() -> int:
@@ -47,8 +49,8 @@ def main() -> int:
     cfg = load_config(None)
     settings = AnalysisSettings.from_config(cfg)
     with tempfile.TemporaryDirectory() as tmp:
-        take = Path(tmp) / "forward_before_1.csv"
-        make_trial(cfg, cast="forward", condition="before", seed=1, out_path=take)
+        take = Path(tmp) / "forward_iter0_1.csv"
+        make_trial(cfg, take="forward_iter0_1", seed=1, out_path=take)
         data, _ = read_motive_csv(take)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # data-quality notes are not the point here
@@ -68,6 +70,7 @@ def main() -> int:
                 "frames": int(data.shape[0]),
                 "markers": len(list_markers(data)),
                 "blas_threads": os.environ["OPENBLAS_NUM_THREADS"],
+                "load_average_1min": round(os.getloadavg()[0], 2),
             }
         )
     )

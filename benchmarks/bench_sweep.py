@@ -1,27 +1,31 @@
-"""Benchmark: the default gamma_in x beta sweep (Fig. 8) on 2 worker processes.
+"""Benchmark: ``flycast study sweep`` (Fig. 8's gamma_in x beta grid) in a fresh process.
 
-Runs ``sweep_study`` with the configured grid (default 15 x 15 = 225 cases) at
-n_max = 3 and prints one JSON object: cases, iterations, wall time [s],
-workers, and the best grid point. Target (issue 14): <= 8 s on 2 cores.
+Goal (issue 14): <= 8 s wall on 2 cores. Runs ``flycast study sweep -o
+TMP/sweep.json --quiet`` (the configured grid, default 15 x 15 = 225 cases at
+n_max = 3, on ``--workers`` worker processes) ``--repeat`` times, each in a
+new process (interpreter start, imports, the figure and the CSV included), and
+prints one JSON object: wall_s (the least wall time [s]), wall_s_runs, cpu_s
+(the least CPU time of the run and its workers [s]), the casts simulated
+(the workers' included) and their time at the batch simulator's floor
+(``benchmarks/_bench.py``), cases, iterations, workers, failed_cases, the best
+grid point, goal_s and the load average.
 
-Usage: python benchmarks/bench_sweep.py [--config FILE] [--workers 2] [--out SWEEP.json]
+Usage: python benchmarks/bench_sweep.py [--config FILE] [--workers 2] [--n-max 3] [--repeat 3]
+[--out SWEEP.json]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
+import shutil
 import sys
-import time
+import tempfile
+from pathlib import Path
 
-# One BLAS thread per process, set before numpy loads: the forked workers
-# inherit it, and 2 workers x 2 BLAS threads would oversubscribe 2 cores.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+from _bench import batch_floor_ms, best_of, cost_report, load_average
 
-from flycast_analysis.config import load_config  # noqa: E402 (after the BLAS setting)
-from flycast_analysis.studies import grid_axis, study_settings, sweep_study  # noqa: E402
+GOAL_S = 8.0
 
 
 def main() -> int:
@@ -29,37 +33,38 @@ def main() -> int:
     ap.add_argument("--config", help="YAML config over the defaults")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--n-max", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", help="also write the sweep JSON here")
     args = ap.parse_args()
-    cfg = load_config(args.config)
-    st_cfg = cfg["studies"]
-    st = study_settings(cfg)
-    gammas = grid_axis(*map(float, st_cfg["sweep_gamma_range"]), st_cfg["sweep_n_gamma"], "gamma")
-    betas = grid_axis(*map(float, st_cfg["sweep_beta_range"]), st_cfg["sweep_n_beta"], "beta")
-
-    def progress(done: int, total: int) -> None:
-        if done % 15 == 0 or done == total:
-            print(f"sweep: {done}/{total}", file=sys.stderr, flush=True)
-
-    t0 = time.perf_counter()
-    res = sweep_study(st, gammas, betas, n_max=args.n_max, workers=args.workers, progress=progress)
-    wall = time.perf_counter() - t0
-    d = res.to_dict()
-    if args.out:
-        with open(args.out, "w", encoding="utf-8") as fh:
-            json.dump(d, fh, indent=1, allow_nan=False, default=str)
-    print(
-        json.dumps(
-            {
-                "cases": len(gammas) * len(betas),
-                "iterations": args.n_max,
-                "wall_s": round(wall, 2),
-                "workers": args.workers,
-                "failed_cases": d["failed_cases"],
-                "best": d["best"],
-            }
-        )
-    )
+    load0 = load_average()
+    floor = batch_floor_ms()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "sweep.json"
+        cmd = ["study", "sweep", "-o", str(out), "--quiet", "--workers", str(args.workers)]
+        cmd += ["--n-max", str(args.n_max)]
+        if args.config:
+            cmd += ["--config", str(Path(args.config).resolve())]
+        run = best_of(cmd, args.repeat, cwd=tmp)
+        d = json.loads(out.read_text(encoding="utf-8"))
+        if args.out:
+            shutil.copyfile(out, args.out)
+    report = {
+        "command": "flycast study sweep -o OUT.json --quiet",
+        "cases": d["cases"],
+        "iterations": args.n_max,
+        "workers": args.workers,
+        "wall_s": run["wall_s"],
+        "wall_s_runs": run["wall_s_runs"],
+        "cpu_s": run["cpu_s"],
+        "goal_s": GOAL_S,
+        "goal_met": run["wall_s"] <= GOAL_S,
+        **cost_report(run["wall_s"], run["casts"], floor),
+        "failed_cases": d["failed_cases"],
+        "best": d["best"],
+        "load_average_1min": load0,
+        "load_average_1min_end": load_average(),
+    }
+    print(json.dumps(report))
     return 0
 
 
