@@ -279,9 +279,13 @@ class TwinUpdate:
         scales = [scale for _, scale, _ in members]
         weights = np.array([w for _, _, w in members])
 
+        #: the residual rows of the last batch, by the bytes of their dc
+        last: dict[bytes, _F64] = {}
+
         def residuals(dcs: Sequence[_F64]) -> _F64:
             """The residual vector at each change ``dc`` from c0, one batch of casts."""
             n_eval[0] += len(dcs)
+            last.clear()
             trajs = [corrector.trajectory(c0 + dc) for dc in dcs]
             devs = batch_deviations(rods, scales, ctx.arm, trajs, ctx.window_s, ctx.dt_s)
             out = []
@@ -291,6 +295,7 @@ class TwinUpdate:
                 r = np.concatenate(parts)
                 # a twin trial that blows up is a bad step, not a crash of the search
                 out.append(np.where(np.isfinite(r), r, 10.0))
+                last[dc.tobytes()] = out[-1]
             return np.array(out)
 
         def residual(dc: _F64) -> _F64:
@@ -298,10 +303,21 @@ class TwinUpdate:
 
         def jacobian(dc: _F64) -> _F64:
             """Forward differences as least_squares' own "2-point" takes them (step
-            DIFF_STEP max(1, |x|), signed as x), all columns in one batch."""
+            DIFF_STEP max(1, |x|), signed as x), all columns in one batch.
+
+            least_squares asks for the Jacobian where it has just evaluated the
+            residual: that row is reused (the batch kernel gives a cast the same
+            bits in any batch), so the 10 columns' 30 casts fill two SIMD chunks,
+            one per core, instead of three. It still counts as an evaluation.
+            """
             h = DIFF_STEP * np.where(dc >= 0, 1.0, -1.0) * np.maximum(1.0, np.abs(dc))
             steps = [dc + h[i] * np.eye(dc.size)[i] for i in range(dc.size)]
-            rs = residuals([dc, *steps])
+            base = last.get(dc.tobytes())
+            if base is None:
+                rs = residuals([dc, *steps])
+            else:
+                rs = np.vstack([base, residuals(steps)])
+                n_eval[0] += 1
             return np.asarray(((rs[1:] - rs[0]) / h[:, None]).T, dtype=np.float64)
 
         # searched as the change from c0: a finite-difference step relative to |x|
