@@ -1,6 +1,6 @@
 """Benchmark: ``flycast study sweep`` (Fig. 8's gamma_in x beta grid) in a fresh process.
 
-Goal (issue 14): <= 8 s wall on 2 cores. Runs ``flycast study sweep -o
+Goal: <= 8 s wall on 2 cores. Runs ``flycast study sweep -o
 TMP/sweep.json --quiet`` (the configured grid, default 15 x 15 = 225 cases at
 n_max = 3, on ``--workers`` worker processes) ``--repeat`` times, each in a
 new process (interpreter start, imports, the figure and the CSV included), and

@@ -161,7 +161,7 @@ def _cases(
         # A case whose iteration stops early (a negative re-identified zeta, the arm
         # never stopping, ...) still has a number: the peak-to-peak of the last
         # trajectory that was measured, the one a lab would keep; the reason is
-        # returned with it (issue 11: "a number with a reason, never a crash").
+        # returned with it ("a number with a reason, never a crash").
         m = res.records[-1].measurement
         out.append(
             (i, j, m.peak_to_peak_m(st.reading), m.peak_to_peak_m(_other(st.reading)), res.stopped)
