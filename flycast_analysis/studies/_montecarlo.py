@@ -348,12 +348,17 @@ def _handle_angles(
     ]
 
 
+def _rod_label(index: int) -> str:
+    """Rod ``index`` of the study's list (0: the nominal rod, then the drawn rods from 0)."""
+    return "the nominal rod" if index == 0 else f"rod {index - 1}"
+
+
 def _measure_group(
     rods: Sequence[RodParams], arm: ArmParams, trajs: Sequence[JointTrajectory],
-    handles: Sequence[_F64], dt_s: float, window_s: float,
+    handles: Sequence[_F64], dt_s: float, window_s: float, start: int = 0,
 ) -> tuple[_F64, list[str]]:  # fmt: skip
     """p2p [m] of every trajectory on every rod, shape (len(trajs), len(rods)), and why a cast
-    could not be measured (NaN)."""
+    could not be measured (NaN); the rods are the study's from index ``start`` on."""
     out = np.full((len(trajs), len(rods)), np.nan)
     notes: list[str] = []
     for i, (traj, handle) in enumerate(zip(trajs, handles, strict=True)):
@@ -362,7 +367,7 @@ def _measure_group(
         )
         for c in range(len(rods)):
             if batch.failed_step[c] >= 0:
-                notes.append(f"{traj.name}: {batch.failure(c)}")
+                notes.append(f"{traj.name} on {_rod_label(start + c)}: {batch.failure(c)}")
                 continue
             sig = chain_signals(
                 batch.t, handle, batch.wrist_x[c], batch.wrist_y[c], batch.tip_x[c], batch.tip_y[c]
@@ -372,7 +377,7 @@ def _measure_group(
                     0
                 ].value_m
             except FlycastError as exc:
-                notes.append(f"{traj.name}: {exc}")
+                notes.append(f"{traj.name} on {_rod_label(start + c)}: {exc}")
     return out, notes
 
 
@@ -393,7 +398,7 @@ def _worker_group(
     w = _WORKER
     with count_casts() as count:
         p2p, notes = _measure_group(
-            rods, w["arm"], w["trajs"], w["handles"], w["dt_s"], w["window_s"]
+            rods, w["arm"], w["trajs"], w["handles"], w["dt_s"], w["window_s"], start
         )
     return start, p2p, notes, count.to_dict()
 
@@ -423,7 +428,7 @@ def _play_all(
         results = pool.imap_unordered(_worker_group, tasks, chunksize=1)
     else:
         results = (
-            (s, *_measure_group(group, arm, trajs, handles, dt_s, window_s), {})
+            (s, *_measure_group(group, arm, trajs, handles, dt_s, window_s, s), {})
             for s, group in tasks
         )
     done = 0
@@ -517,7 +522,8 @@ def montecarlo_study(
         )
         notes.extend(_summarise(cast_notes))
     if not math.isfinite(p2p[0, 0]):
-        raise FlycastError(f"montecarlo: the unshaped cast on the nominal rod: {cast_notes[:1]}")
+        why = next((n for n in cast_notes if "the nominal rod" in n), "not measured")
+        raise FlycastError(f"montecarlo: the unshaped cast cannot be measured: {why}")
     base = p2p[0]
     with np.errstate(invalid="ignore", divide="ignore"):
         red = {
