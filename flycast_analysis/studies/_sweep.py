@@ -126,15 +126,11 @@ def _init_worker(settings: StudySettings, nominal: Iteration, n_max: int) -> Non
     _WORKER.update(settings=settings, nominal=nominal, n_max=n_max)
 
 
-def _in_worker() -> None:
-    """A forked worker runs its batches on one thread (the pool is the parallelism)."""
+def _init_forked_worker(settings: StudySettings, nominal: Iteration, n_max: int) -> None:
+    """A worker process runs its batches on one thread (the pool is the parallelism)."""
     from ..sim import single_thread_batches
 
     single_thread_batches()
-
-
-def _init_forked_worker(settings: StudySettings, nominal: Iteration, n_max: int) -> None:
-    _in_worker()
     _init_worker(settings, nominal, n_max)
 
 
