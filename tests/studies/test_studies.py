@@ -208,28 +208,21 @@ class TestCommands:
             assert f.exists(), f
         assert "slope" in json.loads((tmp_path / "ta.json").read_text())
 
-    def test_bad_input_writes_nothing(self, tmp_path, capsys):
+    def test_bad_input(self, tmp_path, capsys):
         # an enumeration is an argparse choice: a usage error (exit 2) naming the choices
         with pytest.raises(SystemExit) as e:
             main(["study", "iterations", "--sysid-method", "magic", "-o", str(tmp_path / "x.json")])
         assert e.value.code == 2
         assert "invalid choice: 'magic'" in capsys.readouterr().err
-        rc = main(
-            [
-                "study",
-                "iterations",
-                "--n-max",
-                "1",
-                "--period-multiple",
-                "0.01",
-                "--interval-reading",
-                "period_multiple",
-                "-o",
-                str(tmp_path / "y.json"),
-            ]
-        )
-        assert rc == 1
-        assert list(tmp_path.iterdir()) == []
+        # a step the shaping refuses ends the study there, with the reason: the nominal
+        # cast is measured, no shaped iteration is invented
+        out = tmp_path / "y.json"
+        args = ["study", "iterations", "--n-max", "1", "--period-multiple", "0.01"]
+        assert main([*args, "--interval-reading", "period_multiple", "-o", str(out)]) == 0
+        got = json.loads(out.read_text())
+        assert got["status"] == ["nominal"]
+        assert got["stopped"].startswith("designing iteration 1: ")
+        assert "too short to shape" in got["stopped"]
 
 
 class TestReboundAtThree:
