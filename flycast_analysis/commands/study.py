@@ -489,7 +489,8 @@ def run_robustness(args: argparse.Namespace) -> int:
 
 
 def run_montecarlo(args: argparse.Namespace) -> int:
-    """``flycast study montecarlo``: the reductions on N drawn rods, JSON and a per-rod CSV."""
+    """``flycast study montecarlo``: the reductions on N drawn rods, JSON, a per-rod CSV, a CDF."""
+    from ..report import montecarlo_figure
     from ..studies import GROUPS, MonteCarloSettings, montecarlo_study
 
     cfg, st, out_json, out_dir = _setup(args)
@@ -512,6 +513,7 @@ def run_montecarlo(args: argparse.Namespace) -> int:
         rows[f"{m}_reduction_pct"] = v
     csv_path = out_dir / f"{out_json.stem}.csv"
     write_csv(csv_path, rows)
+    files = _figure(lambda: montecarlo_figure(d), out_dir / f"{out_json.stem}_cdf")
     write_json(out_json, d)
     if not args.json:
         for m, summ in d["methods"].items():
@@ -521,7 +523,7 @@ def run_montecarlo(args: argparse.Namespace) -> int:
                 f"{pct.get('p5', math.nan):.1f} %, above 85 %: "
                 f"{100 * summ.get('fraction_above_85_pct', math.nan):.1f} % of {summ['rods']} rods"
             )
-    return _done(out_json, [str(csv_path)])
+    return _done(out_json, [str(csv_path), *files])
 
 
 def run_budget(args: argparse.Namespace) -> int:

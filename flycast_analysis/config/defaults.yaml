@@ -340,7 +340,7 @@ workflow:
   synthetic_iterations: 3         # iterations of the loop the simulator plays (takes of files 0...3)
   shaping: true                   # design each cast's next robot file (the loop)
   studies: true                   # the simulation studies (Table 2, Figs. 6-10, robustness)
-  study_names: [fig6, iterations, sweep, terminal-angle, rebound, robustness]
+  study_names: [fig6, iterations, sweep, terminal-angle, rebound, robustness, budget, montecarlo]
   analyze_batch: auto             # takes per analysis job: auto = one each up to 16, else ~16 jobs
   sweep_chunks: 8                 # jobs the Fig. 8 sweep is split into (same numbers for any value)
 

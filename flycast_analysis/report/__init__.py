@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from ._pdf import layout_pages, write_pdf
     from ._study_figures import (
         budget_figure,
+        montecarlo_figure,
         fig6_model_comparison,
         fig7_tip_paths,
         fig8_sweep,
@@ -57,6 +58,7 @@ __all__ = [
     "Table",
     "Text",
     "budget_figure",
+    "montecarlo_figure",
     "build_content",
     "build_tables",
     "excluded_takes",

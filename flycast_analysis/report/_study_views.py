@@ -460,6 +460,138 @@ def robustness_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Blo
     return blocks
 
 
+# -------------------------------------------------------------------- budget
+#: The budget study's rods, in the order the table shows them.
+_BUDGET_RODS = (
+    ("omega-10", "first mode −10 %"),
+    ("omega+0", "nominal"),
+    ("omega+10", "first mode +10 %"),
+)
+
+
+@register_study_view(
+    "budget", "Correction budget: reduction against a bound on the wrist correction"
+)
+def budget_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]:
+    """The budget study's figure and table.
+
+    Reads ``bounds_deg`` (None: no bound) [deg], ``reduction`` {rod: [fraction per
+    bound]}, ``peak_correction_deg`` [deg] and ``binding`` (the bound that binds).
+    """
+    bounds = _list(obj, "bounds_deg")
+    red = _map(obj, "reduction")
+    peak = _list(obj, "peak_correction_deg")
+    cols = (
+        "bound on |θ_w − θ_w,commanded|",
+        *(label for _, label in _BUDGET_RODS),
+        "peak correction",
+    )
+    rows = []
+    for i, b in enumerate(bounds):
+        cells = ["none" if _num(b) is None else f"{_num(b):.0f}°"]
+        for rod, _ in _BUDGET_RODS:
+            r = _list(red, rod)
+            v = _num(r[i]) if i < len(r) else None
+            cells.append("not measured" if v is None else f"{100 * v:.1f} %")
+        pk = _num(peak[i]) if i < len(peak) else None
+        cells.append("" if pk is None else f"{pk:.0f}°")
+        rows.append(tuple(cells))
+    caption = (
+        "The first design of the twin update under each bound on the wrist correction, played on "
+        "the configured rod and on rods whose first mode is off by ∓10 %: where the reduction "
+        "falls, the bound costs what the lab's arm saves. The paper bounds nothing."
+    )
+    blocks = _figure(
+        pngs,
+        "Correction budget: reduction against the bound",
+        caption,
+        "Line plot of the reduction in percent against the bound on the wrist correction in "
+        "degrees, one line per rod.",
+        "budget",
+        width=0.8,
+    )
+    if rows:
+        blocks.append(
+            Table(
+                "Correction budget: reduction per bound",
+                cols,
+                tuple(rows),
+                "reduction: against each rod's own unshaped cast; set the bound with "
+                "loop.correction_max_deg.",
+                key="budget",
+            )
+        )
+    return blocks
+
+
+# --------------------------------------------------------------- Monte Carlo
+@register_study_view("montecarlo", "Monte Carlo: the reduction over a population of rods")
+def montecarlo_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]:
+    """The Monte Carlo study's CDF and its percentiles per method.
+
+    Reads ``methods`` {name: {``percentiles_pct`` {p5 ... p95} [%],
+    ``fraction_above_85_pct`` / ``_95_pct`` [fraction], ``worst_rod`` {``scales``,
+    ``reduction_pct``}}}, ``n_rods`` and ``settings.montecarlo`` (the distribution).
+    """
+    methods = _map(obj, "methods")
+    dist = _map(_map(obj, "settings"), "montecarlo")
+    groups = {g: _map(dist, g) for g in ("stiffness", "damping", "mass", "length")}
+    spread = ", ".join(
+        f"{g} ±{_num(d.get('range_pct')) or 0:g} % ({d.get('distribution')})"
+        for g, d in groups.items()
+        if d
+    )
+    label = {"robot": "the robot's design (twin)", "zvd": "ZVD shaper", "ei": "EI shaper"}
+    cols = ("method", "5th pct", "median", "95th pct", "rods > 85 %", "rods > 95 %", "worst rod")
+    rows = []
+    for m, summ in methods.items():
+        pct = _map(summ, "percentiles_pct")
+        worst = _map(summ, "worst_rod")
+        scales = _map(worst, "scales")
+        w = ", ".join(f"{g[0]} ×{_num(v):.2f}" for g, v in scales.items() if _num(v) is not None)
+        wr = _num(worst.get("reduction_pct"))
+        rows.append(
+            (
+                label.get(str(m), str(m)),
+                *(
+                    "" if _num(pct.get(k)) is None else f"{_num(pct.get(k)):.1f} %"
+                    for k in ("p5", "p50", "p95")
+                ),
+                *(
+                    "" if _num(summ.get(k)) is None else f"{100 * _num(summ.get(k)):.1f} %"  # type: ignore[operator]
+                    for k in ("fraction_above_85_pct", "fraction_above_95_pct")
+                ),
+                ("" if wr is None else f"{wr:.1f} % ({w})"),
+            )
+        )
+    n = obj.get("n_rods")
+    caption = (
+        f"The share of {n} rods drawn around the model ({spread}) whose reduction is at most x, "
+        "per method, one trajectory each, designed on the nominal rod. The classic shapers are "
+        "not the same cast: they cut the tip speed at the RSP (robustness study)."
+    )
+    blocks = _figure(
+        pngs,
+        "Monte Carlo: distribution of the reduction",
+        caption,
+        "Cumulative distribution of the reduction in percent over the drawn rods, one line per "
+        "method, with dashed lines at 85 and 95 %.",
+        "cdf",
+        width=0.8,
+    )
+    if rows:
+        blocks.append(
+            Table(
+                "Monte Carlo: the reduction's distribution per method",
+                cols,
+                tuple(rows),
+                "worst rod: its scales of stiffness (s), damping (d), mass (m) and length (l).",
+                key="montecarlo",
+            )
+        )
+    return blocks
+
+
 # --------------------------------------------------------------- fallback
 def generic_summary(obj: Mapping[str, Any], pngs: Sequence[Path]) -> list[Block]:
     """A study with no registered view: its top-level numbers and text, and its figures."""

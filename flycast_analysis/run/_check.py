@@ -292,12 +292,25 @@ def _check_studies(cfg: Config) -> None:
     MonteCarloSettings.from_config(_get(cfg, "studies.montecarlo"))
 
 
+#: The studies ``flycast study`` runs (``workflow.study_names`` picks from them).
+STUDY_NAMES = (
+    "fig6", "iterations", "sweep", "terminal-angle", "rebound", "robustness", "budget",
+    "montecarlo",
+)  # fmt: skip
+
+
 def _check_workflow_casts(cfg: Config) -> None:
-    """Each workflow.casts entry must be a preset of ``casts``."""
+    """Each workflow.casts entry must be a preset of ``casts``; each study name a study."""
     wf = cfg.get("workflow")
     if isinstance(wf, Mapping) and isinstance(wf.get("casts"), list):
         for name in wf["casts"]:
             _known_cast(cfg, "workflow.casts", name)
+    if isinstance(wf, Mapping) and isinstance(wf.get("study_names"), list):
+        for name in wf["study_names"]:
+            if name not in STUDY_NAMES:
+                raise ConfigError(
+                    f"workflow.study_names: {name!r} is no study (known: {', '.join(STUDY_NAMES)})"
+                )
 
 
 #: Every check, in the order of the sections in the defaults.

@@ -446,6 +446,8 @@ class TestStudyViews:
             "terminal-angle",
             "rebound",
             "robustness",
+            "budget",
+            "montecarlo",
         ]
 
     def test_table2(self, content):

@@ -242,3 +242,23 @@ class TestBetaRangeReason:
         np.testing.assert_allclose(x_T, (1.0 - beta) * c.x_b, atol=1e-3 * np.abs(c.x_b).max())
         ratio = np.linalg.norm(x_T) / np.linalg.norm(c.x_b)
         assert (ratio > 1.0) == (beta > 2.0)
+
+
+def test_study_names_are_the_commands_studies() -> None:
+    """workflow.study_names is checked against the studies `flycast study` runs."""
+    import argparse
+
+    from flycast_analysis.commands import study
+    from flycast_analysis.config import load_config
+    from flycast_analysis.errors import ConfigError
+    from flycast_analysis.run import check_config
+    from flycast_analysis.run._check import STUDY_NAMES
+
+    parser = argparse.ArgumentParser()
+    study.register(parser.add_subparsers())
+    sub = parser._subparsers._group_actions[0].choices["study"]  # type: ignore[union-attr]
+    assert set(sub._subparsers._group_actions[0].choices) == set(STUDY_NAMES)
+    cfg = load_config()
+    cfg["workflow"]["study_names"] = ["iterations", "tabel2"]
+    with pytest.raises(ConfigError, match="workflow.study_names: 'tabel2' is no study"):
+        check_config(cfg)
