@@ -49,3 +49,6 @@ robustness.json:
 budget.json:
   command: flycast study budget --quiet -o {out}
   rerun: test
+montecarlo.json:
+  command: flycast study montecarlo --quiet -o {out}
+  rerun: test
