@@ -52,3 +52,27 @@ budget.json:
 montecarlo.json:
   command: flycast study montecarlo --quiet -o {out}
   rerun: test
+bench-sim.json:
+  command: python benchmarks/bench_sim.py
+  rerun: timing
+bench-robustness.json:
+  command: python benchmarks/bench_robustness.py
+  rerun: timing
+bench-shape.json:
+  command: python benchmarks/bench_shape.py
+  rerun: timing
+bench-twin-step.json:
+  command: python benchmarks/bench_twin_step.py
+  rerun: timing
+bench-sweep.json:
+  command: python benchmarks/bench_sweep.py
+  rerun: timing
+bench-montecarlo.json:
+  command: python benchmarks/bench_montecarlo.py
+  rerun: timing
+bench-startup.json:
+  command: python benchmarks/bench_startup.py
+  rerun: timing
+bench-analyze.json:
+  command: python benchmarks/bench_analyze.py
+  rerun: timing

@@ -40,7 +40,7 @@ class Iteration:
         The step record that designed the file (empty for iteration 0).
     details : object, optional
         What the step that designed the file made besides its record (the paper's
-        and the ILC's :class:`~flycast_analysis.shaping.ShapeStep`), in process only.
+        and the ILC's :class:`~flycast_analysis.shaping.KktStep`), in process only.
     """
 
     k: int

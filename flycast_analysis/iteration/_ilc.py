@@ -2,7 +2,7 @@
 
 The paper's update re-designs the whole correction from the model alone: once
 the model thinks x(T) = 0 it adds nothing, whatever the real tip does. This
-update first makes the robust KKT design (:func:`flycast_analysis.shaping.shape_step`
+update first makes the robust KKT design (:func:`flycast_analysis.shaping.kkt_step`
 with ``shaping.robot_design: robust``, which also zeroes d x(T) / d omega), and
 then, from each later iteration, reads the residual of the rod's first mode
 off the free decay after the arm stop
@@ -45,7 +45,7 @@ from ..analysis import SecondOrderModel, fit_free_modes
 from ..errors import IdentificationError, LoopError, ShapingError
 from ..shaping import (
     Correction,
-    ShapeStep,
+    KktStep,
     basis_integrals,
     bernstein_basis,
     kernels,
@@ -255,7 +255,7 @@ def increment(
     T_s: float,
     ctx: LoopContext,
     name: str,
-) -> ShapeStep:
+) -> KktStep:
     """``traj`` plus the wrist increment on [t_s, t_s + T] that moves the mode's state by ``target``."""
     st = ctx.shaping
     dt = st.grid_dt_s
@@ -314,4 +314,4 @@ def increment(
     qw, qdw, qddw = shaping.apply_correction(t, q[:, 2], qd[:, 2], qdd[:, 2], t_s, corr, 1.0)
     q[:, 2], qd[:, 2], qdd[:, 2] = qw, qdw, qddw
     new = SampledTrajectory(t, q, qd, qdd, name=name)
-    return ShapeStep(new, corr, t_s, T, (float(target[0]), float(target[1])), mode.model())
+    return KktStep(new, corr, t_s, T, (float(target[0]), float(target[1])), mode.model())

@@ -2,7 +2,7 @@
 
 From the best iteration's repeats, the mean of their identified models (RSP
 time, omega_n, zeta, delta0, delta_dot0) gives one KKT correction of the
-wrist acceleration on [t_s, t_s + T] (:func:`flycast_analysis.shaping.shape_step`),
+wrist acceleration on [t_s, t_s + T] (:func:`flycast_analysis.shaping.kkt_step`),
 added with the gain beta to that iteration's file. This is the paper's
 iteration; it re-designs from the model alone and never reads the measured
 residual, so with beta < 1 the accumulated correction approaches the model's
@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..errors import LoopError
-from ..shaping import shape_step, trajectory_to_dict
+from ..shaping import kkt_step, trajectory_to_dict
 from ..sim import JointTrajectory, SampledTrajectory
 from ._history import Design, Iteration, LoopContext
 
@@ -74,7 +74,7 @@ class PaperUpdate:
             "delta0": float(np.mean([m.delta0 for m in models])),  # type: ignore[union-attr]
             "delta_dot0": float(np.mean([m.delta_dot0 for m in models])),  # type: ignore[union-attr]
         }
-        step = shape_step(
+        step = kkt_step(
             it.trajectory,
             t_s=mean["rsp_time_s"],
             omega_n_rad_s=mean["omega_n_rad_s"],

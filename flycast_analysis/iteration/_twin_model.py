@@ -26,7 +26,7 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
-from ..errors import FlycastError, LoopError
+from ..errors import LoopError
 from ..sim import ArmParams, JointTrajectory, RodParams, simulate_cast
 
 _F64 = NDArray[np.float64]

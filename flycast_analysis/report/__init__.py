@@ -27,12 +27,12 @@ if TYPE_CHECKING:
     from ._pdf import layout_pages, write_pdf
     from ._study_figures import (
         budget_figure,
-        montecarlo_figure,
         fig6_model_comparison,
         fig7_tip_paths,
         fig8_sweep,
         fig9_terminal_angle,
         fig10_rebound,
+        montecarlo_figure,
         robustness_label,
         robustness_sensitivity,
         save_figure,

@@ -9,7 +9,7 @@ The model shaped against is the identification's own
   design parameters.
 * ``_design``: :func:`design_correction` (one correction on a grid),
   :func:`apply_correction`, :func:`interval_T`, :func:`residual_state`.
-* ``_step``: :class:`ShapingSettings` from the config, :func:`shape_step` (one
+* ``_step``: :class:`ShapingSettings` from the config, :func:`kkt_step` (one
   correction of a joint trajectory from an RSP and a model).
 * ``_wrist_poly``: :class:`WristPolynomial`, a post-RSP wrist correction with its
   C^2 joins built in (for designs searched against a simulator), and
@@ -30,7 +30,7 @@ if TYPE_CHECKING:
         interval_T,
         residual_state,
     )
-    from ._input_shapers import SHAPERS, Shaper, residual_ratio, shape_cast, shaper
+    from ._input_shapers import SHAPERS, Shaper, convolve_cast, residual_ratio, shaper
     from ._kkt import (
         Correction,
         ShapingDesign,
@@ -52,12 +52,12 @@ if TYPE_CHECKING:
     )
     from ._step import (
         TRIAL_FIELDS,
-        ShapeStep,
+        KktStep,
         ShapingSettings,
         interval_length,
+        kkt_step,
         sample_on_grid,
         sample_trajectory,
-        shape_step,
         trajectory_to_dict,
     )
     from ._wrist_poly import WRIST, WristCorrector, WristPolynomial
@@ -69,7 +69,7 @@ __all__ = [
     "TRIAL_FIELDS",
     "WRIST",
     "Correction",
-    "ShapeStep",
+    "KktStep",
     "Shaper",
     "ShapingDesign",
     "ShapingSettings",
@@ -91,8 +91,8 @@ __all__ = [
     "sample_on_grid",
     "sample_trajectory",
     "sensitivity_kernels",
-    "shape_cast",
-    "shape_step",
+    "convolve_cast",
+    "kkt_step",
     "shaper",
     "solve_kkt",
     "state_matrices",

@@ -154,7 +154,7 @@ def design_correction(
         Nominal wrist velocity the correction must cancel [rad/s]; required
         when ``design.terminal`` is not "paper". theta'_w,nom(t_s + T) stops
         the wrist at t_s + T; since the velocity offset beta dv is constant
-        afterwards, :func:`flycast_analysis.shaping.shape_step` passes the
+        afterwards, :func:`flycast_analysis.shaping.kkt_step` passes the
         nominal rate at the last row of the written trajectory.
     x0_domega : array_like, shape (2,), optional
         d x0 / d omega_n for the robust rows (:func:`flycast_analysis.shaping.robust_rows`).

@@ -15,7 +15,7 @@ undamped natural frequency, T_d = 1 / (f_n sqrt(1 - zeta^2)) the damped period):
   V = 5 %: undamped A = [(1 + V) / 4, (1 - V) / 2, (1 + V) / 4], t = [0, T_d / 2, T_d];
   for zeta > 0 the published curve fit of amplitudes and middle time.
 
-:func:`shape_cast` convolves the whole commanded cast (every joint) with a
+:func:`convolve_cast` convolves the whole commanded cast (every joint) with a
 shaper: the cast gets longer by the shaper's duration, and its early part is
 changed too (the price the robustness study's ``cast_cost`` reports).
 
@@ -103,7 +103,7 @@ def residual_ratio(A: _F64, t: _F64, f_n_hz: float, zeta: float) -> float:
     return float(abs(s))
 
 
-def shape_cast(
+def convolve_cast(
     cast: JointTrajectory, A: _F64, t_imp: _F64, dt_s: float, name: str | None = None
 ) -> SampledTrajectory:
     """The cast convolved with the impulse train: q_s(t) = sum_i A_i q(t - t_i), every joint.

@@ -1,12 +1,12 @@
 """One shaping step (paper sections 4.3-4.5 applied to a commanded arm trajectory).
 
-:func:`shape_step` takes a commanded trajectory, the rod straight position (RSP)
+:func:`kkt_step` takes a commanded trajectory, the rod straight position (RSP)
 time t_s and the identified second-order model, designs the correction of the
 wrist acceleration on [t_s, t_s + T] (:mod:`flycast_analysis.shaping`) and
 returns the next trajectory, sampled at the controller rate, with the
 shoulder and elbow unchanged and every sample before t_s bit-identical; with a
 velocity terminal (the robot's) the wrist is at rest at its last row, where the
-arm holds (see :func:`shape_step`, Notes).
+arm holds (see :func:`kkt_step`, Notes).
 The paper's and the ILC's updates of the lab's loop
 (:mod:`flycast_analysis.iteration`) make their steps with it, from takes or on
 the simulator.
@@ -162,7 +162,7 @@ class ShapingSettings:
 
 # -------------------------------------------------------------- one step
 @dataclass(frozen=True)
-class ShapeStep:
+class KktStep:
     """The outcome of one shaping step.
 
     Attributes
@@ -257,7 +257,7 @@ def interval_length(settings: ShapingSettings, t_s: float, omega_d_rad_s: float)
     )
 
 
-def shape_step(
+def kkt_step(
     traj: JointTrajectory,
     *,
     t_s: float,
@@ -267,7 +267,7 @@ def shape_step(
     delta_dot0: float,
     settings: ShapingSettings,
     name: str = "shaped",
-) -> ShapeStep:
+) -> KktStep:
     """Shape the wrist acceleration of ``traj`` on [t_s, t_s + T] once.
 
     Parameters
@@ -287,7 +287,7 @@ def shape_step(
 
     Returns
     -------
-    ShapeStep
+    KktStep
 
     Raises
     ------
@@ -364,7 +364,7 @@ def shape_step(
     )
     q[:, 2], qd[:, 2], qdd[:, 2] = qw, qdw, qddw
     new = SampledTrajectory(t, q, qd, qdd, name=name)
-    return ShapeStep(new, corr, t_s, T, x0, model)
+    return KktStep(new, corr, t_s, T, x0, model)
 
 
 # ------------------------------------------------------ from measured trials

@@ -7,7 +7,7 @@ with the simulator as the plant; none keeps a copy of the loop.
   shares) and its ``run`` (the loop on the simulator);
 * ``_iteration``: :class:`IterativeResult`, a study's view of a loop run (one
   :class:`IterationRecord` per iteration, the Table 2 analog);
-* ``_studies``: the studies of Table 2 and Figs. 6, 7, 9 and 10;
+* ``_paper_studies``: the studies of Table 2 and Figs. 6, 7, 9 and 10;
 * ``_sweep``: the gamma_in x beta sweep of Fig. 8; ``_sweep_chunks`` runs it in
   chunks of cells (one Snakemake job each) and gathers them;
 * ``_robustness``: every method's trajectory played unchanged on rods whose
@@ -34,14 +34,7 @@ if TYPE_CHECKING:
         montecarlo_study,
         scaled_rod,
     )
-    from ._robustness import (
-        RobustnessStudy,
-        robustness_study,
-        robustness_table,
-        tip_p2p,
-        tip_p2p_batch,
-    )
-    from ._studies import (
+    from ._paper_studies import (
         IterationsStudy,
         ModelComparison,
         ReboundStudy,
@@ -51,6 +44,13 @@ if TYPE_CHECKING:
         model_comparison,
         rebound_study,
         terminal_angle_study,
+    )
+    from ._robustness import (
+        RobustnessStudy,
+        robustness_study,
+        robustness_table,
+        tip_p2p,
+        tip_p2p_batch,
     )
     from ._study_settings import ROBUST_ITERATIONS, StudySettings, StudyVariant, study_settings
     from ._sweep import SweepResult, grid_axis, sweep_study

@@ -15,7 +15,7 @@ from typing import Any
 
 from ..analysis import SimMeasurement
 from ..iteration import LoopResult
-from ..shaping import ShapeStep, ShapingSettings, trajectory_to_dict
+from ..shaping import KktStep, ShapingSettings, trajectory_to_dict
 from ..sim import JointTrajectory, SimResult
 
 __all__ = ["IterationRecord", "IterativeResult", "result_from_loop"]
@@ -35,7 +35,7 @@ class IterationRecord:
         Its simulation.
     measurement : SimMeasurement
         RSP, fit and peak-to-peak of ``sim``.
-    step : ShapeStep or None
+    step : KktStep or None
         The KKT step designed from this iteration (giving iteration n + 1);
         None for the last one and for the twin update (no KKT step).
     status : str
@@ -46,7 +46,7 @@ class IterationRecord:
     trajectory: JointTrajectory
     sim: SimResult
     measurement: SimMeasurement
-    step: ShapeStep | None = None
+    step: KktStep | None = None
     status: str = "accepted"
 
     def to_dict(self) -> dict[str, Any]:
@@ -100,7 +100,7 @@ class IterativeResult:
             "f_d_hz", "zeta", "rsp_time_s", "arm_stop_time_s", "T_s", "status",
         )  # fmt: skip
         out: dict[str, list[Any]] = {k: [] for k in keys}
-        # the twin keeps one interval for every step (no per-step ShapeStep)
+        # the twin keeps one interval for every step (no per-step KktStep)
         twin_T = (self.details or {}).get("interval_s")
         for i, r in enumerate(self.records):
             m = r.measurement
@@ -168,7 +168,7 @@ def result_from_loop(
                 it.trajectory,
                 tk.sim,
                 tk.measurement,
-                step if isinstance(step, ShapeStep) else None,
+                step if isinstance(step, KktStep) else None,
                 verdicts.get(it.k, "accepted"),
             )  # fmt: skip
         )

@@ -47,7 +47,7 @@ from numpy.typing import NDArray
 from .._validate import is_number
 from ..analysis import chain_signals, measure_sim, stop_peak_to_peak
 from ..errors import ConfigError, DataQualityWarning, FlycastError
-from ..shaping import shape_cast, shaper, trajectory_to_dict
+from ..shaping import convolve_cast, shaper, trajectory_to_dict
 from ..sim import (
     ArmParams,
     JointTrajectory,
@@ -512,7 +512,7 @@ def montecarlo_study(
             ident = {"f_n_hz": m0.fit.f_n_hz, "zeta": m0.fit.zeta, "f_d_hz": m0.fit.f_d_hz}
             for name in ("zvd", "ei"):
                 A, ti = shaper(name, m0.fit.f_n_hz, m0.fit.zeta)
-                trajs[name] = shape_cast(cast, A, ti, dt, name=f"{cast.name}_{name}")
+                trajs[name] = convolve_cast(cast, A, ti, dt, name=f"{cast.name}_{name}")
         names = list(trajs)
         scales = draw_scales(settings)
         # the nominal rod first (its reductions are the robustness study's nominal cells)

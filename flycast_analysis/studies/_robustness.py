@@ -27,7 +27,7 @@ import numpy as np
 from ..analysis import measure_sim
 from ..errors import DataQualityWarning, FlycastError, SimulationError
 from ..iteration import stiffness_scale_for
-from ..shaping import SHAPERS, shape_cast, shaper
+from ..shaping import SHAPERS, convolve_cast, shaper
 from ..sim import JointTrajectory, RodParams, SimResult, simulate_batch, simulate_cast
 
 #: First-mode errors of the issue [%].
@@ -219,7 +219,7 @@ def robustness_study(
             for name in SHAPERS:
                 if name in methods:
                     A, ti = shaper(name, m0.fit.f_n_hz, m0.fit.zeta)
-                    trajs[name] = shape_cast(cast, A, ti, st_paper.dt_s, name=f"{cast.name}_{name}")
+                    trajs[name] = convolve_cast(cast, A, ti, st_paper.dt_s, name=f"{cast.name}_{name}")
         final_handle = float(sim0.theta[-1, 0])
         rods: list[tuple[str, RodParams]] = []
         for e in omega_errors_pct:

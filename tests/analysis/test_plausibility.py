@@ -33,9 +33,9 @@ from flycast_analysis.analysis import (
 )
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
-from flycast_analysis.run import check_config
 from flycast_analysis.errors import ConfigError, DataQualityWarning, TrackError
 from flycast_analysis.io import MotiveTake, export_motive_csv, read_motive_take
+from flycast_analysis.run import check_config
 from flycast_analysis.sim import (
     ArmParams,
     RodParams,

@@ -3,10 +3,7 @@
 from __future__ import annotations
 
 import json
-import math
 
-import numpy as np
-import pandas as pd
 import paths
 import pytest
 from synthetic_takes import sim_like

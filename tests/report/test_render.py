@@ -289,7 +289,8 @@ def _first_page_cells(page: str) -> list[list[str]]:
 @pytest.mark.slow
 class TestDefaultRun:
     def test_default_workflow_report(self, tmp_path):
-        from workflow_helpers import REPO, copy_repo as _copy_repo, snakemake
+        from workflow_helpers import REPO, snakemake
+        from workflow_helpers import copy_repo as _copy_repo
 
         ws = _copy_repo(tmp_path / "ws", REPO / "config" / "config.yaml")
         snakemake(ws)

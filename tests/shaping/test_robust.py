@@ -13,9 +13,9 @@ from flycast_analysis.analysis import SecondOrderModel, fit_second_order
 from flycast_analysis.errors import IdentificationError
 from flycast_analysis.shaping import (
     SHAPERS,
+    convolve_cast,
     residual_ratio,
     sensitivity_kernels,
-    shape_cast,
     shaper,
     transition_sensitivity,
 )
@@ -135,13 +135,13 @@ def test_zv_cancels_a_second_order_plant_in_time_domain() -> None:
     assert np.max(np.abs(late - 1.0)) < 1e-3
 
 
-def test_shape_cast_keeps_end_angles_and_lengthens() -> None:
+def test_convolve_cast_keeps_end_angles_and_lengthens() -> None:
     from flycast_analysis.config import load_config
     from flycast_analysis.sim import cast_from_config
 
     cast = cast_from_config(load_config(None), "table1")
     A, ti = shaper("zvd", 1.8, 0.011)
-    sh = shape_cast(cast, A, ti, 1e-3)
+    sh = convolve_cast(cast, A, ti, 1e-3)
     assert sh.t_end_s == pytest.approx(cast.t_end_s + ti[-1], abs=1e-3)
     q_end = cast.evaluate(np.array([cast.t_end_s]))[0][0]
     np.testing.assert_allclose(sh.q[-1], q_end, atol=1e-9)
@@ -289,8 +289,8 @@ def test_stiffness_scale_moves_the_first_mode_by_the_error(error: float) -> None
     import dataclasses
 
     from flycast_analysis.config import load_config
-    from flycast_analysis.sim import RodParams, linear_modes
     from flycast_analysis.iteration import stiffness_scale_for
+    from flycast_analysis.sim import RodParams, linear_modes
 
     rod = RodParams.from_config(load_config(None)["rod"])
     s = stiffness_scale_for(rod, error, math.pi / 2)

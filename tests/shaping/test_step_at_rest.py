@@ -1,4 +1,4 @@
-"""Every shaped robot trajectory ends at rest: shape_step on its own, no simulator.
+"""Every shaped robot trajectory ends at rest: kkt_step on its own, no simulator.
 
 The model parameters below are those the simulator identifies on the Table 1
 cast in iterations 1 and 2 (``flycast shape --simulate`` sidecar): they give a
@@ -21,7 +21,7 @@ from flycast_analysis.io import (
     check_trajectory,
     round_as_written,
 )
-from flycast_analysis.shaping import ShapingSettings, shape_step
+from flycast_analysis.shaping import ShapingSettings, kkt_step
 from flycast_analysis.sim import cast_from_config
 
 T_S = 0.5893780542  # RSP [s]
@@ -53,13 +53,13 @@ def _assert_at_rest(tr, limits):
     assert check_trajectory(t, q, qd, qdd, limits, 1000.0) == []
 
 
-class TestShapeStepEndsAtRest:
+class TestKktStepEndsAtRest:
     @pytest.mark.parametrize("terminal", ["velocity", "velocity+acceleration"])
     def test_shorter_interval_than_previous(self, cfg, limits, terminal):
         settings = _settings(cfg, robot_terminal=terminal)
         cast = cast_from_config(cfg, "table1")
-        first = shape_step(cast, t_s=T_S, settings=settings, **MODEL_1)
-        second = shape_step(first.trajectory, t_s=T_S, settings=settings, **MODEL_2)
+        first = kkt_step(cast, t_s=T_S, settings=settings, **MODEL_1)
+        second = kkt_step(first.trajectory, t_s=T_S, settings=settings, **MODEL_2)
         assert second.T_s < first.T_s - 0.05  # 0.513 s after 0.570 s
         # The file runs on to the first step's end, past t_s + T of the second ...
         assert second.trajectory.t[-1] == first.trajectory.t[-1]
@@ -78,8 +78,8 @@ class TestShapeStepEndsAtRest:
         """The robust design (3 periods, extra rows) ends at rest the same way."""
         settings = _settings(cfg, robot_design="robust")
         cast = cast_from_config(cfg, "table1")
-        first = shape_step(cast, t_s=T_S, settings=settings, **MODEL_1)
-        second = shape_step(first.trajectory, t_s=T_S, settings=settings, **MODEL_2)
+        first = kkt_step(cast, t_s=T_S, settings=settings, **MODEL_1)
+        second = kkt_step(first.trajectory, t_s=T_S, settings=settings, **MODEL_2)
         assert second.T_s < first.T_s
         tr = second.trajectory
         t, q, qd, qdd = (round_as_written(a) for a in (tr.t, tr.q, tr.qd, tr.qdd))
@@ -97,8 +97,8 @@ class TestShapeStepEndsAtRest:
         """The other order: the new interval extends the file; it ends at t_s + T, at rest."""
         settings = _settings(cfg)
         cast = cast_from_config(cfg, "table1")
-        first = shape_step(cast, t_s=T_S, settings=settings, **MODEL_2)
-        second = shape_step(first.trajectory, t_s=T_S, settings=settings, **MODEL_1)
+        first = kkt_step(cast, t_s=T_S, settings=settings, **MODEL_2)
+        second = kkt_step(first.trajectory, t_s=T_S, settings=settings, **MODEL_1)
         assert second.trajectory.t[-1] > first.trajectory.t[-1]
         _assert_at_rest(second.trajectory, limits)
 
@@ -112,7 +112,7 @@ class TestShapeStepEndsAtRest:
         """
         settings = _settings(cfg, interval_reading="fixed_end")
         cast = cast_from_config(cfg, "table1")
-        step = shape_step(cast, t_s=T_S, settings=settings, **MODEL_1)
+        step = kkt_step(cast, t_s=T_S, settings=settings, **MODEL_1)
         tr = step.trajectory
         assert tr.t[-1] == pytest.approx(cast.t_end_s, abs=1e-12)
         _, qd_c, _ = cast.evaluate([cast.t_end_s])
@@ -124,7 +124,7 @@ class TestShapeStepEndsAtRest:
     def test_paper_terminal_ends_moving(self, cfg, limits):
         """The studies' reading leaves the wrist at beta dv: refused as a robot file."""
         settings = _settings(cfg, robot_terminal="paper")
-        step = shape_step(cast_from_config(cfg, "table1"), t_s=T_S, settings=settings, **MODEL_1)
+        step = kkt_step(cast_from_config(cfg, "table1"), t_s=T_S, settings=settings, **MODEL_1)
         tr = step.trajectory
         problems = check_trajectory(tr.t, tr.q, tr.qd, tr.qdd, limits, 1000.0)
         assert any("wrist velocity" in p and "at the last row, not at rest" in p for p in problems)

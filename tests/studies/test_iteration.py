@@ -17,9 +17,9 @@ from flycast_analysis.errors import (
 from flycast_analysis.io import check_trajectory
 from flycast_analysis.shaping import (
     ShapingSettings,
+    kkt_step,
     sample_on_grid,
     sample_trajectory,
-    shape_step,
 )
 from flycast_analysis.sim import ArmParams, RodParams, cast_from_config
 from flycast_analysis.studies import study_settings
@@ -58,7 +58,7 @@ def nominal(iteration0):
 def _step(nominal, settings, **kw):
     m = nominal.measurement
     d0, dd0 = m.x0("fit")
-    return shape_step(
+    return kkt_step(
         nominal.trajectory,
         t_s=m.rsp.t_s,
         omega_n_rad_s=m.fit.omega_n_rad_s,
@@ -110,7 +110,7 @@ class TestSampleOnGrid:
         assert np.all(qd[n:] == 0)  # held after the end
 
 
-class TestShapeStep:
+class TestKktStep:
     def test_before_rsp_bit_identical(self, nominal, setup):
         step = _step(nominal, setup.shaping)
         new = step.trajectory
@@ -126,7 +126,7 @@ class TestShapeStep:
         assert np.array_equal(new.qd[:, :2], qd_all[:, :2])
         # second step on a sampled trajectory: its samples before t_s are copied exactly
         m = nominal.measurement
-        step2 = shape_step(
+        step2 = kkt_step(
             new,
             t_s=t_s,
             omega_n_rad_s=m.fit.omega_n_rad_s,
@@ -185,7 +185,7 @@ class TestShapeStep:
         )
         kw[field] = value
         with pytest.raises(ShapingError):
-            shape_step(nominal.trajectory, settings=setup.shaping, **kw)
+            kkt_step(nominal.trajectory, settings=setup.shaping, **kw)
 
 
 class TestShapingSettings:
