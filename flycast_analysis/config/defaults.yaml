@@ -170,13 +170,6 @@ shaping:
                         # (its delta part only). Heuristic, measured on +-10 % rods: the model gets
                         # d delta0 / d omega right (+0.149 / -0.136 vs +0.171 / -0.134 rad) but the
                         # sign of d delta_dot0 / d omega wrong; model_delta: 97.7 % at n = 3 vs fixed 95.9 %
-  robust_band_pct: 0     # robust ILC (studies/_ilc.py): +- first-mode offset [%] of two time-scaled
-                        # probe trials per iteration (the trajectory played 1 -/+ p/100 times slower on
-                        # the same rod behaves as on a rod whose first mode is off by -/+ p %;
-                        # studies/_probes.py), whose measured residual the increments also cancel in
-                        # least squares. 0 = off, range [0, 30]. Measured (README, robustness): p = 10
-                        # gives 88.6 / 97.8 / 75.6 % at -10 / 0 / +10 % (n = 4; default 75 / 98 / 59 %)
-                        # but p = 7 and 15 fail at n = 2: not the default
 
 loop:
   # The lab's loop (flycast_analysis.iteration): play iteration k's robot file

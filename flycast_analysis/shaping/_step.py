@@ -76,7 +76,6 @@ class ShapingSettings:
     #: T in damped periods when design.design == "robust" (period_multiple reading)
     robust_period_multiple: float = 3.0
     #: +- first-mode offset of the robust ILC's time-scaled probe trials [%]; 0 = none
-    robust_band_pct: float = 0.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.gamma_in) and self.gamma_in != 0):
@@ -121,15 +120,6 @@ class ShapingSettings:
                 or not (math.isfinite(v) and v > 0)
             ):
                 raise ConfigError(f"shaping.{key} must be a finite number > 0, got {v!r}")
-        band = sec.get("robust_band_pct", 0.0)
-        if (
-            isinstance(band, bool)
-            or not isinstance(band, int | float)
-            or not (math.isfinite(band) and 0 <= band <= 30)
-        ):
-            # above ~30 % the probes' casts are 30 % faster / slower: outside the
-            # arm's limits and far from the linear range the increments assume
-            raise ConfigError(f"shaping.robust_band_pct must be in [0, 30] %, got {band!r}")
         try:
             return cls(
                 design=design,
@@ -139,7 +129,6 @@ class ShapingSettings:
                 period_multiple=float(sec["period_multiple"]),
                 grid_dt_s=float(sec["grid_dt_s"]),
                 robust_period_multiple=float(sec["robust_period_multiple"]),
-                robust_band_pct=float(band),
             )
         except KeyError as exc:
             raise ConfigError(f"shaping.{exc.args[0]} is missing") from None
@@ -156,7 +145,6 @@ class ShapingSettings:
             "period_multiple": self.period_multiple,
             "grid_dt_s": self.grid_dt_s,
             "robust_period_multiple": self.robust_period_multiple,
-            "robust_band_pct": self.robust_band_pct,
         }
 
 

@@ -15,9 +15,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
-from .._validate import require_choice, require_positive
+from .._validate import require_choice, require_positive, setting
 from ..analysis import PEAK_TO_PEAK_READINGS
-from ..errors import ConfigError
 from ..io import JointLimits
 from ..iteration import (
     Iteration,
@@ -194,12 +193,6 @@ class StudySettings:
         for v in variants:
             shaping = v.shaping if v.shaping is not None else self.shaping
             update = self.update_name(shaping)
-            if update == "twin" and shaping.robust_band_pct:
-                raise ConfigError(
-                    f"shaping.robust_band_pct = {shaping.robust_band_pct:g} is the ILC's band; "
-                    "the twin's band is loop.twin.band_pct (set robust_band_pct: 0, or "
-                    "robust_iteration: ilc)"
-                )
             prepared.append((v, shaping, update))
         loop = replace(self.loop, repeats=1)  # one take per file: the study's rod is the truth
         results: list[IterativeResult | None] = [None] * len(prepared)
@@ -268,32 +261,31 @@ def study_settings(
     ConfigError
         A bad key or value, naming the dotted key.
     """
-    st = cfg.get("studies", {}) or {}
-    name = cast or st.get("cast") or cfg.get("simulation", {}).get("cast", "table1")
+    st = setting(cfg, "studies", "studies")
+    sim = setting(cfg, "simulation", "simulation")
+    name = cast or setting(st, "cast", "studies.cast")
     study_keys = {"sysid_method", "x0_source", "reading", "fit_start", "fit_window_s"}
     shaping_over = {k: v for k, v in overrides.items() if k not in study_keys and v is not None}
-    shp = ShapingSettings.from_config(cfg.get("shaping", {}), **shaping_over)
-    method = overrides.get("sysid_method") or st.get("sysid_method", "nls")
-    require_choice(method, "studies.sysid_method", ("nls", "pencil", "paper", "free"))
-    x0s = overrides.get("x0_source") or st.get("x0_source", "fit")
-    require_choice(x0s, "studies.x0_source", ("fit", "measured"))
-    fstart = overrides.get("fit_start") or st.get("fit_start", "rsp")
-    require_choice(fstart, "studies.fit_start", ("rsp", "arm_stop"))
-    reading = overrides.get("reading") or st.get("peak_to_peak_reading", "arm_stop")
-    require_choice(reading, "studies.peak_to_peak_reading", PEAK_TO_PEAK_READINGS)
+    shp = ShapingSettings.from_config(setting(cfg, "shaping", "shaping"), **shaping_over)
+
+    def pick(override: str, key: str, choices: tuple[str, ...]) -> str:
+        # a command-line override wins over the config key
+        value = overrides.get(override) or setting(st, key, f"studies.{key}")
+        return require_choice(value, f"studies.{key}", choices)
+
+    method = pick("sysid_method", "sysid_method", ("nls", "pencil", "paper", "free"))
+    x0s = pick("x0_source", "x0_source", ("fit", "measured"))
+    fstart = pick("fit_start", "fit_start", ("rsp", "arm_stop"))
+    reading = pick("reading", "peak_to_peak_reading", PEAK_TO_PEAK_READINGS)
     fwin = overrides.get("fit_window_s")
     if fwin is None:
-        fwin = st.get("fit_window_s")
-    if fwin is not None:
-        # 0 means "to the record end" (a YAML null cannot override a number default)
-        fwin = require_positive(fwin, "studies.fit_window_s", allow_zero=True) or None
-    rate = st.get("sysid_rate_hz")
+        fwin = setting(st, "fit_window_s", "studies.fit_window_s")
+    # 0 means "to the record end" (a YAML null cannot override a number default)
+    fwin = require_positive(fwin, "studies.fit_window_s", allow_zero=True) or None
+    rate = setting(st, "sysid_rate_hz", "studies.sysid_rate_hz")
     if rate is not None:
         rate = require_positive(rate, "studies.sysid_rate_hz")
-    sim = cfg.get("simulation", {})
-    robust_iteration = require_choice(
-        st.get("robust_iteration", "twin"), "studies.robust_iteration", ROBUST_ITERATIONS
-    )
+    robust_iteration = pick("", "robust_iteration", ROBUST_ITERATIONS)
     return StudySettings(
         rod=RodParams.from_config(cfg["rod"]),
         arm=ArmParams.from_config(cfg["arm"]),
@@ -306,10 +298,13 @@ def study_settings(
         fit_window_s=fwin,
         reading=str(reading),
         window_s=require_positive(
-            st.get("peak_to_peak_window_s", 1.2), "studies.peak_to_peak_window_s"
+            setting(st, "peak_to_peak_window_s", "studies.peak_to_peak_window_s"),
+            "studies.peak_to_peak_window_s",
         ),
-        dt_s=require_positive(sim.get("dt_s", 1e-3), "simulation.dt_s"),
-        duration_s=require_positive(sim.get("duration_s", 2.0), "simulation.duration_s"),
+        dt_s=require_positive(setting(sim, "dt_s", "simulation.dt_s"), "simulation.dt_s"),
+        duration_s=require_positive(
+            setting(sim, "duration_s", "simulation.duration_s"), "simulation.duration_s"
+        ),
         robust_iteration=robust_iteration,
         loop=LoopSettings.from_config(cfg["loop"]),
         limits=JointLimits.from_config(cfg["limits"]),
