@@ -22,6 +22,7 @@ COMMAND_MODULES: dict[str, str] = {
     "flycast_analysis.commands.analyze_batch": "pipeline",  # analyze-batch
     "flycast_analysis.commands.synthetic": "pipeline",  # make-takes
     "flycast_analysis.commands.report": "pipeline",  # tables, report
+    "flycast_analysis.commands.publish": "pipeline",  # publish-report
 }
 
 _M = "flycast_analysis.commands."
@@ -63,4 +64,8 @@ PIPELINE: dict[str, tuple[str, str]] = {
     ),
     "tables": (_M + "report", "the result tables and the plan of the next takes"),
     "report": (_M + "report", "the summary report: one self-contained HTML file and a PDF"),
+    "publish-report": (
+        _M + "publish",
+        "copy a built report to reports/, each part replaced whole",
+    ),
 }

@@ -83,6 +83,7 @@ def _finite_positive(value: float | None, flag: str) -> float | None:
 
 def run_simulate(args: argparse.Namespace) -> int:
     """Run ``flycast simulate``; returns the exit code."""
+    from ..run import check_config
     from ..sim import (
         ArmParams,
         RodParams,
@@ -93,6 +94,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     )
 
     cfg = load_config(args.config)
+    # the whole config's check, as check-config runs it: a bad value in any section is
+    # one line naming its key (simulation.dt_s: 1e-300 would otherwise reach numpy)
+    check_config(cfg, source=args.config)
     rod = RodParams.from_config(cfg["rod"])
     arm = ArmParams.from_config(cfg["arm"])
     settings = SimulationSettings.from_config(cfg["simulation"])

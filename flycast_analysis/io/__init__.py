@@ -28,6 +28,8 @@
 * :func:`acquire_run_lock` (``_run_lock``): the workflow's one-live-run lock.
 * :func:`read_trials_sheet` (``_sheet``): the optional per-take metadata sheet;
   :func:`scan_raw_dir` (``_raw_folder``): which entries of the raw folder are takes.
+* :func:`update_manifest` (``_checksums``): a source file's SHA-256 in a small
+  manifest file that changes only with the content (reruns by content, not by date).
 """
 
 from __future__ import annotations
@@ -40,6 +42,13 @@ if TYPE_CHECKING:
     from ._atomic import atomic_open, atomic_path, write_text_atomic
     from ._c3d import LABEL_SYNTAXES, C3DMeta, read_c3d_take
     from ._c3d_export import C3DExportInfo, export_c3d
+    from ._checksums import (
+        SourceDigest,
+        digest_source,
+        file_sha256,
+        read_manifest,
+        update_manifest,
+    )
     from ._motive import (
         MotiveMeta,
         list_markers,
@@ -151,6 +160,7 @@ __all__ = [
     "RobotSettings",
     "RobotTrajectory",
     "RunLockedError",
+    "SourceDigest",
     "TrajectoryFile",
     "acquire_run_lock",
     "atomic_open",
@@ -164,10 +174,12 @@ __all__ = [
     "controller_limits",
     "convention_matrix",
     "csv_columns",
+    "digest_source",
     "export_c3d",
     "export_kwargs",
     "export_motive_csv",
     "export_robot_trajectory",
+    "file_sha256",
     "from_controller",
     "home_within_limits",
     "list_markers",
@@ -181,6 +193,7 @@ __all__ = [
     "printable_name",
     "read_c3d_take",
     "read_commanded_trajectory",
+    "read_manifest",
     "read_motive_csv",
     "read_motive_take",
     "read_robot_trajectory",
@@ -195,6 +208,7 @@ __all__ = [
     "scan_raw_dir",
     "split_markers",
     "to_controller",
+    "update_manifest",
     "write_robot_trajectory",
     "write_text_atomic",
     "write_trajectory_csv",

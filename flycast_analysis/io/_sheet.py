@@ -43,18 +43,24 @@ def read_trials_sheet(path: str | Path | None) -> dict[str, dict[str, str]]:
     Parameters
     ----------
     path : str or Path or None
-        The TSV file; ``None`` or a missing file gives an empty sheet.
+        The TSV file (``*.tsv``); ``None`` or a missing file gives an empty sheet.
 
     Raises
     ------
     ConfigError
-        Unknown or missing columns, a bad trial name, condition or
-        iteration, or a trial listed twice; the message names the file, line
-        and column.
+        A path not named ``*.tsv`` (not opened); unknown or missing columns, a
+        bad trial name, condition or iteration, or a trial listed twice; the
+        message names the file, line and column.
     """
-    if path is None or not Path(path).is_file():
+    if path is None:
         return {}
     p = Path(path)
+    if p.suffix.lower() != ".tsv":
+        # checked before the file is opened: a path set by mistake (or on purpose) to
+        # another file (/etc/shadow) is never read, so no error can quote its content
+        raise ConfigError(f"{p}: not read: a trials sheet is a tab-separated file named *.tsv")
+    if not p.is_file():
+        return {}
     lines = [
         (no, line)
         for no, line in enumerate(_sheet_text(p).splitlines(), start=1)
@@ -64,10 +70,13 @@ def read_trials_sheet(path: str | Path | None) -> dict[str, dict[str, str]]:
         return {}
     header_no, header_line = lines[0]
     header = [h.strip() for h in header_line.split("\t")]
-    for h in header:
+    for i, h in enumerate(header, start=1):
         if h not in SHEET_COLUMNS:
+            # a word is quoted (a typo: 'colour'); any other text is not, since a file
+            # that is not a sheet at all must not have its first line printed
+            shown = repr(h) if _COLUMN_WORD_RE.match(h) else f"{i} (not a column name)"
             raise ConfigError(
-                f"{p}: line {header_no}: unknown column {h!r} (known: {', '.join(SHEET_COLUMNS)})"
+                f"{p}: line {header_no}: unknown column {shown} (known: {', '.join(SHEET_COLUMNS)})"
             )
     if "trial" not in header:
         raise ConfigError(f"{p}: line {header_no}: the header needs a 'trial' column")
@@ -119,6 +128,8 @@ def read_trials_sheet(path: str | Path | None) -> dict[str, dict[str, str]]:
     return out
 
 
+#: What an unknown header cell must look like to be quoted in an error: a word.
+_COLUMN_WORD_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_-]{0,31}$")
 #: Largest shaping iteration a sheet may give.
 MAX_ITERATION = 1000
 _ITERATION_RE = re.compile(r"^[0-9]{1,4}$")

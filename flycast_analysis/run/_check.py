@@ -34,8 +34,10 @@ A few keys are read as they are by the commands that use them (``shaping.n_max``
 by ``flycast shape``, the study sizes and ranges by ``flycast study``); their
 ranges are checked here (:data:`_COUNT_KEYS`, :func:`_check_studies`). Every
 size-like key (counts, durations, rates, windows, time steps, list lengths)
-has an upper bound (a lower one for a time step) named in the message
-(:func:`_check_sizes`), so a config cannot ask for a run of hours or GBs.
+has an upper bound (a lower one for a time step, and for
+``limits.controller_rate_hz`` the least rate ``flycast shape`` designs at,
+:data:`MIN_CONTROLLER_RATE_HZ`) named in the message (:func:`_check_sizes`), so
+a config cannot ask for a run of hours or GBs, nor one whose shaping cannot run.
 """
 
 from __future__ import annotations
@@ -98,6 +100,12 @@ _UPPER: dict[str, tuple[float, str]] = {
 }
 #: Lower bounds of time steps [s]: a smaller one is a typo, not a finer grid.
 _LOWER: dict[str, float] = {"simulation.dt_s": 1e-6, "shaping.grid_dt_s": 1e-6}
+#: Least controller rate [Hz]: ``flycast shape`` designs the robot files on a grid of
+#: step 1 / limits.controller_rate_hz, and the design grid's step is at most 0.05 s
+#: (:class:`flycast_analysis.shaping.ShapingSettings`). Measured: the default casts'
+#: shaped files pass their own checks (velocity column against the angle's central
+#: difference, 1 deg/s) from about 400 Hz (250 Hz fails at the wrist, iteration 1).
+MIN_CONTROLLER_RATE_HZ = 20.0
 #: Most samples a record or a grid may have (duration / step) [count].
 MAX_STEPS = 1_000_000
 #: Most cases of the gamma_in x beta sweep [count] (the default grid: 225).
@@ -118,6 +126,13 @@ def _check_sizes(cfg: Config) -> None:
         v = _get(cfg, key)
         if not is_number(v) or not (math.isfinite(v) and v >= lo):
             raise ConfigError(f"{key} must be a finite number >= {lo:g} [s], got {v!r}")
+    rate = _get(cfg, "limits.controller_rate_hz")
+    if is_number(rate) and not rate >= MIN_CONTROLLER_RATE_HZ:
+        raise ConfigError(
+            f"limits.controller_rate_hz must be >= {MIN_CONTROLLER_RATE_HZ:g} [Hz] (flycast shape "
+            "designs the robot files on a grid of step 1 / controller_rate_hz, at most "
+            f"{1 / MIN_CONTROLLER_RATE_HZ:g} s), got {rate!r}"
+        )
     sim = _section(cfg, "simulation")
     steps = sim["duration_s"] / sim["dt_s"]
     if steps > MAX_STEPS:

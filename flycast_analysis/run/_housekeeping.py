@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import hashlib
+import shutil
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
@@ -22,7 +23,7 @@ from ._resolve import RESOLVED_CONFIG, write_resolved_config
 
 
 def package_fingerprint() -> str:
-    """A hash [hex, 16 digits] of the package's version and source files (Python, YAML, templates)."""
+    """A hash [hex, 16 digits] of the package's version and source (Python, YAML, templates)."""
     root = Path(str(resources.files("flycast_analysis")))
     h = hashlib.sha256(__version__.encode())
     for path in sorted(root.rglob("*")):
@@ -33,18 +34,28 @@ def package_fingerprint() -> str:
 
 
 def remove_stale_temporaries(tops: Iterable[str] = ("results", "reports")) -> int:
-    """Delete the ``.NAME.*.tmp`` files a killed step left beside its outputs; return how many.
+    """Delete the ``.NAME.*.tmp`` files and folders a killed step left; return how many.
 
-    Every output is written to such a file and renamed (:func:`flycast_analysis.io.atomic_path`),
-    so a SIGKILL can leave one behind; no step reads them, and the rerun writes
-    the outputs anew. Safe because the run lock makes the run the folders' owner.
+    Every output is written to such a file and renamed (:func:`flycast_analysis.io.atomic_path`;
+    a published figures folder is copied to such a folder first,
+    :func:`flycast_analysis.run.publish_report`), so a SIGKILL can leave one
+    behind; no step reads them, and the rerun writes the outputs anew. Safe
+    because the run lock makes the run the folders' owner.
     """
-    stale = [
-        p for top in tops if Path(top).is_dir() for p in Path(top).rglob(".*.tmp") if p.is_file()
-    ]
+    stale = sorted(
+        {p for top in tops if Path(top).is_dir() for p in Path(top).rglob(".*.tmp")},
+        key=lambda p: len(p.parts),
+    )
+    n = 0
     for p in stale:
-        p.unlink(missing_ok=True)
-    return len(stale)
+        if p.is_symlink() or p.is_file():
+            p.unlink(missing_ok=True)
+        elif p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            continue
+        n += 1
+    return n
 
 
 def start_run(cfg: Mapping[str, Any], log: Any = None) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -98,6 +99,32 @@ class TestSimulate:
     def test_bad_numbers(self, tmp_path, capsys, flag):
         assert main(["simulate", flag, "0", "--out", str(tmp_path / "x.parquet")]) == 1
         assert f"{flag} must be > 0" in capsys.readouterr().err
+
+    @pytest.mark.parametrize(
+        ("text", "match"),
+        [
+            (
+                "simulation:\n  dt_s: 1.0e-300\n",
+                r"simulation\.dt_s must be a finite number >= 1e-06",
+            ),
+            ("shaping:\n  beta: 5\n", r"shaping\.beta"),
+            ("limits:\n  controller_rate_hz: 1\n", r"limits\.controller_rate_hz must be >= 20"),
+        ],
+        ids=["tiny-dt", "another-section", "controller-rate"],
+    )
+    def test_the_whole_config_is_checked(self, tmp_path, capsys, text, match):
+        """As ``flycast check-config``: one line naming the key, never a traceback."""
+        cfg = tmp_path / "c.yaml"
+        cfg.write_text(text)
+        out = tmp_path / "x.parquet"
+        assert main(["simulate", "--config", str(cfg), "--out", str(out)]) == 1
+        err = capsys.readouterr().err.strip()
+        assert re.search(match, err) and err.startswith(f"flycast simulate: error: {cfg}: ")
+        assert len(err.splitlines()) == 1 and not out.exists()
+        assert main(["check-config", "--config", str(cfg)]) == 1
+        assert (
+            capsys.readouterr().err.strip().split(": error: ", 1)[1] == err.split(": error: ", 1)[1]
+        )
 
 
 class TestModes:

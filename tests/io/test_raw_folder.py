@@ -1,7 +1,8 @@
 """Odd entries of the raw folder and unbounded inputs (issue 12 items 1, 5, 9, 10, 11).
 
-:func:`scan_raw_dir` sorts the ``*.csv`` entries into trials and refused
-entries with a reason naming the file; the reader refuses a device or a FIFO
+:func:`scan_raw_dir` sorts every entry (hidden ones aside) into takes (``.csv``
+and ``.c3d``) and refused entries with a reason naming the file, so that no
+file the lab drops in is silently left out; the reader refuses a device or a FIFO
 before reading (no hang, no unbounded read) and quotes no content of a file
 that is not a Motive take; ``flycast analyze`` creates no folder.
 """
@@ -16,8 +17,7 @@ import pytest
 
 from flycast_analysis.cli import main
 from flycast_analysis.errors import MotiveFormatError
-from flycast_analysis.io import read_motive_csv
-from flycast_analysis.io import printable_name, scan_raw_dir
+from flycast_analysis.io import printable_name, read_motive_csv, scan_raw_dir
 
 HEADER = "Format Version,1.23,Take Name,x\n"
 
@@ -43,6 +43,7 @@ def test_scan_sorts_trials_and_refused(raw):
     assert scan.trials == ["good_1", "linked_1"]
     reasons = dict(scan.refused)
     assert set(reasons) == {
+        "notes.txt",
         "dangling.csv",
         "folder.csv",
         "passwd.csv",
@@ -57,11 +58,58 @@ def test_scan_sorts_trials_and_refused(raw):
         and "cannot be opened" in reasons["dangling.csv"]
     )
     assert "a directory" in reasons["folder.csv"]
-    assert "/etc/passwd, which is not a .csv file" in reasons["passwd.csv"]
+    assert "/etc/passwd, which is not a take file" in reasons["passwd.csv"]
+    assert "not a take: only .csv and .c3d are read" in reasons["notes.txt"]
     assert "not a trial name" in reasons["with space.csv"]
     assert "not a trial name" in reasons["café.csv"]
     assert "a FIFO" in reasons["pipe.csv"]
     assert "root:" not in " ".join(reasons.values())
+
+
+class TestTakeFiles:
+    """Which files are takes: .csv and .c3d (any case); anything else is a refused row."""
+
+    @pytest.mark.parametrize(
+        "name",
+        ["notes.tsv", "readme.txt", "take.tak", "t1.csv.bak", "t1", "data.json"],
+        ids=["tsv", "txt", "motive-project", "backup", "no-suffix", "json"],
+    )
+    def test_any_other_file_is_refused(self, tmp_path, name):
+        (tmp_path / name).write_text("x")
+        scan = scan_raw_dir(tmp_path)
+        assert scan.trials == []
+        ((entry, reason),) = scan.refused
+        assert entry == name
+        assert reason == f"{tmp_path}/{name}: a file, not a take: only .csv and .c3d are read"
+
+    def test_c3d_takes_are_takes(self, tmp_path):
+        (tmp_path / "t1.c3d").write_bytes(b"x")
+        (tmp_path / "t2.C3D").write_bytes(b"x")
+        (tmp_path / "t3.CSV").write_text("x")
+        os.symlink(tmp_path / "t1.c3d", tmp_path / "t4.c3d")
+        scan = scan_raw_dir(tmp_path)
+        assert scan.trials == ["t1", "t2", "t3", "t4"] and scan.refused == []
+        assert [scan.file_name(t) for t in scan.trials] == ["t1.c3d", "t2.C3D", "t3.CSV", "t4.c3d"]
+
+    def test_two_files_of_one_take(self, tmp_path):
+        (tmp_path / "t1.c3d").write_bytes(b"x")
+        (tmp_path / "t1.csv").write_text("x")
+        scan = scan_raw_dir(tmp_path)
+        assert scan.trials == ["t1"] and scan.file_name("t1") == "t1.c3d"
+        ((entry, reason),) = scan.refused
+        assert entry == "t1.csv" and "a second file of take t1 (t1.c3d is the take)" in reason
+
+    def test_hidden_entries_are_neither(self, tmp_path):
+        (tmp_path / ".gitkeep").touch()
+        (tmp_path / ".DS_Store").write_bytes(b"\0")
+        (tmp_path / ".hidden").mkdir()
+        scan = scan_raw_dir(tmp_path)
+        assert scan.trials == [] and scan.refused == []
+
+    def test_a_subfolder_is_refused(self, tmp_path):
+        (tmp_path / "session1").mkdir()
+        ((entry, reason),) = scan_raw_dir(tmp_path).refused
+        assert entry == "session1" and "a directory, not a take" in reason
 
 
 def test_scan_of_missing_folder_is_empty(tmp_path):
@@ -81,17 +129,18 @@ def test_refused_entries_reach_rejected_table(raw, tmp_path):
 
     scan = scan_raw_dir(raw)
     cfg = load_config(None)
+    (tmp_path / "empty.tsv").write_text("")
     cfg["workflow"] = {
         **cfg["workflow"],
         "raw_dir": str(raw),
-        "trials_sheet": str(tmp_path / "no.tsv"),
+        "trials_sheet": str(tmp_path / "empty.tsv"),
     }
     outs = [tmp_path / n for n in ("p.csv", "s.csv", "r.csv", "n.csv")]
     n_ok, n_rej, _ = write_tables(
         [], cfg=cfg, loop_files=[], peak_to_peak=outs[0], summary=outs[1], rejected=outs[2],
         plan_out=outs[3], refused=scan.refused,
     )  # fmt: skip
-    assert (n_ok, n_rej) == (0, 6)
+    assert (n_ok, n_rej) == (0, 7)
     text = outs[2].read_text()
     assert "dangling.csv" in text and "a directory" in text and "root:" not in text
 

@@ -44,19 +44,69 @@ def test_bad_sheet_one_line(tmp_path, data, match):
     assert str(err.value).startswith(f"{p}: line ") and "\n" not in str(err.value)
 
 
+class TestNoContentOfAnotherFile:
+    """A sheet path set to another file (``/etc/shadow``) never prints a byte of it."""
+
+    SECRET = "root:$6$SECRETHASH$abc:19000:0:99999:7:::\n"
+
+    @pytest.mark.parametrize("name", ["shadow", "secret.txt", "notes.csv"])
+    def test_a_path_not_named_tsv_is_not_opened(self, tmp_path, name, monkeypatch):
+        p = tmp_path / name
+        p.write_text(self.SECRET)
+        import builtins
+
+        real_open = builtins.open
+
+        def guarded(file, *a, **k):
+            assert str(file) != str(p), "the file was opened"
+            return real_open(file, *a, **k)
+
+        monkeypatch.setattr(builtins, "open", guarded)
+        with pytest.raises(ConfigError, match=r"not read: a trials sheet is a tab-separated"):
+            read_trials_sheet(p)
+
+    def test_a_tsv_whose_header_is_not_words_is_not_quoted(self, tmp_path):
+        p = _sheet(tmp_path, self.SECRET.encode())
+        with pytest.raises(ConfigError, match=r"line 1: unknown column 1 \(not a column name") as e:
+            read_trials_sheet(p)
+        assert "SECRET" not in str(e.value) and "$6$" not in str(e.value)
+
+    def test_a_typo_of_a_column_is_quoted(self, tmp_path):
+        p = _sheet(tmp_path, b"trail\tcast\n")
+        with pytest.raises(ConfigError, match=r"unknown column 'trail'"):
+            read_trials_sheet(p)
+
+    @pytest.mark.skipif(
+        not __import__("os").access("/etc/shadow", __import__("os").R_OK),
+        reason="/etc/shadow is not readable here",
+    )
+    def test_etc_shadow(self):
+        text = open("/etc/shadow").read()
+        with pytest.raises(ConfigError) as e:
+            read_trials_sheet("/etc/shadow")
+        for line in text.splitlines():
+            for field in line.split(":")[1:2]:  # the password field
+                if len(field) > 2:
+                    assert field not in str(e.value)
+
+
 def test_utf8_bom_is_accepted(tmp_path):
     p = _sheet(tmp_path, "\ufefftrial\tcast\nt1\tforward\n".encode())
     assert read_trials_sheet(p) == {"t1": {"trial": "t1", "cast": "forward"}}
 
 
-def test_conflicting_commanded_casts_refused(tmp_path):
+def test_conflicting_commanded_casts_refused(tmp_path, monkeypatch):
     """Iteration 0's takes of one cast must agree on the lab's commanded cast (one base)."""
     from flycast_analysis.config import load_config
 
     raw = tmp_path / "raw"
     raw.mkdir()
     for t in ("a", "b"):
-        (raw / f"{t}.csv").write_text("x")
+        (raw / f"{t}.csv").write_text(t)  # two takes, not one under two names
+    monkeypatch.chdir(tmp_path)  # the commanded casts are project-relative files
+    for base in ("t/a.csv", "t/b.csv"):
+        (tmp_path / base).parent.mkdir(exist_ok=True)
+        (tmp_path / base).write_text("t_s\n")
     sheet = tmp_path / "trials.tsv"
     sheet.write_text(
         "trial\tcast\titeration\ttrajectory\na\tforward\t0\tt/a.csv\nb\tforward\t0\tt/b.csv\n"

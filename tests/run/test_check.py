@@ -11,13 +11,14 @@ import subprocess
 import numpy as np
 import pytest
 import yaml
-from workflow_helpers import ENV, REPO, SNAKEMAKE, copy_repo as _copy_repo
+from workflow_helpers import ENV, REPO, SNAKEMAKE
+from workflow_helpers import copy_repo as _copy_repo
 
 from flycast_analysis.analysis import SecondOrderModel
 from flycast_analysis.cli import main
 from flycast_analysis.config import default_config, load_config, merge_config
-from flycast_analysis.run import check_config
 from flycast_analysis.errors import ConfigError
+from flycast_analysis.run import check_config
 from flycast_analysis.shaping import (
     ShapingDesign,
     design_correction,
@@ -191,9 +192,12 @@ WORKFLOW_BAD = {
     "period-multiple-zero": ("shaping:\n  period_multiple: 0\n", r"shaping\.period_multiple"),
     "joint-limit-zero": ("limits:\n  elbow:\n    velocity_max_deg_s: 0\n",
                          r"limits\.elbow\.velocity_max_deg_s"),
+    "controller-rate-1": ("limits:\n  controller_rate_hz: 1\n",
+                          r"limits\.controller_rate_hz must be >= 20 \[Hz\]"),
 }  # fmt: skip
 
 
+@pytest.mark.workflow
 @pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed")
 class TestWorkflowRefusesBadConfig:
     @pytest.mark.parametrize(("text", "match"), list(WORKFLOW_BAD.values()), ids=list(WORKFLOW_BAD))

@@ -17,8 +17,8 @@ import pytest
 
 from flycast_analysis.cli import main
 from flycast_analysis.config import check_document_size, default_config, load_config
-from flycast_analysis.run import check_config
 from flycast_analysis.errors import ConfigError
+from flycast_analysis.run import check_config
 
 
 def _with(dotted: str, value):
@@ -48,6 +48,8 @@ def _with(dotted: str, value):
         ("tracks.max_gap_s", 1e6, "60"),
         ("export.rate_hz", 1e9, "10000"),
         ("limits.controller_rate_hz", 1e12, "100000"),
+        ("limits.controller_rate_hz", 1, ">= 20 [Hz]"),
+        ("limits.controller_rate_hz", 19.9, ">= 20 [Hz]"),
         ("robot.rate_hz", 1e9, "100000"),
         ("robot.move_to_start_s", 1e6, "60"),
         ("shaping.grid_dt_s", 1e-12, "1e-06"),
@@ -59,6 +61,27 @@ def test_size_like_keys_have_bounds(key, value, bound):
         check_config(_with(key, value))
     msg = str(err.value)
     assert key in msg and bound in msg and "\n" not in msg
+
+
+def test_least_controller_rate_is_what_flycast_shape_needs():
+    """The bound is the shaping design grid's: step 1 / rate, at most 0.05 s."""
+    from flycast_analysis.run._check import MIN_CONTROLLER_RATE_HZ
+    from flycast_analysis.shaping import ShapingSettings
+
+    sec = default_config()["shaping"]
+    for rate, ok in ((MIN_CONTROLLER_RATE_HZ, True), (MIN_CONTROLLER_RATE_HZ * 0.999, False)):
+        try:
+            ShapingSettings.from_config(sec, terminal_key="robot_terminal", grid_dt_s=1.0 / rate)
+        except ValueError:
+            assert not ok, rate
+        else:
+            assert ok, rate
+        cfg = _with("limits.controller_rate_hz", rate)
+        if ok:
+            check_config(cfg)
+        else:
+            with pytest.raises(ConfigError, match=r"flycast shape designs .* step 1 / controller"):
+                check_config(cfg)
 
 
 def test_products_are_bounded():

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
+import os
 from pathlib import Path
 
 import pytest
@@ -20,13 +23,14 @@ def _cfg(tmp_path: Path, **workflow) -> dict:
         **workflow,
     }
     (tmp_path / "raw").mkdir(exist_ok=True)
+    (tmp_path / "trials.tsv").touch()  # a sheet set in the config must exist
     return cfg
 
 
-def _takes(tmp_path: Path, *names: str) -> None:
+def _takes(tmp_path: Path, *names: str, suffix: str = ".csv") -> None:
     (tmp_path / "raw").mkdir(exist_ok=True)
     for n in names:
-        (tmp_path / "raw" / f"{n}.csv").write_text("x")
+        (tmp_path / "raw" / f"{n}{suffix}").write_text(n)  # each its own content
 
 
 ITER0 = (
@@ -116,7 +120,7 @@ class TestRaw:
 class TestTakeMetadata:
     def test_sheet_trajectory_of_a_later_iteration_must_be_the_loops_own(self) -> None:
         sheet = {"t1": {"trial": "t1", "cast": "forward", "iteration": "2", "trajectory": "x.csv"}}
-        with pytest.raises(ConfigError, match="plays results/trajectories/forward_iter2.csv"):
+        with pytest.raises(ConfigError, match=r"plays results/trajectories/forward_iter2\.csv"):
             take_metadata("t1", sheet, "trials.tsv")
 
     def test_legacy_condition(self) -> None:
@@ -131,3 +135,169 @@ class TestTakeMetadata:
         m = take_metadata("t1", sheet)
         assert m.base == "mine.csv"
         assert m.trajectory == "results/trajectories/forward_iter0.csv"
+
+
+class TestRawFolderEntries:
+    """Silent empties: what the lab drops in is a take, or a refused row; never nothing."""
+
+    def test_a_cast_typo_is_refused_naming_the_configured_casts(self, tmp_path) -> None:
+        _takes(tmp_path, *ITER0, "foward_iter0_3")
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]))
+        (reason,) = [r for e, r in plan.refused if e == "foward_iter0_3"]
+        assert "cast 'foward' is not configured" in reason
+        assert "casts: back, forward, table1" in reason  # every preset of the casts section
+
+    def test_other_files_are_refused_and_no_synthetic_lab(self, tmp_path) -> None:
+        (tmp_path / "raw").mkdir()
+        (tmp_path / "raw" / "notes.tsv").write_text("x")
+        (tmp_path / "raw" / ".gitkeep").touch()
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]))
+        assert not plan.synthetic and plan.trials == []
+        assert plan.refused == [
+            ("notes.tsv", f"{tmp_path}/raw/notes.tsv: a file, not a take: only .csv and .c3d "
+             "are read"),
+        ]  # fmt: skip
+
+    def test_only_hidden_files_is_empty(self, tmp_path) -> None:
+        (tmp_path / "raw").mkdir()
+        (tmp_path / "raw" / ".gitkeep").touch()
+        assert RunPlan(_cfg(tmp_path, casts=["forward"])).synthetic
+
+    def test_c3d_takes(self, tmp_path) -> None:
+        _takes(tmp_path, *ITER0[:2])
+        _takes(tmp_path, *ITER0[2:], suffix=".c3d")
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]))
+        assert plan.trials == sorted(ITER0)
+        assert plan.take_file("forward_iter0_probe_fast") == (
+            f"{tmp_path}/raw/forward_iter0_probe_fast.c3d"
+        )
+        assert plan.casts["forward"].next_iteration == 1
+        assert sorted(plan.take_files()) == sorted(
+            f"{tmp_path}/raw/{t}{'.c3d' if 'probe' in t else '.csv'}" for t in ITER0
+        )
+
+
+class TestSameContent:
+    def test_a_copy_and_a_link_count_once(self, tmp_path) -> None:
+        _takes(tmp_path, *ITER0)
+        raw = tmp_path / "raw"
+        (raw / "forward_iter0_3.csv").write_bytes((raw / "forward_iter0_1.csv").read_bytes())
+        os.symlink(raw / "forward_iter0_2.csv", raw / "forward_iter0_0.csv")
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]))
+        assert plan.trials == [
+            "forward_iter0_0",
+            "forward_iter0_1",
+            "forward_iter0_probe_fast",
+            "forward_iter0_probe_slow",
+        ]
+        reasons = dict(plan.refused)
+        assert set(reasons) == {"forward_iter0_2", "forward_iter0_3"}
+        # sorted by name: the link forward_iter0_0 comes first, so it is the take
+        assert "the same content as take forward_iter0_0" in reasons["forward_iter0_2"]
+        assert "a take counts once, as forward_iter0_1" in reasons["forward_iter0_3"]
+        assert reasons["forward_iter0_3"].startswith(f"{raw}/forward_iter0_3.csv: ")
+
+    def test_a_refused_name_does_not_hide_its_copy(self, tmp_path) -> None:
+        """The first name of a content is the first one the plan places."""
+        _takes(tmp_path, "forward_iter0_1")
+        raw = tmp_path / "raw"
+        (raw / "aaa_typo.csv").write_bytes((raw / "forward_iter0_1.csv").read_bytes())
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]))
+        assert plan.trials == ["forward_iter0_1"]
+        assert "not named as the plan names takes" in dict(plan.refused)["aaa_typo"]
+
+    def test_an_unreadable_take_is_refused(self, tmp_path) -> None:
+        if os.geteuid() == 0:
+            pytest.skip("root reads any file")
+        _takes(tmp_path, "forward_iter0_1")
+        (tmp_path / "raw" / "forward_iter0_1.csv").chmod(0)
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]))
+        assert "cannot be read" in dict(plan.refused)["forward_iter0_1"]
+
+
+class TestManifests:
+    def test_the_workflow_plan_names_manifests(self, tmp_path) -> None:
+        _takes(tmp_path, *ITER0)
+        (tmp_path / "trials.tsv").write_text("trial\tnotes\n")
+        sums = tmp_path / "sums"
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]), checksums=sums, write_checksums=True)
+        assert plan.take_inputs(["forward_iter0_1"]) == [f"{sums}/takes/forward_iter0_1.json"]
+        assert plan.sheet_inputs() == [f"{sums}/trials_sheet.json"]
+        doc = json.loads((sums / "takes" / "forward_iter0_1.json").read_text())
+        assert doc["sha256"] == hashlib.sha256(b"forward_iter0_1").hexdigest()
+        assert doc["file"] == f"{tmp_path}/raw/forward_iter0_1.csv"
+
+    def test_a_plain_plan_writes_nothing(self, tmp_path) -> None:
+        _takes(tmp_path, *ITER0)
+        sums = tmp_path / "sums"
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]), checksums=sums)
+        assert not sums.exists()
+        assert plan.take_inputs(["forward_iter0_1"]) == [f"{tmp_path}/raw/forward_iter0_1.csv"]
+
+    def test_synthetic_takes_are_their_own_inputs(self, tmp_path) -> None:
+        sums = tmp_path / "sums"
+        plan = RunPlan(_cfg(tmp_path, casts=["forward"]), checksums=sums, write_checksums=True)
+        assert plan.take_inputs(["forward_iter0_1"]) == ["results/synthetic/forward_iter0_1.csv"]
+
+
+class TestTrialsSheetPath:
+    def test_a_missing_sheet_other_than_the_default_stops(self, tmp_path) -> None:
+        cfg = _cfg(tmp_path, casts=["forward"])
+        cfg["workflow"]["trials_sheet"] = str(tmp_path / "trails.tsv")
+        with pytest.raises(ConfigError, match=r"workflow.trials_sheet: '.*trails.tsv' does not"):
+            RunPlan(cfg)
+
+    def test_a_folder_is_not_a_sheet(self, tmp_path) -> None:
+        cfg = _cfg(tmp_path, casts=["forward"])
+        (tmp_path / "sheet.tsv").mkdir()
+        cfg["workflow"]["trials_sheet"] = str(tmp_path / "sheet.tsv")
+        with pytest.raises(ConfigError, match=r"is not a file"):
+            RunPlan(cfg)
+
+    def test_the_default_may_be_missing(self, tmp_path, monkeypatch) -> None:
+        monkeypatch.chdir(tmp_path)
+        cfg = _cfg(tmp_path, casts=["forward"])
+        cfg["workflow"]["trials_sheet"] = "config/trials.tsv"
+        assert RunPlan(cfg).sheet == {}
+
+    def test_a_file_that_is_not_a_tsv_is_not_read(self, tmp_path) -> None:
+        secret = tmp_path / "secret"
+        secret.write_text("root:$6$SECRETHASH:19000:0:99999:7:::\n")
+        cfg = _cfg(tmp_path, casts=["forward"])
+        cfg["workflow"]["trials_sheet"] = str(secret)
+        with pytest.raises(ConfigError, match=r"not read: a trials sheet is .* \*\.tsv") as e:
+            RunPlan(cfg)
+        assert "SECRET" not in str(e.value) and "root:" not in str(e.value)
+
+
+class TestCommandedCast:
+    def _sheet(self, tmp_path: Path, base: str) -> dict:
+        _takes(tmp_path, *ITER0)
+        rows = "".join(f"{t}\tforward\t0\t{base}\n" for t in ITER0)
+        (tmp_path / "trials.tsv").write_text("trial\tcast\titeration\ttrajectory\n" + rows)
+        return _cfg(tmp_path, casts=["forward"])
+
+    @pytest.mark.parametrize(
+        "base",
+        ["results/trajectories/forward_iter0.csv", "results/trajectories/forward_iter1.csv",
+         "reports/x.csv"],
+        ids=["iteration-0-itself", "a-later-iteration", "reports"],
+    )  # fmt: skip
+    def test_a_workflow_output_is_refused(self, tmp_path, base) -> None:
+        with pytest.raises(ConfigError, match=r"iteration 0 plays the lab's own commanded cast"):
+            RunPlan(self._sheet(tmp_path, base))
+
+    def test_a_missing_file_is_refused(self, tmp_path, monkeypatch) -> None:
+        monkeypatch.chdir(tmp_path)
+        with pytest.raises(ConfigError, match=r"take 'forward_iter0_1'.*'mine.csv' does not exist"):
+            RunPlan(self._sheet(tmp_path, "mine.csv"))
+
+    def test_the_base_is_an_input_of_iteration_0(self, tmp_path, monkeypatch) -> None:
+        monkeypatch.chdir(tmp_path)
+        (tmp_path / "mine.csv").write_text("t_s\n")
+        plan = RunPlan(
+            self._sheet(tmp_path, "mine.csv"), checksums=tmp_path / "sums", write_checksums=True
+        )
+        assert plan.step_inputs("forward", 0)["base"] == [f"{tmp_path}/sums/bases/forward.json"]
+        assert plan.step_inputs("forward", 1)["base"] == []
+        assert plan.step_args("forward", 0)[-4:-2] == ["--trajectory", "mine.csv"]

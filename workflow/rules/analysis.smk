@@ -2,6 +2,8 @@
 # to 16 takes, else about 16 jobs): one JSON and one track per take. A take the
 # analysis refuses gets a "rejected" record with its reason (the batch goes on), so one
 # bad take never stops the run; a machine error (exit 74) fails the job instead.
+# A raw take's input is its manifest (results/checksums/takes/), which changes only
+# with the take's content: a rerun follows the content, never the file's date.
 
 for _b, _batch in enumerate(PLAN.analysis_batches()):
 
@@ -9,20 +11,23 @@ for _b, _batch in enumerate(PLAN.analysis_batches()):
         name:
             f"analyze_{_b}"
         input:
-            takes=[PLAN.take_file(t) for t in _batch],
+            takes=PLAN.take_inputs(_batch),
             sheet=PLAN.sheet_inputs(),
         output:
             json=PLAN.analysis_files(_batch),
             track=PLAN.track_files(_batch),
         log:
             f"logs/analyze/batch_{_b}.log",
+        conda:
+            "../envs/flycast.yaml"
         params:
+            takes=shlex.join(PLAN.take_files(_batch)),
             config=CONFIG_FILE,
             sheet=sheet_flag(),
             cfg_hash=ANALYZE_HASH,
             code=CODE,
         shell:
-            "flycast pipeline analyze-batch {input.takes:q} --config {params.config:q}"
+            "flycast pipeline analyze-batch {params.takes} --config {params.config:q}"
             " {params.sheet} --out-dir results/analysis --track-dir results/tracks"
             " > {log:q} 2>&1"
 
@@ -39,6 +44,8 @@ rule tables:
         plan="results/tables/next_trials.csv",
     log:
         "logs/tables.log",
+    conda:
+        "../envs/flycast.yaml"
     params:
         config=CONFIG_FILE,
         sheet=sheet_flag(),

@@ -12,6 +12,8 @@ from snakemake.utils import validate
 from flycast_analysis.config import sections_hash
 from flycast_analysis.errors import ConfigError, FlycastError
 from flycast_analysis.run import (
+    CHECKSUM_DIR,
+    REPORT_PUBLISHED,
     RESOLVED_CONFIG,
     TABLES,
     RunPlan,
@@ -30,14 +32,18 @@ wildcard_constraints:
 
 # Snakemake's config (config/config.yaml, each --configfile, then --config) over the
 # package defaults, checked once (keys, types, ranges): a bad value stops even
-# `snakemake -n` with one line naming the dotted key.
+# `snakemake -n` with one line naming the dotted key. The plan brings the source
+# files' manifests (results/checksums/) up to date, even in a dry run: the inputs
+# Snakemake compares by date are those, which change only with a file's content.
 try:
     CFG = resolve_run_config(
         config, source="merged config (config files, then --config)"
     )
-    PLAN = RunPlan(CFG)
+    PLAN = RunPlan(CFG, checksums=CHECKSUM_DIR, write_checksums=True)
 except ConfigError as exc:
     raise WorkflowError(f"invalid configuration: {exc}") from None
+except OSError as exc:
+    raise WorkflowError(f"cannot plan the run: {exc}") from None
 validate(CFG, "../schemas/config.schema.yaml")
 WF = CFG["workflow"]
 SYN = WF["synthetic"]

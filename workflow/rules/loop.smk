@@ -13,6 +13,8 @@ rule shape:
         probes=PLAN.probe_outputs(),
     log:
         "logs/shape/{cast}_iter{iteration}.log",
+    conda:
+        "../envs/flycast.yaml"
     params:
         config=CONFIG_FILE,
         flags=step_flags,

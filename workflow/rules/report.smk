@@ -1,6 +1,8 @@
 # The summary report: one self-contained HTML file and a PDF with the same content,
 # and every figure of it as a PNG; all are in `snakemake --report`, with the captions
-# of workflow/report/*.rst.
+# of workflow/report/*.rst. Built in results/report/ (Snakemake deletes a job's outputs
+# when it starts), then published to reports/ by the same job, each part replaced whole:
+# a run killed meanwhile leaves the last complete report in reports/.
 
 
 report: "../report/workflow.rst"
@@ -12,24 +14,24 @@ rule report:
         tracks=PLAN.track_files(),
         loop=LOOP_FILES,
         studies=[f"results/studies/{s}.json" for s in STUDIES],
-        takes=[PLAN.take_file(t) for t in PLAN.trials],
+        takes=PLAN.take_inputs(),
         sheet=PLAN.sheet_inputs(),
         tables=list(TABLES),
     output:
         html=report(
-            "reports/summary.html",
+            "results/report/summary.html",
             caption="../report/summary.rst",
             category="Summary",
             labels={"report": "HTML"},
         ),
         pdf=report(
-            "reports/summary.pdf",
+            "results/report/summary.pdf",
             caption="../report/summary.rst",
             category="Summary",
             labels={"report": "PDF"},
         ),
         figures=report(
-            directory("reports/figures"),
+            directory("results/report/figures"),
             patterns=["{figure}.png"],
             caption="../report/figure.rst",
             category="Figures",
@@ -37,7 +39,11 @@ rule report:
         ),
     log:
         "logs/report.log",
+    conda:
+        "../envs/flycast.yaml"
     params:
+        inputs=shlex.join(PLAN.take_files()),
+        published=REPORT_PUBLISHED,
         config=CONFIG_FILE,
         sheet=sheet_flag(),
         studies=shlex.join(STUDIES),
@@ -48,9 +54,11 @@ rule report:
         "flycast pipeline report --config {params.config:q} {params.sheet}"
         " --analyses {input.analyses:q} --tracks {input.tracks:q}"
         " --trajectories {input.loop:q} --studies-dir results/studies"
-        " --studies {params.studies} --inputs {input.takes:q}"
+        " --studies {params.studies} --inputs {params.inputs}"
         " --peak-to-peak {input.tables[0]:q} --summary {input.tables[1]:q}"
         " --rejected {input.tables[2]:q} --plan {input.tables[3]:q}"
         " --snakemake-version {params.smk}"
         " --html {output.html:q} --pdf {output.pdf:q}"
         " --figures-dir {output.figures:q} > {log:q} 2>&1"
+        " && flycast pipeline publish-report --html {output.html:q} --pdf {output.pdf:q}"
+        " --figures-dir {output.figures:q} --to {params.published:q} >> {log:q} 2>&1"

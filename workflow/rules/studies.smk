@@ -13,6 +13,8 @@ rule study:
         "logs/studies/{study}.log",
     wildcard_constraints:
         study=r"(?!sweep$)[a-z0-9][a-z0-9-]*",
+    conda:
+        "../envs/flycast.yaml"
     params:
         config=CONFIG_FILE,
         cfg_hash=ALL_HASH,
@@ -35,6 +37,8 @@ rule study_sweep_chunk:
         "logs/studies/sweep_chunk_{chunk}.log",
     wildcard_constraints:
         chunk=r"\d+",
+    conda:
+        "../envs/flycast.yaml"
     params:
         config=CONFIG_FILE,
         chunks=SWEEP_CHUNKS,
@@ -56,6 +60,8 @@ rule study_sweep:
         figures=directory("results/studies/sweep"),
     log:
         "logs/studies/sweep.log",
+    conda:
+        "../envs/flycast.yaml"
     params:
         config=CONFIG_FILE,
         cfg_hash=ALL_HASH,

@@ -16,6 +16,8 @@ if PLAN.synthetic:
                 csv=[PLAN.take_file(t) for t in _takes],
             log:
                 f"logs/make_takes/group_{_g}.log",
+            conda:
+                "../envs/flycast.yaml"
             params:
                 config=CONFIG_FILE,
                 takes=shlex.join(PLAN.synthetic_take_args(_takes)),
