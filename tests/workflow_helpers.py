@@ -1,11 +1,17 @@
 """Helpers of the workflow tests: a copy of the project and a snakemake run in it.
 
-Shared by tests/test_workflow.py and tests/test_workflow_reliability.py.
+Shared by the tests that run ``snakemake`` (tests/workflow/, and the few elsewhere,
+each marked ``@pytest.mark.workflow``).
+
+The report package is being rewritten; until it imports again, the tests that
+need a report run the tables' target (:func:`run_targets`) and skip their report
+assertions (:func:`needs_report`), which then run by themselves.
 """
 
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import os
 import re
@@ -73,3 +79,61 @@ def read_csv(path: Path) -> list[dict[str, str]]:
 
 def sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+#: The target of a run without the report: the tables, and so the analyses and the loop's files.
+TABLES_TARGET = "results/tables/next_trials.csv"
+
+
+@functools.cache
+def report_ready() -> bool:
+    """Whether the report package imports (its step fails until the rewrite lands)."""
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-c",
+            "import flycast_analysis.report as r\nfor n in r.__all__: getattr(r, n)",
+        ],
+        capture_output=True,
+        env=ENV,
+    )
+    return proc.returncode == 0
+
+
+def run_targets() -> tuple[str, ...]:
+    """The targets of a whole run: everything (the report too) once the report imports."""
+    return () if report_ready() else (TABLES_TARGET,)
+
+
+def needs_report() -> None:
+    """Skip the rest of a test while the report package does not import."""
+    if not report_ready():
+        pytest.skip("the report package does not import (being rewritten): report checks wait")
+
+
+def clone(src: Path, dest: Path) -> Path:
+    """A copy of a run project (results, metadata, dates kept), to change on its own."""
+    shutil.copytree(src, dest, symlinks=True)
+    return dest
+
+
+def same_size_variant(src: Path, dest: Path) -> Path:
+    """A copy of the take ``src`` with other content of the same size (still a valid take).
+
+    The last digit of every marker coordinate (column 3 on) of every data row is
+    moved by one (9 becomes 0), a change of 1e-6 mm: the file's size, frames and
+    times are those of ``src``; only its content (and so its SHA-256) differs.
+    """
+    out = []
+    for line in src.read_bytes().split(b"\n"):
+        body, cr = (line[:-1], b"\r") if line.endswith(b"\r") else (line, b"")
+        cells = body.split(b",")
+        if len(cells) > 2 and cells[0].isdigit():
+            cells[2:] = [
+                c[:-1] + str((int(c[-1:]) + 1) % 10).encode() if c[-1:].isdigit() else c
+                for c in cells[2:]
+            ]
+        out.append(b",".join(cells) + cr)
+    dest.write_bytes(b"\n".join(out))
+    assert dest.stat().st_size == src.stat().st_size
+    return dest

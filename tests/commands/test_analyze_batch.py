@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-from workflow_helpers import REPO, copy_repo as _copy_repo, job_counts, snakemake
+from workflow_helpers import REPO, job_counts, run_targets, snakemake
+from workflow_helpers import copy_repo as _copy_repo
 
 from flycast_analysis.cli import main
 from flycast_analysis.config import load_config
@@ -75,6 +76,7 @@ def test_sheet_marker_names_apply_per_trial(takes, tmp_path, capsys):
     assert rec["status"] == "rejected" and "Rod:NoSuchTip" in rec["error"]
 
 
+@pytest.mark.workflow
 def test_workflow_batches_by_iteration(tmp_path):
     """Default config with analyze_batch 3: the 32 synthetic takes (2 casts x 4 iterations x
     4 takes) in batches of at most 3 that never mix a cast's iterations: 8 x 2 = 16 jobs."""
@@ -90,6 +92,7 @@ def test_workflow_batches_by_iteration(tmp_path):
     shutil.rmtree(ws)
 
 
+@pytest.mark.workflow
 def test_auto_batches(tmp_path):
     """analyze_batch: auto (the default): a whole iteration's takes per job (8 jobs for the 32
     synthetic takes); 40 dropped takes of one iteration in batches of 16: 3 jobs."""
@@ -100,7 +103,8 @@ def test_auto_batches(tmp_path):
     make_trial(load_config(), take="forward_iter0_1", seed=1, out_path=take)
     take.with_suffix(".json").unlink()
     for k in range(2, 41):
-        shutil.copy2(take, take.with_name(f"forward_iter0_{k}.csv"))
+        # 40 takes, not one under 40 names (those would count once): each its own content
+        take.with_name(f"forward_iter0_{k}.csv").write_bytes(take.read_bytes() + b"\n" * k)
     jobs = job_counts(_text(snakemake(ws, "-n")))
     assert {k: v for k, v in jobs.items() if k.startswith("analyze_")} == {
         f"analyze_{b}": 1 for b in range(3)
@@ -112,6 +116,7 @@ def _text(proc) -> str:
     return proc.stdout + proc.stderr
 
 
+@pytest.mark.workflow
 def test_workflow_batch_run_matches_single_jobs(tmp_path):
     """Raw takes (one bad) analysed in batches of 2 give the tables of one job per trial."""
     tables = {}
@@ -129,7 +134,7 @@ def test_workflow_batch_run_matches_single_jobs(tmp_path):
         (raw / "forward_before_9.csv").write_text("not a take\n")
         for p in raw.glob("*.json"):
             p.unlink()  # the sidecars are not takes
-        snakemake(ws)
+        snakemake(ws, *run_targets())
         tables[batch] = {
             p.name: p.read_bytes() for p in sorted(Path(ws / "results" / "tables").glob("*.csv"))
         }

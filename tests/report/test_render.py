@@ -287,6 +287,7 @@ def _first_page_cells(page: str) -> list[list[str]]:
 
 
 @pytest.mark.slow
+@pytest.mark.workflow
 class TestDefaultRun:
     def test_default_workflow_report(self, tmp_path):
         from workflow_helpers import REPO, snakemake

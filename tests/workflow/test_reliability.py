@@ -45,6 +45,8 @@ from workflow_helpers import (
     snakemake,
 )
 
+pytestmark = pytest.mark.workflow
+
 SMALL = REPO / ".test" / "config" / "config.yaml"
 
 

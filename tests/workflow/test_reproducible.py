@@ -31,11 +31,15 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from workflow_helpers import ENV, REPO, SNAKEMAKE, copy_repo as _copy_repo, snakemake
+from workflow_helpers import ENV, REPO, SNAKEMAKE, snakemake
+from workflow_helpers import copy_repo as _copy_repo
 
 from flycast_analysis.io import read_motive_csv, read_trajectory_csv
 
-pytestmark = pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed")
+pytestmark = [
+    pytest.mark.workflow,
+    pytest.mark.skipif(SNAKEMAKE is None, reason="snakemake not installed"),
+]
 
 TEST_CONFIG = REPO / ".test" / "config" / "config.yaml"
 DEFAULT_CONFIG = REPO / "config" / "config.yaml"

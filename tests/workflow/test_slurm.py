@@ -35,7 +35,7 @@ import paths
 import pytest
 import yaml
 
-pytestmark = pytest.mark.slurm
+pytestmark = [pytest.mark.slurm, pytest.mark.workflow]
 
 REPO = paths.REPO
 VENV_BIN = Path(sys.executable).parent

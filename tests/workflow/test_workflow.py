@@ -35,6 +35,8 @@ from workflow_helpers import (
 )
 from workflow_helpers import copy_repo as _copy_repo
 
+pytestmark = pytest.mark.workflow
+
 
 class TestDryRun:
     def test_default_config_job_counts(self, tmp_path):
