@@ -7,7 +7,7 @@
 # before any job, naming the dotted key. Every key is documented in config/README.md.
 
 workflow:
-  raw_dir: data/raw               # the lab's takes: every *.csv here is one Motive take
+  raw_dir: data/raw               # the lab's takes: every *.csv (Motive) and *.c3d here is one take
   trials_sheet: config/trials.tsv # optional per-take metadata (tab-separated)
   casts: [forward, back]          # the casts the lab runs (section 6.1)
   synthetic:                      # the bundled simulator playing the lab, when raw_dir is empty

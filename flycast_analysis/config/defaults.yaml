@@ -320,8 +320,8 @@ studies:
 workflow:
   # The Snakemake workflow (snakemake --cores 2): what it runs on and what it makes. Checked
   # against workflow/schemas/config.schema.yaml (types) after it is merged over these defaults.
-  raw_dir: data/raw               # the lab's takes: every *.csv here is one Motive take
-  trials_sheet: config/trials.tsv # optional per-take metadata (tab-separated); missing: none
+  raw_dir: data/raw               # the lab's takes: every *.csv (Motive) and *.c3d here is one take
+  trials_sheet: config/trials.tsv # optional per-take metadata (*.tsv); this default may be missing
   casts: [forward, back]          # the casts the lab runs (presets of the casts section; section 6.1)
   synthetic:                      # the bundled simulator playing the lab, when raw_dir is empty
     enabled_when_no_raw: true     # false: an empty raw folder plans the lab's first takes instead

@@ -43,7 +43,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ._atomic import write_text_atomic
+from ._atomic import atomic_path
 
 #: A stat key whose ctime is this close to the hashing time is not cached [s].
 RACY_S = 2.0
@@ -166,7 +166,10 @@ def update_manifest(file: str | Path, manifest: str | Path) -> tuple[SourceDiges
         return digest, False
     changed = cached is None or cached.sha256 != digest.sha256
     old = None if changed else os.stat(m)
-    write_text_atomic(m, digest.to_json())
+    # renamed into place but not fsynced (a few ms each, for hundreds of takes): a
+    # manifest a crash leaves empty reads as missing, which reruns its take, the safe side
+    with atomic_path(m) as tmp:
+        tmp.write_text(digest.to_json(), encoding="utf-8")
     if old is not None:
         with contextlib.suppress(OSError):
             os.utime(m, ns=(old.st_atime_ns, old.st_mtime_ns))

@@ -18,15 +18,17 @@ properties:
     properties:
       raw_dir:
         description: >
-          Folder of real trials: every `*.csv` directly in it (names of
-          letters, digits, `_` and `-`) is one Motive CSV take. Never written.
+          Folder of real trials: every `*.csv` (Motive CSV) and `*.c3d` file
+          directly in it (names of letters, digits, `_` and `-`) is one take;
+          any other entry (hidden ones aside) is a rejected row. Never written.
         type: string
         minLength: 1
       trials_sheet:
         description: >
           Optional tab-separated sheet of per-trial metadata (columns trial,
           cast, condition, iteration, tip_marker, handle_markers, trajectory,
-          notes). A missing file is an empty sheet.
+          notes), named `*.tsv`. The default path may be missing (an empty
+          sheet); any other path must exist.
         type: string
         minLength: 1
       casts:
