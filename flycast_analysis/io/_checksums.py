@@ -20,11 +20,11 @@ the run (never in the future): a changed content reruns what reads the
 file, a changed date alone reruns nothing.
 
 Hashing every take on every run would cost a read of the whole raw folder, so
-the manifest also keeps the file's stat key, ``(st_dev, st_ino, st_size,
+the manifest also keeps the file's stat key, ``(st_ino, st_size,
 st_mtime_ns, st_ctime_ns)``, and the digest is computed again only when the
 key changes. The ctime is what catches ``cp -p``: copying onto an existing
 take keeps its inode, and ``-p`` restores size and mtime, but the kernel sets
-the ctime on every write and no tool can set it back (``rsync -a`` and
+the ctime on every write and no tool can set it back, short of the system clock (``rsync -a`` and
 ``tar x`` create a new inode as well). A key whose ctime is within
 :data:`RACY_S` of the moment of hashing is not kept (the file may still be
 written in the same clock tick: git's "racy" entries), so the next run hashes
@@ -47,6 +47,8 @@ from ._atomic import atomic_path
 
 #: A stat key whose ctime is this close to the hashing time is not cached [s].
 RACY_S = 2.0
+#: Entries of a stat key (inode, size, mtime, ctime).
+_KEY_LEN = 4
 #: Hashing reads this much at a time [bytes].
 _CHUNK = 1 << 20
 #: Largest manifest read [bytes] (a manifest is ~300 bytes; anything bigger is not one).
@@ -64,8 +66,10 @@ class SourceDigest:
     sha256 : str
         SHA-256 of its content [hex].
     stat_key : tuple of int or None
-        ``(st_dev, st_ino, st_size, st_mtime_ns, st_ctime_ns)`` of the file
-        when it was hashed; None: not to be trusted (hash again next time).
+        ``(st_ino, st_size, st_mtime_ns, st_ctime_ns)`` of the file when it
+        was hashed; None: not to be trusted (hash again next time). No
+        ``st_dev``: a network file system's differs from host to host (the
+        cluster's jobs plan the run too), and the inode is the server's.
     """
 
     file: str
@@ -87,7 +91,7 @@ class SourceDigest:
 
 
 def _stat_key(st: os.stat_result) -> tuple[int, ...]:
-    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+    return (st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
 
 
 def file_sha256(path: str | Path) -> str:
@@ -114,7 +118,7 @@ def read_manifest(manifest: str | Path) -> SourceDigest | None:
         return None
     if not (
         key is None
-        or (isinstance(key, list) and len(key) == 5 and all(type(k) is int for k in key))
+        or (isinstance(key, list) and len(key) == _KEY_LEN and all(type(k) is int for k in key))
     ):
         return None
     return SourceDigest(file, sha, tuple(key) if key is not None else None)
@@ -142,7 +146,7 @@ def digest_source(file: str | Path, cached: SourceDigest | None = None) -> Sourc
         key = after  # written while it was read: read it again
     else:
         return SourceDigest(name, sha, None)  # still being written: hash it again next run
-    racy = key[4] > started_ns - int(RACY_S * 1e9)
+    racy = key[3] > started_ns - int(RACY_S * 1e9)
     return SourceDigest(name, sha, None if racy else key)
 
 

@@ -129,7 +129,7 @@ class TestUpdateManifest:
         assert not changed
         # the cache now holds the new key, under the manifest's old mtime
         assert read_manifest(m).stat_key == digest.stat_key is not None
-        assert digest.stat_key[3] == ns
+        assert digest.stat_key[2] == ns  # (inode, size, mtime, ctime)
         assert m.stat().st_mtime_ns == m_stat.st_mtime_ns
 
     def test_recent_change_is_not_cached(self, take, tmp_path, monkeypatch):
@@ -177,7 +177,7 @@ class TestUpdateManifest:
 
 class TestSourceDigest:
     def test_round_trip(self, tmp_path):
-        d = SourceDigest("data/raw/t1.csv", "a" * 64, (1, 2, 3, 4, 5))
+        d = SourceDigest("data/raw/t1.csv", "a" * 64, (2, 3, 4, 5))
         p = tmp_path / "m.json"
         p.write_text(d.to_json())
         assert read_manifest(p) == d
