@@ -189,7 +189,7 @@ class TestSilentEmpties:
         (raw / "readme.txt").write_text("session 1\n")
         same_size_variant(raw / "forward_iter0_1.csv", raw / "foward_iter0_2.csv")
         proc = snakemake(ws, *run_targets())
-        assert "not a take:" in _text(proc)
+        assert "refused: data/raw/notes.tsv: a file, not a take" in _text(proc)
         rejected = {r["trial"]: r["error"] for r in read_csv(ws / "results/tables/rejected.csv")}
         assert set(rejected) == {"notes.tsv", "readme.txt", "foward_iter0_2"}
         for name in ("notes.tsv", "readme.txt"):

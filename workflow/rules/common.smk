@@ -55,7 +55,7 @@ ALL_HASH = sections_hash(CFG)
 TAKE_HASH = sections_hash(CFG, ("rod", "arm", "casts", "simulation", "export"))
 ANALYZE_HASH = sections_hash(CFG, ("tracks", "analysis", "rod"))
 for _entry, _reason in PLAN.refused:
-    logger.warning(f"not a take: {_reason}")
+    logger.warning(f"refused: {_reason}")
 STUDIES = PLAN.studies
 LOOP_FILES = PLAN.loop_files()
 
