@@ -167,7 +167,8 @@ class RunPlan:
         if p.is_file():
             return
         default = str(default_config()["workflow"]["trials_sheet"])
-        if os.path.normpath(self.sheet_file) == os.path.normpath(default) and not p.exists():
+        # the default place (relative, or the same file named absolutely) may hold no sheet
+        if os.path.abspath(self.sheet_file) == os.path.abspath(default) and not p.exists():
             return
         what = "is not a file" if p.exists() else "does not exist"
         raise ConfigError(
