@@ -413,7 +413,8 @@ def make_results(tmp_path: Path, *, flag_columns: bool = False) -> dict[str, Any
     for d in (raw, ana, trk, tmp_path / "results" / "trajectories"):
         d.mkdir(parents=True)
     for trial, p2p in [*VALUES.items(), (REJECTED_TAKE, 0.0)]:
-        (raw / f"{trial}.csv").write_bytes(b"Format Version,1.25\n")
+        # each its own content: two names of one content count as one take
+        (raw / f"{trial}.csv").write_bytes(f"Format Version,1.25,Take Name,{trial}\n".encode())
         k = int(trial.split("_iter")[1].split("_")[0])
         if trial == REJECTED_TAKE:
             rec: dict[str, Any] = {"trial": trial, "status": "rejected", "error": REJECTED_ERROR}

@@ -67,7 +67,8 @@ def _project(tmp_path, takes, sheet_rows=(), **workflow):
     raw = tmp_path / "data" / "raw"
     raw.mkdir(parents=True)
     for t in takes:
-        (raw / f"{t}.csv").write_text("Format Version,1.25\n")
+        # each its own content: two names of one content count as one take
+        (raw / f"{t}.csv").write_text(f"Format Version,1.25,Take Name,{t}\n")
     sheet = tmp_path / "config" / "trials.tsv"
     sheet.parent.mkdir()
     sheet.write_text(SHEET_HEADER + "".join("\t".join(r) + "\n" for r in sheet_rows))
