@@ -47,13 +47,21 @@ DEFAULT_CONFIG = REPO / "config" / "config.yaml"
 _STAMP = re.compile(r"\d{4}-\d\d-\d\d \d\d:\d\d:\d\d")
 
 
+#: Under results/ but not compared byte for byte: the report as built (compared, its one
+#: timestamp masked, as published in reports/) and the takes' manifests (their stat keys
+#: are this copy's inodes and dates: a cache, not a result).
+_NOT_COMPARED = ("results/report/", "results/checksums/")
+
+
 def _files(ws: Path, top: str = "results") -> dict[str, bytes]:
-    """{relative path: bytes} of every file under ws/top, temporaries excluded."""
+    """{relative path: bytes} of every file under ws/top, temporaries and _NOT_COMPARED excluded."""
     root = ws / top
     return {
-        p.relative_to(ws).as_posix(): p.read_bytes()
+        rel: p.read_bytes()
         for p in sorted(root.rglob("*"))
-        if p.is_file() and not p.name.endswith(".tmp")
+        if p.is_file()
+        and not p.name.endswith(".tmp")
+        and not (rel := p.relative_to(ws).as_posix()).startswith(_NOT_COMPARED)
     }
 
 
