@@ -2,16 +2,11 @@
 
 Shared by the tests that run ``snakemake`` (tests/workflow/, and the few elsewhere,
 each marked ``@pytest.mark.workflow``).
-
-The report package is being rewritten; until it imports again, the tests that
-need a report run the tables' target (:func:`run_targets`) and skip their report
-assertions (:func:`needs_report`), which then run by themselves.
 """
 
 from __future__ import annotations
 
 import csv
-import functools
 import hashlib
 import os
 import re
@@ -83,32 +78,6 @@ def sha256(path: Path) -> str:
 
 #: The target of a run without the report: the tables, and so the analyses and the loop's files.
 TABLES_TARGET = "results/tables/next_trials.csv"
-
-
-@functools.cache
-def report_ready() -> bool:
-    """Whether the report package imports (its step fails until the rewrite lands)."""
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-c",
-            "import flycast_analysis.report as r\nfor n in r.__all__: getattr(r, n)",
-        ],
-        capture_output=True,
-        env=ENV,
-    )
-    return proc.returncode == 0
-
-
-def run_targets() -> tuple[str, ...]:
-    """The targets of a whole run: everything (the report too) once the report imports."""
-    return () if report_ready() else (TABLES_TARGET,)
-
-
-def needs_report() -> None:
-    """Skip the rest of a test while the report package does not import."""
-    if not report_ready():
-        pytest.skip("the report package does not import (being rewritten): report checks wait")
 
 
 def clone(src: Path, dest: Path) -> Path:

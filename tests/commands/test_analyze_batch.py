@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from workflow_helpers import REPO, job_counts, run_targets, snakemake
+from workflow_helpers import REPO, job_counts, snakemake
 from workflow_helpers import copy_repo as _copy_repo
 
 from flycast_analysis.cli import main
@@ -134,7 +134,7 @@ def test_workflow_batch_run_matches_single_jobs(tmp_path):
         (raw / "forward_before_9.csv").write_text("not a take\n")
         for p in raw.glob("*.json"):
             p.unlink()  # the sidecars are not takes
-        snakemake(ws, *run_targets())
+        snakemake(ws)
         tables[batch] = {
             p.name: p.read_bytes() for p in sorted(Path(ws / "results" / "tables").glob("*.csv"))
         }

@@ -14,8 +14,8 @@ one repeat and two probes each), run once to the tables:
 * a file that is not a take, or a take of a cast that is not configured, is a
   row of ``rejected.csv`` saying why; a C3D take is a take.
 
-The report package is being rewritten: until it imports, the runs stop at the
-tables and the report's assertions are skipped (workflow_helpers.needs_report).
+Each run is the whole workflow, the report included: its checksum appendix and
+its rejected takes are checked too.
 """
 
 from __future__ import annotations
@@ -35,9 +35,7 @@ from workflow_helpers import (
     clone,
     copy_repo,
     job_counts,
-    needs_report,
     read_csv,
-    run_targets,
     same_size_variant,
     sha256,
     snakemake,
@@ -62,15 +60,15 @@ def _text(proc: subprocess.CompletedProcess) -> str:
 
 @pytest.fixture(scope="module")
 def lab(tmp_path_factory) -> Path:
-    """A project whose raw folder holds the takes of iterations 0 and 1, run to the tables."""
+    """A project whose raw folder holds the takes of iterations 0 and 1, run once."""
     root = tmp_path_factory.mktemp("rawtakes")
     synthetic = copy_repo(root / "synthetic", SMALL)
     snakemake(synthetic, TABLES_TARGET)
     project = copy_repo(root / "project", SMALL)
     for t in TAKES:
         shutil.copy2(synthetic / "results" / "synthetic" / f"{t}.csv", project / "data" / "raw")
-    snakemake(project, *run_targets())
-    assert "Nothing to be done" in _text(snakemake(project, "-n", *run_targets()))
+    snakemake(project)
+    assert "Nothing to be done" in _text(snakemake(project, "-n"))
     return project
 
 
@@ -110,21 +108,21 @@ class TestContentNotDate:
         _replace_keeping_date(how, take, other)
         new_sha = sha256(take)
         assert new_sha != old_sha
-        dry = snakemake(ws, "-n", *run_targets())
+        dry = snakemake(ws, "-n")
         jobs = job_counts(_text(dry))
         # the take's iteration (0) is analysed again, and the files designed from it
         # (iterations 1 and 2) and the tables follow; iteration 1's takes do not
         assert jobs.get("analyze_0") == 1 and "analyze_1" not in jobs, jobs
         assert jobs.get("shape") == 2 and jobs.get("tables") == 1, jobs
-        snakemake(ws, *run_targets())
+        assert jobs.get("report") == 1, jobs
+        snakemake(ws)
         for p, old in before.items():
             assert (ws / p).read_bytes() != old, p
         assert shaped.stat().st_mtime_ns > shaped_mtime  # written again from the new analysis
         manifest = json.loads((ws / "results/checksums/takes/forward_iter0_1.json").read_text())
         assert manifest["sha256"] == new_sha
-        assert "Nothing to be done" in _text(snakemake(ws, "-n", *run_targets()))
-        needs_report()
-        assert jobs.get("report") == 1
+        assert "Nothing to be done" in _text(snakemake(ws, "-n"))
+        # the report's SHA-256 appendix names the take's new content
         page = (ws / "reports/summary.html").read_text()
         assert new_sha in page and old_sha not in page
 
@@ -132,7 +130,7 @@ class TestContentNotDate:
         ws = clone(lab, tmp_path / "ws")
         for t in TAKES[:2]:
             os.utime(ws / f"data/raw/{t}.csv")  # touch
-        assert "Nothing to be done" in _text(snakemake(ws, "-n", *run_targets()))
+        assert "Nothing to be done" in _text(snakemake(ws, "-n"))
 
 
 class TestFutureDate:
@@ -141,14 +139,14 @@ class TestFutureDate:
         take = ws / "data/raw/forward_iter0_1.csv"
         subprocess.run(["touch", "-d", "2030-01-01", str(take)], check=True)
         outputs = sorted(p.relative_to(ws) for p in (ws / "results").rglob("*") if p.is_file())
-        proc = snakemake(ws, *run_targets())
+        proc = snakemake(ws)
         assert "Nothing to be done" in _text(proc)
         # a run that does analyse the take (forced) passes Snakemake's date check
-        proc = snakemake(ws, *run_targets(), "--forcerun", "analyze_0")
+        proc = snakemake(ws, "--forcerun", "analyze_0")
         assert "clock skew" not in _text(proc) and "older modification time" not in _text(proc)
         after = sorted(p.relative_to(ws) for p in (ws / "results").rglob("*") if p.is_file())
         assert after == outputs  # nothing deleted
-        assert "Nothing to be done" in _text(snakemake(ws, "-n", *run_targets()))
+        assert "Nothing to be done" in _text(snakemake(ws, "-n"))
 
     def test_a_changed_take_dated_2030_reruns_once(self, lab, tmp_path):
         ws = clone(lab, tmp_path / "ws")
@@ -156,10 +154,10 @@ class TestFutureDate:
         same_size_variant(take, tmp_path / "other.csv")
         shutil.copyfile(tmp_path / "other.csv", take)
         subprocess.run(["touch", "-d", "2030-01-01", str(take)], check=True)
-        jobs = job_counts(_text(snakemake(ws, "-n", *run_targets())))
+        jobs = job_counts(_text(snakemake(ws, "-n")))
         assert jobs.get("analyze_1") == 1 and "analyze_0" not in jobs, jobs
-        snakemake(ws, *run_targets())
-        assert "Nothing to be done" in _text(snakemake(ws, "-n", *run_targets()))
+        snakemake(ws)
+        assert "Nothing to be done" in _text(snakemake(ws, "-n"))
 
 
 class TestSameTakeTwice:
@@ -168,7 +166,7 @@ class TestSameTakeTwice:
         raw = ws / "data/raw"
         os.symlink("forward_iter0_1.csv", raw / "forward_iter0_2.csv")
         shutil.copy2(raw / "forward_iter1_1.csv", raw / "forward_iter1_2.csv")
-        snakemake(ws, *run_targets())
+        snakemake(ws)
         rejected = {r["trial"]: r["error"] for r in read_csv(ws / "results/tables/rejected.csv")}
         assert set(rejected) == {"forward_iter0_2", "forward_iter1_2"}
         assert "the same content as take forward_iter0_1" in rejected["forward_iter0_2"]
@@ -176,7 +174,6 @@ class TestSameTakeTwice:
         peak = {r["trial"] for r in read_csv(ws / "results/tables/peak_to_peak.csv")}
         assert peak == set(TAKES)
         assert not (ws / "results/analysis/forward_iter0_2.json").exists()
-        needs_report()
         page = html.unescape((ws / "reports/summary.html").read_text())
         assert rejected["forward_iter0_2"] in page
 
@@ -188,7 +185,7 @@ class TestSilentEmpties:
         (raw / "notes.tsv").write_text("trial\tnotes\n")
         (raw / "readme.txt").write_text("session 1\n")
         same_size_variant(raw / "forward_iter0_1.csv", raw / "foward_iter0_2.csv")
-        proc = snakemake(ws, *run_targets())
+        proc = snakemake(ws)
         assert "refused: data/raw/notes.tsv: a file, not a take" in _text(proc)
         rejected = {r["trial"]: r["error"] for r in read_csv(ws / "results/tables/rejected.csv")}
         assert set(rejected) == {"notes.tsv", "readme.txt", "foward_iter0_2"}
@@ -230,7 +227,7 @@ class TestSilentEmpties:
         assert f"data/raw/{name}.c3d" in analyze
         inputs = report.split(" --inputs ", 1)[1].split(" --", 1)[0].split()
         assert inputs == [f"data/raw/{t}.c3d" if t == name else f"data/raw/{t}.csv" for t in TAKES]
-        snakemake(ws, *run_targets())
+        snakemake(ws)
         record = json.loads((ws / f"results/analysis/{name}.json").read_text())
         assert record.get("status") != "rejected", record
         assert 0 < record["peak_to_peak_m"] < 10
@@ -240,14 +237,13 @@ class TestSilentEmpties:
         peak = {r["trial"] for r in read_csv(ws / "results/tables/peak_to_peak.csv")}
         assert peak == set(TAKES)
         assert read_csv(ws / "results/tables/rejected.csv") == []
-        needs_report()
         page = (ws / "reports/summary.html").read_text()
         assert f"data/raw/{name}.c3d" in page and manifest["sha256"] in page
 
     def test_one_stray_file_is_no_synthetic_lab(self, tmp_path):
         ws = copy_repo(tmp_path / "ws", SMALL)
         (ws / "data/raw/notes.txt").write_text("to do\n")
-        proc = snakemake(ws, "-n", *run_targets())
+        proc = snakemake(ws, "-n")
         jobs = job_counts(_text(proc))
         assert not any(j.startswith("make_takes") for j in jobs), jobs
         assert "data/raw/notes.txt: a file, not a take" in _text(proc)

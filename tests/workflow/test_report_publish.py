@@ -3,7 +3,7 @@
 Snakemake deletes a job's outputs when the job starts; the report job's
 outputs are in ``results/report/``, and ``reports/`` (what the user reads) is
 replaced by the job only once the new report is complete. The report's own
-content is not under test here (its package is being rewritten): a stand-in
+content is not under test here (tests/report/ test it): a stand-in
 for ``flycast pipeline report`` writes a small report tagged by
 ``$FAKE_REPORT_TAG``, after ``$FAKE_REPORT_SLEEP`` seconds; every other step,
 the publishing one included, is the real ``flycast``.
