@@ -28,10 +28,9 @@ the ctime on every write and no tool can set it back, short of setting the
 system clock back (``rsync -a`` and ``tar x`` create a new inode as well). A
 key whose ctime is within :data:`RACY_S` of the moment of hashing is not kept
 (the file may still be written in the same clock tick: git's "racy" entries),
-so the next run hashes
-that file again. When only the key changes (a ``touch``, a ``chmod``, a new
-hard link), the manifest is rewritten with the new key and its old mtime put
-back, so that nothing reruns.
+so the next run hashes that file again. When only the key changes (a
+``touch``, a ``chmod``, a new hard link), the manifest is rewritten with the
+new key and its old mtime put back, so that nothing reruns.
 """
 
 from __future__ import annotations
