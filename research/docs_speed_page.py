@@ -52,9 +52,7 @@ def page() -> str:
     rows = "\n".join(
         [
             _row("`flycast study robustness`", "bench-robustness.json", "≤ 8 s wall"),
-            _row(
-                "`flycast shape --simulate --iteration 3`", "bench-shape.json", "≤ 10 s wall"
-            ),
+            _row("`flycast shape --simulate --iteration 3`", "bench-shape.json", "≤ 10 s wall"),
             _row("`flycast study sweep` (225 cells × 3)", "bench-sweep.json", "≤ 8 s wall"),
             _row("`flycast study montecarlo --n 1000`", "bench-montecarlo.json", "≤ 10 s wall"),
         ]
@@ -74,34 +72,44 @@ regenerates one, `research/docs_speed_page.py` this page).
 `simulate_cast` and {q(sim["ms_per_cast_batch"], ".2f", "bench-sim.json", "ms_per_cast_batch")} ms
 per cast in one `simulate_batch` call of {q(sim["n_batch"], "d", "bench-sim.json", "n_batch")} casts
 ({q(sim["batch_speedup"], ".1f", "bench-sim.json", "batch_speedup")}× fewer; each batch cast equals
-its single cast within {q(sim["batch_tip_max_diff_vs_single_m"], ".0e", "bench-sim.json",
-"batch_tip_max_diff_vs_single_m")} m at the tip), at a load of
+its single cast within {
+        q(
+            sim["batch_tip_max_diff_vs_single_m"],
+            ".0e",
+            "bench-sim.json",
+            "batch_tip_max_diff_vs_single_m",
+        )
+    } m at the tip), at a load of
 {q(sim["load_average_1min"], ".1f", "bench-sim.json", "load_average_1min")}. The RK4 kernel alone:
 {q(sim["ms_per_cast"], ".2f", "bench-sim.json", "ms_per_cast")} ms per cast, against
 {q(sim["mujoco_ms_per_cast"], ".1f", "bench-sim.json", "mujoco_ms_per_cast")} ms for MuJoCo stepping
-the same chain in C. The batch kernel lays one cast per SIMD lane and spreads chunks of casts over the
-cores; the first call for a link count compiles for about half a minute, later processes load numba's
-cache.
+the same chain in C. The batch kernel lays one cast per SIMD lane and spreads chunks of casts
+over the cores; the first call for a link count compiles for about half a minute, later
+processes load numba's cache.
 
 ## What a lab waits for
 
-Wall and CPU time of the command in a fresh process, the casts it simulates, and those casts times the
-batch floor (the time they would take at `ms_per_cast_batch`, measured in the same run):
+Wall and CPU time of the command in a fresh process, the casts it simulates, and those casts
+times the batch floor (the time they would take at `ms_per_cast_batch`, measured in the same
+run):
 
 | command | wall | CPU | goal | casts | casts × floor | load |
 |---|---|---|---|---|---|---|
 {rows}
 
-One design step of the lab's loop (`python benchmarks/bench_twin_step.py`: the twin update's first step,
-calibration and design, then one later update): {q(tw["first_step_cpu_s"], ".1f",
-"bench-twin-step.json", "first_step_cpu_s")} s and {q(tw["update_step_cpu_s"], ".1f",
-"bench-twin-step.json", "update_step_cpu_s")} s of CPU (goal ≤ 5 s).
+One design step of the lab's loop (`python benchmarks/bench_twin_step.py`: the twin update's
+first step, calibration and design, then one later update): {
+        q(tw["first_step_cpu_s"], ".1f", "bench-twin-step.json", "first_step_cpu_s")
+    } s and {
+        q(tw["update_step_cpu_s"], ".1f", "bench-twin-step.json", "update_step_cpu_s")
+    } s of CPU (goal ≤ 5 s).
 
 Where the time goes: the robustness study and Monte Carlo are dominated by the twin's design (its
 least-squares search on the twin) and by the measurement of every cast (RSP, arm stop, the tip's
-point-set diameter); the sweep by the paper's identification (a least-squares fit per take, about 60 %
-of its CPU), which batching cannot shorten without changing its numbers; the simulation is a few per
-cent of the sweep. On a loaded machine the wall times above rise by up to 3×.
+point-set diameter); the sweep by the paper's identification (a least-squares fit per take,
+about 60 % of its CPU), which batching cannot shorten without changing its numbers; the
+simulation is a few per cent of the sweep. On a loaded machine the wall times above rise by up
+to 3×.
 
 ## A take's analysis
 
@@ -112,8 +120,9 @@ cent of the sweep. On a loaded machine the wall times above rise by up to 3×.
   pyarrow.
 - `python benchmarks/bench_analyze.py`: the same analysis in a running process,
   {q(an["ms_per_trial"], ".1f", "bench-analyze.json", "ms_per_trial")} ms per take.
-- `python benchmarks/bench_pipeline.py --trials N`: the workflow over N dropped takes; the analyses are
-  batched (`workflow.analyze_batch: auto`), so hundreds of takes pay a few dozen process starts.
+- `python benchmarks/bench_pipeline.py --trials N`: the workflow over N dropped takes; the
+  analyses are batched (`workflow.analyze_batch: auto`), so hundreds of takes pay a few dozen
+  process starts.
 """
 
 

@@ -54,9 +54,9 @@ import scipy.optimize
 
 from flycast_analysis.analysis import measure_sim
 from flycast_analysis.config import load_config
+from flycast_analysis.iteration import stiffness_scale_for, time_scaled
 from flycast_analysis.shaping import WristPolynomial, sample_on_grid
 from flycast_analysis.sim import SampledTrajectory, simulate_cast
-from flycast_analysis.iteration import stiffness_scale_for, time_scaled
 from flycast_analysis.studies import study_settings, tip_p2p
 
 #: Bernstein degree of the free middle part of the correction.

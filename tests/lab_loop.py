@@ -30,7 +30,7 @@ PROJECT_FILES = ("Snakefile", "workflow", "config", "profiles")
 
 
 def copy_project(dest: Path, config: dict[str, Any] | None = None) -> Path:
-    """A copy of the project's workflow in ``dest`` (an empty raw folder), with ``config`` merged in."""
+    """A copy of the project's workflow in ``dest`` (empty raw folder), ``config`` merged in."""
     dest.mkdir(parents=True, exist_ok=True)
     for name in PROJECT_FILES:
         src = REPO / name
@@ -116,7 +116,7 @@ def run_lab_loop(
     max_runs: int = 12,
     extra_args: tuple[str, ...] = (),
 ) -> LabLoop:
-    """Run the loop in ``project`` (a :func:`copy_project`) until iteration ``last``'s takes exist."""
+    """Run the loop in ``project`` (:func:`copy_project`) until iteration ``last``'s takes exist."""
     out = LabLoop()
     raw = project / "data" / "raw"
     for _ in range(max_runs):

@@ -140,7 +140,7 @@ class LabRig:
         )
 
     def simulate(self, trajectory_csv: str | Path, rod: RodParams | None = None) -> dict[str, _F64]:
-        """Play a robot file on the rod: t (the file's clock), joint positions, angles, arm state."""
+        """Play a robot file on the rod: t (the file's clock), joints, angles, arm state."""
         import mujoco
         import scipy.optimize
         from mujoco import rollout

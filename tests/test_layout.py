@@ -170,7 +170,7 @@ def test_no_circle_between_modules():
         state[u] = 1
         for v in sorted(graph[u] - faces):
             if state.get(v) == 1:
-                circles.append(" -> ".join(path[path.index(v) :] + [v]))
+                circles.append(" -> ".join([*path[path.index(v) :], v]))
             elif v not in state:
                 visit(v, [*path, v])
         state[u] = 2

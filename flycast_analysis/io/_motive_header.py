@@ -2,7 +2,8 @@
 
 Private helper of :mod:`flycast_analysis.io` (the public reader). It turns
 the lines before the data block into plain Python values; it knows nothing of
-pandas. The format and its quirks are described in ``docs/formats/motive.md``; section numbers below refer to it.
+pandas. The format and its quirks are described in ``docs/formats/motive.md``;
+section numbers below refer to it.
 
 Layout (section 1)::
 

@@ -113,7 +113,7 @@ def _fit(take: Take) -> tuple[list[tuple[float, float, float, float]], float, fl
     t = take.t
     k = int(np.searchsorted(t, take.arm_stop_time_s))
     step = max(1, round(1.0 / (float(np.median(np.diff(t))) * RATE_HZ)))
-    _, dx, dy = take.relative_tip()
+    _, _dx, _dy = take.relative_tip()
     chord = np.hypot(take.tip_x - take.butt_x, take.tip_y - take.butt_y)
     L2 = float(np.nanmean(chord[k:]))
     ok = np.isfinite(take.lag_m[k::step])
@@ -122,7 +122,7 @@ def _fit(take: Take) -> tuple[list[tuple[float, float, float, float]], float, fl
 
 
 def modal_state(take: Take, mode: Mode, t_ref: float) -> _F64:
-    """The mode's state (delta [rad], delta' [rad/s]) at ``t_ref`` [s], from the take's free decay."""
+    """The mode's state (delta [rad], delta' [rad/s]) at ``t_ref`` [s], from the free decay."""
     fitted, L2, t0 = _fit(take)
     wd_ref = mode.omega_n * math.sqrt(1 - mode.zeta**2)
     match = [f for f in fitted if abs(f[1] / wd_ref - 1.0) < MODE_TOL]
@@ -178,7 +178,8 @@ class IlcUpdate:
         self.ctx = ctx
         if ctx.shaping.design.design != "robust":
             raise LoopError(
-                "loop.update: ilc starts from the robust KKT design: set shaping.robot_design: robust"
+                "loop.update: ilc starts from the robust KKT design: "
+                "set shaping.robot_design: robust"
             )
         self._paper = PaperUpdate(ctx)
 
@@ -224,7 +225,7 @@ class IlcUpdate:
     def _gain(
         self, history: Sequence[Iteration], mode: Mode, t_ref: float, t_s: float, T: float
     ) -> tuple[float, list[list[int]]]:
-        """kappa from the latest pair of consecutive measured iterations whose change is measurable."""
+        """kappa from the latest consecutive measured iterations whose change is measurable."""
         kappa = 1.0
         pairs = []
         for j in range(1, len(history)):
@@ -256,7 +257,7 @@ def increment(
     ctx: LoopContext,
     name: str,
 ) -> KktStep:
-    """``traj`` plus the wrist increment on [t_s, t_s + T] that moves the mode's state by ``target``."""
+    """``traj`` plus the wrist increment on [t_s, t_s + T] moving the mode's state by ``target``."""
     st = ctx.shaping
     dt = st.grid_dt_s
     t_rel = shaping.design_grid(T_s, dt)

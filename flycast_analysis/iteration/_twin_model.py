@@ -111,7 +111,7 @@ class TwinCalibration:
     evaluations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-able; the scales at full precision (the next iteration restores the twin from them)."""
+        """JSON-able; the scales at full precision (the next iteration restores the twin)."""
         return {
             "stiffness_scale": [float(s) for s in self.stiffness_scale],
             "damping_scale": float(self.damping_scale),

@@ -117,7 +117,7 @@ class WristCorrector:
         return SampledTrajectory(self.t, q, qd, qdd, name=name or f"{self.name}_wrist_poly")
 
     def cast_samples(self) -> tuple[_F64, _F64, _F64]:
-        """The cast's angle [rad], rate [rad/s] and acceleration [rad/s^2] on the grid, (N, 3) each."""
+        """The cast's angle [rad], rate [rad/s], acceleration [rad/s^2] on the grid, (N, 3) each."""
         return self._q.copy(), self._qd.copy(), self._qdd.copy()
 
     def basis(self) -> tuple[_F64, _F64, _F64]:

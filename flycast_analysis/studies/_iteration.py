@@ -170,7 +170,7 @@ def result_from_loop(
                 tk.measurement,
                 step if isinstance(step, KktStep) else None,
                 verdicts.get(it.k, "accepted"),
-            )  # fmt: skip
+            )
         )
     details = None
     if update == "twin" and len(hist) > 1:

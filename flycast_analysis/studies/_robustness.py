@@ -219,7 +219,9 @@ def robustness_study(
             for name in SHAPERS:
                 if name in methods:
                     A, ti = shaper(name, m0.fit.f_n_hz, m0.fit.zeta)
-                    trajs[name] = convolve_cast(cast, A, ti, st_paper.dt_s, name=f"{cast.name}_{name}")
+                    trajs[name] = convolve_cast(
+                        cast, A, ti, st_paper.dt_s, name=f"{cast.name}_{name}"
+                    )
         final_handle = float(sim0.theta[-1, 0])
         rods: list[tuple[str, RodParams]] = []
         for e in omega_errors_pct:

@@ -64,7 +64,7 @@ def loop(tmp_path_factory):
 class TestShape:
     def test_iteration_0_is_the_commanded_cast_and_its_probes(self, loop) -> None:
         it0 = loop["it0"]
-        t, q, qd, qdd, side = read_trajectory_csv(it0)
+        t, q, _qd, _qdd, side = read_trajectory_csv(it0)
         assert side["loop"]["kind"] == "commanded"
         assert side["loop"]["source"] == {"kind": "preset", "cast": "forward"}
         assert np.allclose(np.diff(t), 1e-3)
@@ -75,7 +75,7 @@ class TestShape:
             np.testing.assert_allclose(qp[-1], q[-1], atol=1e-9)
 
     def test_iteration_1_is_designed_from_the_takes(self, loop) -> None:
-        t, q, qd, qdd, side = read_trajectory_csv(loop["it1"])
+        t, q, qd, _qdd, side = read_trajectory_csv(loop["it1"])
         rec = side["loop"]
         assert rec["update"] == "twin" and rec["kind"] == "design" and rec["base_iteration"] == 0
         assert sorted(rec["takes_used"]["0"]) == sorted(TAKES)
@@ -83,7 +83,7 @@ class TestShape:
         cal = rec["twin"]["calibration"]
         assert cal["n_tracks"] == 4 and cal["rms_m"] < cal["rms_start_m"]
         # the cast before the RSP is the commanded cast's, row for row
-        t0, q0, *_ = read_trajectory_csv(loop["it0"])
+        _t0, q0, *_ = read_trajectory_csv(loop["it0"])
         before = t < rec["twin"]["t_s"] - 1e-3
         np.testing.assert_array_equal(q[before], q0[: before.sum()])
         # the file ends at rest, and passes the check as written
@@ -174,7 +174,7 @@ class TestHandBroken:
         ],
     )  # fmt: skip
     def test_refused(self, iter3, tmp_path, case, match, capsys):
-        out, cfg = iter3
+        out, _cfg = iter3
         header, tab = _table(out)
         if case == "cut500":
             tab = tab[:500]
@@ -202,7 +202,7 @@ class TestHandBroken:
 
     def test_good_copy_passes(self, iter3, tmp_path, capsys):
         """The rewriting itself breaks nothing: an unchanged copy is OK."""
-        out, cfg = iter3
+        out, _cfg = iter3
         copy = tmp_path / "copy.csv"
         _write_table(copy, *_table(out))
         assert main(["check-trajectory", str(copy)]) == 0

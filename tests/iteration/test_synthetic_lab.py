@@ -20,7 +20,10 @@ class TestTrialSeed:
         import subprocess
         import sys
 
-        code = "from flycast_analysis.iteration import trial_seed; print(trial_seed(2026, 'forward_iter0_1'))"
+        code = (
+            "from flycast_analysis.iteration import trial_seed; "
+            "print(trial_seed(2026, 'forward_iter0_1'))"
+        )
         other = subprocess.run(
             [sys.executable, "-c", code], capture_output=True, text=True, check=True
         )

@@ -37,7 +37,7 @@ from flycast_analysis.sim import ArmParams, RodParams, cast_from_config, simulat
 W = 1.2
 
 
-def truth_p2p(rod: RodParams, arm: ArmParams, traj) -> float:  # noqa: ANN001
+def truth_p2p(rod: RodParams, arm: ArmParams, traj) -> float:
     """The plant's own tip: the point-set diameter over W from the file's end [m]."""
     end = float(traj.t_end_s)
     sim = simulate_cast(rod, arm, traj, dt_s=1e-3, duration_s=end + W + 0.2)
@@ -103,7 +103,7 @@ class TestLoopOnAnUndescribedRod:
         assert moved.max() <= 1e-3
         k = int(np.searchsorted(a.t, t_s))
 
-        def speed(s) -> float:  # noqa: ANN001
+        def speed(s) -> float:
             return math.hypot(*(np.gradient(c, s.t)[k] for c in (s.tip_x, s.tip_y)))
 
         assert speed(b) == pytest.approx(speed(a), rel=0.01)

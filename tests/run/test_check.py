@@ -264,5 +264,5 @@ def test_study_names_are_the_commands_studies() -> None:
     assert set(sub._subparsers._group_actions[0].choices) == set(STUDY_NAMES)
     cfg = load_config()
     cfg["workflow"]["study_names"] = ["iterations", "tabel2"]
-    with pytest.raises(ConfigError, match="workflow.study_names: 'tabel2' is no study"):
+    with pytest.raises(ConfigError, match=r"workflow\.study_names: 'tabel2' is no study"):
         check_config(cfg)

@@ -40,7 +40,10 @@ def limits(cfg):
 
 
 def _settings(cfg, **over):
-    """The robot's settings with the paper's design (a file that once ended with the wrist turning) unless overridden."""
+    """The robot's settings with the paper's design, unless overridden.
+
+    (The case of a file that once ended with the wrist turning.)
+    """
     sec = {**cfg["shaping"], "robot_design": "paper", **over}
     return ShapingSettings.from_config(sec, terminal_key="robot_terminal", grid_dt_s=1e-3)
 
