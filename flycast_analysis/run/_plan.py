@@ -27,6 +27,7 @@ reach through this class):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -34,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from typing import Any
 
-from ..config import default_config
+from ..config import config_hash, default_config, sections_hash
 from ..errors import ConfigError, is_machine_error
 from ..io import (
     RawScan,
@@ -391,6 +392,28 @@ class RunPlan:
         return [f for c in self.shape_casts() for f in self.iteration_files(c)]
 
     # ------------------------------------------------- the workflow's arguments
+    def step_hash(self, k: int) -> str:
+        """A hash [hex] of what the step of iteration ``k`` reads from the config.
+
+        Iteration 0 writes the commanded cast and its probes: it reads the arm,
+        the casts, the limits, the controller step and which probes the update
+        plays, nothing the takes' analysis or the designs read, so that their
+        keys do not rerun it (and with it every take). Later steps read the
+        whole config.
+        """
+        if k != 0:
+            return sections_hash(self.cfg)
+        loop = self.cfg["loop"]
+        return config_hash(
+            {
+                "arm": self.cfg["arm"],
+                "casts": self.cfg["casts"],
+                "limits": self.cfg["limits"],
+                "simulation": self.cfg["simulation"],
+                "probes": [loop["update"], loop["twin"]["band_pct"]],
+            }
+        )
+
     def step_args(self, cast: str, k: int) -> list[str]:
         """``flycast shape``'s arguments for the file of iteration k of ``cast``."""
         ins = self.step_inputs(cast, k)
@@ -421,6 +444,12 @@ class RunPlan:
     def sheet_args(self) -> list[str]:
         """``--sheet FILE`` when the sheet exists, else nothing."""
         return ["--sheet", self.sheet_file] if Path(self.sheet_file).is_file() else []
+
+    def metadata_hash(self, trials: Sequence[str]) -> str:
+        """A hash [hex] of what the plan knows of ``trials`` (cast, iteration, purpose,
+        markers, file played): the analysis reads these from the sheet, so a job carries
+        this hash instead of the whole sheet, and a new sheet row reruns only its take."""
+        return config_hash({t: dataclasses.asdict(self.meta[t]) for t in trials})
 
     def sheet_inputs(self) -> list[str]:
         """The sheet as the workflow's input (its manifest), when it exists."""

@@ -301,3 +301,17 @@ class TestCommandedCast:
         assert plan.step_inputs("forward", 0)["base"] == [f"{tmp_path}/sums/bases/forward.json"]
         assert plan.step_inputs("forward", 1)["base"] == []
         assert plan.step_args("forward", 0)[-4:-2] == ["--trajectory", "mine.csv"]
+
+
+class TestStepHash:
+    def test_commanded_cast_ignores_what_the_takes_and_designs_read(self, tmp_path) -> None:
+        """Iteration 0's file reruns on the arm, casts and limits, not on shaping or analysis."""
+        base = RunPlan(_cfg(tmp_path, casts=["forward"]))
+        cfg = _cfg(tmp_path, casts=["forward"])
+        cfg["shaping"]["beta"] = 0.4
+        cfg["analysis"]["window_s"] = 1.0
+        other = RunPlan(cfg)
+        assert other.step_hash(0) == base.step_hash(0)
+        assert other.step_hash(1) != base.step_hash(1)
+        cfg["limits"]["wrist"]["velocity_max_deg_s"] = 900.0
+        assert RunPlan(cfg).step_hash(0) != base.step_hash(0)

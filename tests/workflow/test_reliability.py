@@ -1,17 +1,17 @@
-"""The workflow on hostile inputs and runs (issue 12), each on a temporary copy of the project.
+"""The workflow on hostile inputs and runs, each on a temporary copy of the project.
 
 * ``--config`` overrides and several ``--configfile``s reach every step through
   ``results/config/resolved.yaml``; a bad override stops the run before any
   job naming the dotted key; a valid one reruns the steps that read it, and
-  only those (item 3).
+  only those.
 * A second live run in the same folder is refused; a killed run does not
-  block the next one (item 12).
+  block the next one.
 * Odd entries of the raw folder (a dangling link, a directory named
   ``x.csv``, a link to a system file, a name with a space or non-ASCII
   letters, a take without rod markers) are listed in ``rejected.csv`` and the
-  report with a reason; the run completes (items 1, 5, 8, 9, 10).
+  report with a reason; the run completes.
 * The trials sheet: conflicting trajectories, bad encodings, odd iterations,
-  paths outside the project (item 7).
+  paths outside the project.
 * A study that fails on its own (exit 1) is recorded as failed and the run
   completes; a killed one (exit 137) fails its job and is recorded as nothing,
   so the next run computes it.
@@ -48,6 +48,17 @@ from workflow_helpers import (
 pytestmark = pytest.mark.workflow
 
 SMALL = REPO / ".test" / "config" / "config.yaml"
+#: The takes the small config's simulated lab records (iterations 0 and 1).
+SMALL_TAKES = [f"forward_iter{k}_{p}" for k in (0, 1) for p in ("1", "probe_slow", "probe_fast")]
+
+
+def _grouped(counts: dict[str, int]) -> dict[str, int]:
+    """Job counts with the per-group rules (make_takes_N, analyze_N) summed by name."""
+    out: dict[str, int] = {}
+    for rule, n in counts.items():
+        name = re.sub(r"_\d+$", "", rule)
+        out[name] = out.get(name, 0) + n
+    return out
 
 
 def _text(proc: subprocess.CompletedProcess) -> str:
@@ -120,11 +131,12 @@ class TestConfigOverrideRun:
         (run_ws / "config" / "gap.yaml").write_text("tracks:\n  max_gap_s: 0.04\n")
         files = ("config/config.yaml", "config/beta.yaml", "config/gap.yaml")
         proc = snakemake(run_ws, "-n", "--configfile", *files)
-        # tracks.max_gap_s reruns both analyses; shaping.beta the shaping (and what follows)
-        assert job_counts(_text(proc)) == {
+        # tracks.max_gap_s reruns the analyses of both iterations; both keys the designed
+        # files (not the commanded cast's), and the takes of iteration 1's file
+        assert _grouped(job_counts(_text(proc))) == {
             "analyze": 2,
-            "shape": 1,
-            "make_trial": 1,
+            "shape": 2,
+            "make_takes": 1,
             "tables": 1,
             "report": 1,
             "all": 1,
@@ -134,52 +146,51 @@ class TestConfigOverrideRun:
         before = {
             p: sha256(run_ws / p)
             for p in (
-                "results/synthetic/forward_before_1.csv",
-                "results/analysis/forward_before_1.json",
-                "results/trajectories/forward_iter1.csv",
-                "results/analysis/forward_after_1.json",
+                "results/trajectories/forward_iter0.csv",
+                "results/synthetic/forward_iter0_1.csv",
+                "results/analysis/forward_iter0_1.json",
+                "results/trajectories/forward_iter1.json",
             )
         }
         override = 'shaping={"beta": 0.4}'
         dry = snakemake(run_ws, "-n", "--config", override)
         text = _text(dry)
-        assert job_counts(text) == {
-            "shape": 1,
-            "make_trial": 1,
+        # the designed files 1 and 2, the takes of file 1 and their analysis; not the
+        # commanded cast, its takes or their analyses
+        assert _grouped(job_counts(text)) == {
+            "shape": 2,
+            "make_takes": 1,
             "analyze": 1,
             "tables": 1,
             "report": 1,
             "all": 1,
         }
         assert sorted(set(re.findall(r"wildcards: (.+)", text))) == [
-            "cast=forward, condition=after, k=1",
             "cast=forward, iteration=1",
-            "trial=forward_after_1",
+            "cast=forward, iteration=2",
         ]
         snakemake(run_ws, "--config", override)
         resolved = (run_ws / "results/config/resolved.yaml").read_text()
         assert "beta: 0.4\n" in resolved
         after = {p: sha256(run_ws / p) for p in before}
-        # the before take and its analysis do not read shaping: unchanged
-        unchanged = list(before)[:2]
-        for p in unchanged:
+        for p in list(before)[:3]:
             assert after[p] == before[p], p
-        # the shaped trajectory and the take commanded with it changed
-        for p in list(before)[2:]:
-            assert after[p] != before[p], p
-        side = json.loads((run_ws / "results/trajectories/forward_iter1.json").read_text())
-        assert "0.4" in json.dumps(side)
+        # the designed file records the config it was made with
+        assert (
+            after["results/trajectories/forward_iter1.json"]
+            != before["results/trajectories/forward_iter1.json"]
+        )
         # back to the file's config: the original outputs again
         snakemake(run_ws)
         assert (
-            sha256(run_ws / "results/trajectories/forward_iter1.csv")
-            == before["results/trajectories/forward_iter1.csv"]
+            sha256(run_ws / "results/trajectories/forward_iter1.json")
+            == before["results/trajectories/forward_iter1.json"]
         )
 
 
 _FULL_DISK_SHIM = """#!/bin/sh
-# flycast, except that every atomic write of `flycast analyze` meets a full disk
-if [ "$1" = analyze ]; then
+# flycast, except that every atomic write of the analysis step meets a full disk
+if [ "$1" = pipeline ] && [ "$2" = analyze-batch ]; then
   exec {python} -c '
 import contextlib, errno, os, sys
 from flycast_analysis.io import _atomic as atomic
@@ -201,24 +212,25 @@ _NO_TIP_CONFIG = "export:\n  stations: [J0, J1, J2, J3, J4]\n"
 class TestRawFolder:
     def test_odd_entries_are_listed_and_the_run_completes(self, run_ws, tmp_path):
         raw = run_ws / "data" / "raw"
-        for t in ("forward_before_1", "forward_after_1"):
+        for t in SMALL_TAKES:
             shutil.copy2(run_ws / f"results/synthetic/{t}.csv", raw / f"{t}.csv")
         os.symlink(raw / "gone.csv", raw / "dangling.csv")
         (raw / "folder.csv").mkdir()
         os.symlink("/etc/passwd", raw / "passwd.csv")
-        shutil.copy2(raw / "forward_before_1.csv", raw / "with space.csv")
-        shutil.copy2(raw / "forward_before_1.csv", raw / "café.csv")
-        # a take of the same cast without its tip marker (J0 ... J4 only)
+        shutil.copy2(raw / "forward_iter0_1.csv", raw / "with space.csv")
+        shutil.copy2(raw / "forward_iter0_1.csv", raw / "café.csv")
+        # another repeat of the commanded cast, without its tip marker (J0 ... J4 only)
         cfg = tmp_path / "notip.yaml"
         cfg.write_text(_NO_TIP_CONFIG)
         subprocess.run(
-            [FLYCAST, "make-trial", "--config", str(cfg), "--cast", "forward", "--condition",
-             "before", "--seed", "3", "--out", str(raw / "forward_before_notip.csv")],
-            check=True, env=ENV, capture_output=True,
+            [FLYCAST, "pipeline", "make-takes", "--config", str(cfg), "--take",
+             "forward_iter0_notip", "results/trajectories/forward_iter0.csv", "3",
+             "--out-dir", str(tmp_path)],
+            check=True, env=ENV, capture_output=True, cwd=run_ws,
         )  # fmt: skip
-        (raw / "forward_before_notip.json").unlink()
+        shutil.copy2(tmp_path / "forward_iter0_notip.csv", raw / "forward_iter0_notip.csv")
         proc = snakemake(run_ws)
-        assert "not a trial:" in _text(proc)
+        assert "refused:" in _text(proc)
         rows = read_csv(run_ws / "results/tables/rejected.csv")
         rejected = {r["trial"]: r["error"] for r in rows}
         assert set(rejected) == {
@@ -227,17 +239,17 @@ class TestRawFolder:
             "passwd.csv",
             "with space.csv",
             "café.csv",
-            "forward_before_notip",
+            "forward_iter0_notip",
         }
         assert "data/raw/dangling.csv: a symbolic link to" in rejected["dangling.csv"]
         assert "data/raw/folder.csv: a directory" in rejected["folder.csv"]
         assert "/etc/passwd, which is not a .csv file" in rejected["passwd.csv"]
         assert "not a trial name" in rejected["with space.csv"]
         assert "not a trial name" in rejected["café.csv"]
-        assert "no rod tip marker" in rejected["forward_before_notip"]
-        assert "found: Rod:J0, Rod:J1, Rod:J2, Rod:J3, Rod:J4" in rejected["forward_before_notip"]
+        assert "no rod tip marker" in rejected["forward_iter0_notip"]
+        assert "found: Rod:J0, Rod:J1, Rod:J2, Rod:J3, Rod:J4" in rejected["forward_iter0_notip"]
         peak = {r["trial"] for r in read_csv(run_ws / "results/tables/peak_to_peak.csv")}
-        assert peak == {"forward_before_1", "forward_after_1"}
+        assert peak == set(SMALL_TAKES)
         page = html.unescape((run_ws / "reports/summary.html").read_text())
         for entry, error in rejected.items():
             assert entry in page and error in page
@@ -248,14 +260,14 @@ class TestRawFolder:
 
     def test_take_replaced_by_a_dangling_link_leaves_the_tables(self, run_ws):
         raw = run_ws / "data" / "raw"
-        (raw / "forward_after_1.csv").unlink()
-        os.symlink(raw / "moved_away.csv", raw / "forward_after_1.csv")
+        (raw / "forward_iter1_1.csv").unlink()
+        os.symlink(raw / "moved_away.csv", raw / "forward_iter1_1.csv")
         proc = snakemake(run_ws)
         assert "Nothing to be done" not in _text(proc)
         peak = {r["trial"] for r in read_csv(run_ws / "results/tables/peak_to_peak.csv")}
-        assert peak == {"forward_before_1"}
+        assert peak == set(SMALL_TAKES) - {"forward_iter1_1"}
         rejected = {r["trial"] for r in read_csv(run_ws / "results/tables/rejected.csv")}
-        assert "forward_after_1.csv" in rejected
+        assert "forward_iter1_1.csv" in rejected
         # clean the folder for the next tests: the synthetic default again
         for p in raw.iterdir():
             if p.name != ".gitkeep":
@@ -268,11 +280,11 @@ class TestTrialsSheetDryRun:
         ("sheet", "match"),
         [
             (
-                "trial\ttrajectory\nforward_before_1\t/etc/passwd\n",
+                "trial\ttrajectory\nforward_iter0_1\t/etc/passwd\n",
                 r"column 'trajectory'.*'/etc/passwd'",
             ),
-            ("trial\tnotes\nforward_before_1\tcaf\xe9\n", r"line 2, column \d+: not UTF-8"),
-            ("trial\titeration\nforward_before_1\t" + "9" * 20 + "\n", r"0 to 1000"),
+            ("trial\tnotes\nforward_iter0_1\tcaf\xe9\n", r"line 2, column \d+: not UTF-8"),
+            ("trial\titeration\nforward_iter0_1\t" + "9" * 20 + "\n", r"0 to 1000"),
         ],
         ids=["passwd", "cp1252", "20-digits"],
     )
@@ -287,10 +299,10 @@ class TestTrialsSheetDryRun:
         ws = copy_repo(tmp_path / "ws", SMALL)
         raw = ws / "data" / "raw"
         for name in ("a", "b"):
-            (raw / f"{name}.csv").write_text("x\n")
+            (raw / f"{name}.csv").write_text(f"x {name}\n")
         (ws / "config" / "trials.tsv").write_text(
-            "trial\tcast\tcondition\ttrajectory\n"
-            "a\tforward\tbefore\ttraj/one.csv\nb\tforward\tbefore\ttraj/two.csv\n"
+            "trial\tcast\titeration\ttrajectory\n"
+            "a\tforward\t0\ttraj/one.csv\nb\tforward\t0\ttraj/two.csv\n"
         )
         proc = snakemake(ws, "-n", check=False)
         assert proc.returncode != 0
@@ -304,18 +316,18 @@ class TestMachineError:
         shim.write_text(_FULL_DISK_SHIM.format(python=sys.executable, flycast=FLYCAST))
         shim.chmod(0o755)
         env = {**ENV, "PATH": f"{shim.parent}{os.pathsep}{ENV['PATH']}"}
-        proc = snakemake(run_ws, "--forcerun", "analyze", check=False, env=env)
+        proc = snakemake(run_ws, "--forcerun", "analyze_0", "analyze_1", check=False, env=env)
         assert proc.returncode != 0
-        log = (run_ws / "logs/analyze/forward_before_1.log").read_text()
+        log = (run_ws / "logs/analyze/batch_0.log").read_text()
         assert "machine error (not a data problem)" in log and "No space left" in log
-        assert not (run_ws / "results/analysis/forward_before_1.json").exists()
+        assert not (run_ws / "results/analysis/forward_iter0_1.json").exists()
         rejected = (run_ws / "results/tables/rejected.csv").read_text()
         assert "forward_" not in rejected and "No space" not in rejected
         # space freed: a plain rerun analyses the trials, none is rejected
         snakemake(run_ws)
         assert (run_ws / "results/tables/rejected.csv").read_text() == "trial,error\n"
         peak = (run_ws / "results/tables/peak_to_peak.csv").read_text()
-        assert "forward_before_1" in peak and "forward_after_1" in peak
+        assert all(t in peak for t in SMALL_TAKES)
 
 
 _STUDY_SHIM = """#!/bin/sh
@@ -359,7 +371,7 @@ class TestRunLock:
     def test_second_live_run_refused_killed_run_does_not_block(self, run_ws):
         lock = run_ws / ".snakemake" / "flycast-run.lock"
         first = subprocess.Popen(
-            [SNAKEMAKE, "--cores", "2", "--forcerun", "make_trial"],
+            [SNAKEMAKE, "--cores", "2", "--forcerun", "make_takes_0"],
             cwd=run_ws,
             env=ENV,
             stdout=subprocess.DEVNULL,

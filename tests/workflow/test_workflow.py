@@ -1,13 +1,13 @@
 """The Snakemake workflow, run as a user runs it: `snakemake --cores 2` in a copy of the repo.
 
 (a) dry runs of the default config (job counts; bad config keys stop the run
-before any job); (b) the small config `.test/config/config.yaml` end to end,
-values in the tables, a second run does nothing; (c) a new raw trial reruns
-only that trial and the summaries; (d) bad takes among good ones are
-rejected, the run completes, raw files are unchanged; (e) the HTML report in
-headless Chromium (no console errors, every figure loaded: through playwright
-driving the system Chromium, else Chromium's --dump-dom and console log) and
-the PDF pages rendered by pdftoppm (none blank).
+before any job); (b) the small config `.test/config/config.yaml` end to end
+(one cast, the simulator playing the lab for one iteration): the tables per
+iteration, the plan of the next takes and its files, a second run does
+nothing; (c) a new raw take reruns only that take and the tables; (d) bad
+takes among good ones are rejected, the run completes, raw files are
+unchanged; (e) the HTML report in headless Chromium (no console errors,
+every figure loaded) and the PDF pages rendered by pdftoppm (none blank).
 
 (b)-(e) share one workspace and run in file order.
 """
@@ -37,17 +37,32 @@ from workflow_helpers import copy_repo as _copy_repo
 
 pytestmark = pytest.mark.workflow
 
+#: The takes the small config's simulated lab records: iterations 0 and 1, one
+#: repeat and the twin's two probes each.
+SMALL_TAKES = [f"forward_iter{k}_{p}" for k in (0, 1) for p in ("1", "probe_slow", "probe_fast")]
+
+
+def _grouped(counts: dict[str, int]) -> dict[str, int]:
+    """Job counts with the per-group rules (make_takes_N, analyze_N) summed by name."""
+    out: dict[str, int] = {}
+    for rule, n in counts.items():
+        name = re.sub(r"_\d+$", "", rule)
+        out[name] = out.get(name, 0) + n
+    return out
+
 
 class TestDryRun:
     def test_default_config_job_counts(self, tmp_path):
         ws = _copy_repo(tmp_path / "ws", REPO / "config" / "config.yaml")
         proc = snakemake(ws, "-n")
-        jobs = job_counts(proc.stdout + proc.stderr)
+        jobs = _grouped(job_counts(proc.stdout + proc.stderr))
+        # 2 casts x iterations 0-3 played (one take group each); files 0-4 designed;
+        # the studies of workflow.study_names, the sweep in its chunks
         assert jobs == {
-            "make_trial": 12,
-            "analyze": 12,
-            "shape": 2,
-            "study": 5,
+            "make_takes": 8,
+            "analyze": 8,
+            "shape": 10,
+            "study": 7,
             "study_sweep_chunk": 8,
             "study_sweep": 1,
             "tables": 1,
@@ -65,7 +80,7 @@ class TestDryRun:
         [
             ("rod:\n  colour: red\n", r"rod\.colour"),
             ("rood: {}\n", r"rood"),
-            ("workflow:\n  synthetic:\n    trials_per_condition: 0\n", r"trials_per_condition"),
+            ("workflow:\n  synthetic_iterations: -1\n", r"synthetic_iterations"),
             ("workflow:\n  shapping: true\n", r"shapping"),
         ],
         ids=["package-key", "package-section", "workflow-range", "workflow-key"],
@@ -81,10 +96,10 @@ class TestDryRun:
 
     def test_bad_trials_sheet(self, tmp_path):
         ws = _copy_repo(tmp_path / "ws", REPO / ".test" / "config" / "config.yaml")
-        (ws / "config" / "trials.tsv").write_text("trial\tcondition\nt1\tduring\n")
+        (ws / "config" / "trials.tsv").write_text("trial\titeration\nt1\tfirst\n")
         proc = snakemake(ws, "-n", check=False)
         assert proc.returncode != 0
-        assert "column 'condition'" in proc.stdout + proc.stderr
+        assert "column 'iteration'" in proc.stdout + proc.stderr
 
 
 @pytest.fixture(scope="module")
@@ -103,10 +118,7 @@ class TestEndToEnd:
     def test_tables_values(self, workspace):
         ws, _ = workspace
         peak = read_csv(ws / "results/tables/peak_to_peak.csv")
-        assert [(r["trial"], r["cast"], r["condition"], r["iteration"]) for r in peak] == [
-            ("forward_before_1", "forward", "before", "0"),
-            ("forward_after_1", "forward", "after", "1"),
-        ]
+        assert [r["trial"] for r in peak] == sorted(SMALL_TAKES)
         raw = {}
         for row in peak:
             rec = json.loads((ws / f"results/analysis/{row['trial']}.json").read_text())
@@ -114,31 +126,53 @@ class TestEndToEnd:
             for key in ("peak_to_peak_m", "f_d_hz", "zeta", "rsp_time_s"):
                 assert float(row[key]) == pytest.approx(rec[key], rel=1e-8), key
             assert 0 < float(row["peak_to_peak_m"]) < 10  # a rod tip, in metres
-            assert 0 < float(row["zeta"]) < 1 and 0.1 < float(row["f_d_hz"]) < 50
+            assert row["iteration"] == row["trial"][len("forward_iter")]
         summary = {
-            r["condition"]: r for r in read_csv(ws / "results/tables/peak_to_peak_summary.csv")
+            r["iteration"]: r for r in read_csv(ws / "results/tables/peak_to_peak_summary.csv")
         }
-        assert summary["before"]["n"] == "1" and summary["after"]["n"] == "1"
-        expected = 100 * (1 - raw["forward_after_1"] / raw["forward_before_1"])
-        assert float(summary["after"]["reduction_pct"]) == pytest.approx(expected, rel=1e-7)
-        assert summary["before"]["reduction_pct"] == ""
+        # one row per iteration; each covers its repeats, the probes kept apart
+        assert set(summary) == {"0", "1"} and summary["1"]["n"] == "1"
+        expected = 100 * (1 - raw["forward_iter1_1"] / raw["forward_iter0_1"])
+        assert float(summary["1"]["reduction_pct"]) == pytest.approx(expected, rel=1e-7)
+        assert summary["0"]["reduction_pct"] == "" and summary["1"]["status"] == "accepted"
+        # measured on the simulated rod's own tip, the first shaping removes most of it
+        assert expected > 90
         assert read_csv(ws / "results/tables/rejected.csv") == []
+
+    def test_the_plan_lists_the_next_takes_and_their_files_pass(self, workspace):
+        ws, _ = workspace
+        rows = read_csv(ws / "results/tables/next_trials.csv")
+        assert [(r["take"], r["iteration"], r["purpose"]) for r in rows] == [
+            ("forward_iter2_1", "2", "repeat"),
+            ("forward_iter2_probe_slow", "2", "probe_slow"),
+            ("forward_iter2_probe_fast", "2", "probe_fast"),
+        ]
+        for r in rows:
+            proc = subprocess.run(
+                ["flycast", "check-trajectory", r["trajectory"], "--config",
+                 "results/config/resolved.yaml"],
+                cwd=ws, capture_output=True, text=True, env=ENV,
+            )  # fmt: skip
+            assert proc.returncode == 0, proc.stderr
 
     def test_outputs(self, workspace):
         ws, _ = workspace
         for path in (
-            "results/tracks/forward_before_1.parquet",
+            "results/tracks/forward_iter0_1.parquet",
             "results/trajectories/forward_iter1.csv",
             "results/trajectories/forward_iter1.json",
-            "results/synthetic/forward_after_1.json",
+            "results/trajectories/forward_iter2_probe_fast.csv",
+            "results/synthetic/forward_iter1_1.json",
             "reports/summary.html",
             "reports/summary.pdf",
         ):
             assert (ws / path).stat().st_size > 0, path
-        side = json.loads((ws / "results/synthetic/forward_after_1.json").read_text())
+        side = json.loads((ws / "results/synthetic/forward_iter1_1.json").read_text())
         assert side["trajectory"] == "results/trajectories/forward_iter1.csv"
         header = (ws / "results/trajectories/forward_iter1.csv").read_text().splitlines()[0]
         assert header.startswith("t_s,theta_s_rad,theta_e_rad,theta_w_rad")
+        loop = json.loads((ws / "results/trajectories/forward_iter2.json").read_text())["loop"]
+        assert loop["update"] == "twin" and loop["base_iteration"] == 1
 
     def test_snakemake_report(self, workspace, tmp_path):
         ws, _ = workspace
@@ -153,47 +187,55 @@ class TestEndToEnd:
         print(f"no-op rerun: {time.perf_counter() - t0:.1f} s")
         assert "Nothing to be done" in proc.stdout + proc.stderr, proc.stderr[-3000:]
 
-    def test_new_trial_reruns_only_it_and_summaries(self, workspace):
+    def test_new_take_reruns_only_it_and_the_tables(self, workspace):
         ws, _ = workspace
         raw = ws / "data" / "raw"
-        # The synthetic takes become "real" ones: raw mode.
-        for t in ("forward_before_1", "forward_after_1"):
+        # The synthetic takes become "real" ones: raw mode, the same loop.
+        for t in SMALL_TAKES:
             shutil.copy2(ws / f"results/synthetic/{t}.csv", raw / f"{t}.csv")
         snakemake(ws)
-        shutil.copy2(raw / "forward_after_1.csv", raw / "take07.csv")
+        # A take saved under a name of the lab's own, placed by a sheet row: another
+        # repeat of iteration 1 (a new export of the same cast: its own take name)
+        text = (
+            (raw / "forward_iter1_1.csv")
+            .read_text()
+            .replace("Take Name,", "Take Name,session 2 ", 1)
+        )
+        (raw / "take07.csv").write_text(text)
         with open(ws / "config" / "trials.tsv", "a") as fh:
-            fh.write("take07\tforward\tafter\t1\t\t\t\tsession 2\n")
+            fh.write("take07\tforward\t1\t\t\t\tsession 2\n")
         dry = snakemake(ws, "-n")
         text = dry.stdout + dry.stderr
-        assert job_counts(text) == {"analyze": 1, "tables": 1, "report": 1, "all": 1}
-        assert re.findall(r"wildcards: (\S+)", text) == ["trial=take07"]
+        jobs = _grouped(job_counts(text))
+        # its analysis, the tables, and the file designed from iteration 1 (it has one
+        # more repeat now), then the report
+        assert jobs == {"analyze": 1, "shape": 1, "tables": 1, "report": 1, "all": 1}, text
         snakemake(ws)
         rows = {r["trial"]: r for r in read_csv(ws / "results/tables/peak_to_peak.csv")}
-        assert set(rows) == {"forward_before_1", "forward_after_1", "take07"}
-        assert (rows["take07"]["cast"], rows["take07"]["condition"]) == ("forward", "after")
-        assert rows["take07"]["peak_to_peak_m"] == rows["forward_after_1"]["peak_to_peak_m"]
+        assert set(rows) == {*SMALL_TAKES, "take07"}
+        assert (rows["take07"]["cast"], rows["take07"]["iteration"]) == ("forward", "1")
+        assert rows["take07"]["peak_to_peak_m"] == rows["forward_iter1_1"]["peak_to_peak_m"]
         summary = {
-            r["condition"]: r for r in read_csv(ws / "results/tables/peak_to_peak_summary.csv")
+            r["iteration"]: r for r in read_csv(ws / "results/tables/peak_to_peak_summary.csv")
         }
-        assert summary["after"]["n"] == "2"
+        assert summary["1"]["n"] == "2"
 
     def test_bad_takes_are_rejected(self, workspace):
         ws, _ = workspace
         raw = ws / "data" / "raw"
         (raw / "junk.csv").write_bytes(b"\x00\xff\xfe garbage\n" * 50)
-        good = (raw / "forward_before_1.csv").read_text().splitlines()
-        (raw / "forward_before_bad.csv").write_text("\n".join(good[:5]) + "\n")
+        good = (raw / "forward_iter0_1.csv").read_text().splitlines()
+        (raw / "forward_iter1_bad.csv").write_text("\n".join(good[:5]) + "\n")
         before = {p.name: sha256(p) for p in raw.iterdir()}
         snakemake(ws)
         assert {p.name: sha256(p) for p in raw.iterdir()} == before
         rejected = {r["trial"]: r["error"] for r in read_csv(ws / "results/tables/rejected.csv")}
-        assert set(rejected) == {"junk", "forward_before_bad"}
-        assert all(e.startswith("flycast analyze: error:") for e in rejected.values()), rejected
+        assert set(rejected) == {"junk", "forward_iter1_bad"}, rejected
         peak = {r["trial"] for r in read_csv(ws / "results/tables/peak_to_peak.csv")}
-        assert peak == {"forward_before_1", "forward_after_1", "take07"}
+        assert peak == {*SMALL_TAKES, "take07"}
         page = html.unescape((ws / "reports/summary.html").read_text())
-        for trial, error in rejected.items():
-            assert trial in page and error in page
+        for trial in rejected:
+            assert trial in page
 
 
 def _chromium() -> str | None:

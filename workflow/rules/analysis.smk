@@ -3,7 +3,9 @@
 # analysis refuses gets a "rejected" record with its reason (the batch goes on), so one
 # bad take never stops the run; a machine error (exit 74) fails the job instead.
 # A raw take's input is its manifest (results/checksums/takes/), which changes only
-# with the take's content: a rerun follows the content, never the file's date.
+# with the take's content: a rerun follows the content, never the file's date. What the
+# sheet says of a batch's takes is a parameter (a hash of their rows), so a new sheet
+# row reruns only the batch of its take.
 
 for _b, _batch in enumerate(PLAN.analysis_batches()):
 
@@ -12,7 +14,6 @@ for _b, _batch in enumerate(PLAN.analysis_batches()):
             f"analyze_{_b}"
         input:
             takes=PLAN.take_inputs(_batch),
-            sheet=PLAN.sheet_inputs(),
         output:
             json=PLAN.analysis_files(_batch),
             track=PLAN.track_files(_batch),
@@ -24,6 +25,7 @@ for _b, _batch in enumerate(PLAN.analysis_batches()):
             takes=shlex.join(PLAN.take_files(_batch)),
             config=CONFIG_FILE,
             sheet=sheet_flag(),
+            rows=PLAN.metadata_hash(_batch),
             cfg_hash=ANALYZE_HASH,
             code=CODE,
         shell:
@@ -49,7 +51,9 @@ rule tables:
     params:
         config=CONFIG_FILE,
         sheet=sheet_flag(),
-        refused=shlex.join(PLAN.refused_args()),
+        # a function: the reasons quote the plan's names ({cast}_iter{k}_...), which
+        # Snakemake would read as wildcards in a plain string
+        refused=lambda wildcards: shlex.join(PLAN.refused_args()),
         cfg_hash=ALL_HASH,
         code=CODE,
     shell:

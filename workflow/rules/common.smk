@@ -69,6 +69,11 @@ def step_inputs(wildcards):
     return PLAN.step_inputs(wildcards.cast, int(wildcards.iteration))
 
 
+def step_hash(wildcards):
+    """The config hash the step of an iteration reads (RunPlan.step_hash)."""
+    return PLAN.step_hash(int(wildcards.iteration))
+
+
 def step_flags(wildcards):
     return shlex.join(PLAN.step_args(wildcards.cast, int(wildcards.iteration)))
 

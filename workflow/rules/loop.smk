@@ -18,7 +18,7 @@ rule shape:
     params:
         config=CONFIG_FILE,
         flags=step_flags,
-        cfg_hash=ALL_HASH,
+        cfg_hash=step_hash,
         code=CODE,
     shell:
         "flycast shape --config {params.config:q} --cast {wildcards.cast}"
