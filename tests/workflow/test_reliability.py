@@ -243,7 +243,7 @@ class TestRawFolder:
         }
         assert "data/raw/dangling.csv: a symbolic link to" in rejected["dangling.csv"]
         assert "data/raw/folder.csv: a directory" in rejected["folder.csv"]
-        assert "/etc/passwd, which is not a .csv file" in rejected["passwd.csv"]
+        assert "/etc/passwd, which is not a take file" in rejected["passwd.csv"]
         assert "not a trial name" in rejected["with space.csv"]
         assert "not a trial name" in rejected["café.csv"]
         assert "no rod tip marker" in rejected["forward_iter0_notip"]
