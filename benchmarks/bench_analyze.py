@@ -1,4 +1,4 @@
-"""Benchmark: the in-process analysis of one 2 s synthetic take (issue 14, target <= 15 ms).
+"""Benchmark: the in-process analysis of one 2 s synthetic take (target <= 15 ms).
 
 Writes (in a temporary folder) the default synthetic take of the forward cast
 (``forward_iter0_1``, ``flycast pipeline make-takes``'s: 2.0 s at 120 Hz, 241 frames, 8

@@ -1,4 +1,4 @@
-"""Benchmark: a workflow run over N synthetic takes dropped into data/raw (issue 14).
+"""Benchmark: a workflow run over N synthetic takes dropped into data/raw.
 
 Makes a copy of the project (Snakefile, workflow/, config/, profiles/) in a
 temporary folder, writes N takes into its ``data/raw`` (``forward_before_K.csv``:

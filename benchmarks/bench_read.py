@@ -8,7 +8,7 @@ times, best of ``--repeat`` interleaved runs each:
 * ``pandas.read_csv(path, skiprows=<first data line - 1>, header=None)``.
 
 Prints one JSON object: read_motive_csv_s, pandas_read_csv_s, ratio, frames,
-markers (issue 3 asks for ratio <= 2).
+markers (the target: ratio <= 2).
 
 Usage: ``python benchmarks/bench_read.py [--minutes 10] [--markers 20] [--repeat 5]``
 """

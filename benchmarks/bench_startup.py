@@ -1,4 +1,4 @@
-"""Benchmark: ``flycast analyze`` of a 2 s take in a fresh process (issue 14, target <= 0.8 s).
+"""Benchmark: ``flycast analyze`` of a 2 s take in a fresh process (target <= 0.8 s).
 
 Writes (in a temporary folder) the default synthetic take of the forward cast
 (``forward_iter0_1``: 2 s at 120 Hz, as ``benchmarks/bench_analyze.py``), then

@@ -80,7 +80,7 @@ tracks:
                            #   "no rod tip marker: ... found: ..."), or farthest: the marker
                            #   farthest from the others (heuristic; a warning in the tables and
                            #   the report). Our choice: refuse, since a take that lost its tip
-                           #   marker otherwise gives another marker's amplitudes (issue 12)
+                           #   marker otherwise gives another marker's amplitudes
   handle_markers: null     # [butt, far end] of the rigid handle link (J0, J1); null: automatic
   handle_rigid_body: null  # rigid body whose local +X is the handle axis; exclusive with the above
   max_gap_s: 0.05          # longest gap filled by cubic interpolation [s]: 6 frames at 120 Hz
@@ -151,14 +151,15 @@ shaping:
   n_max: 3              # shaping iterations (section 4.6); Table 2's best
   terminal: paper       # constraint rows for the studies: paper (x(T) = 0 only), velocity (also
                         # zero wrist velocity at t_s + T), velocity+acceleration (also u_corr'(T) = 0)
-  robot_terminal: velocity   # the same for trajectories written for the robot (issue 4 item 5)
+  robot_terminal: velocity   # the same for trajectories written for the robot
   quadrature: trapezoid # trapezoid (the paper's eq. 23 on the grid) or exact (piecewise-linear
                         # nominal, Gauss-Legendre for the polynomial correction)
   grid_dt_s: 0.001      # discretisation step h of section 4.5 [s]: the paper's 1 ms
   design: paper         # correction rows for the studies: paper (x(T) = 0, eqs. 23-25) or robust
-                        # (also d x(T)/d omega_n = 0 and its velocity twin; shaping/_robust.py,
-                        # issue 11). The Table 2 study keeps the paper's design
-  robot_design: robust  # the same for trajectories written for the robot (issue 11: robust default)
+                        # (also d x(T)/d omega_n = 0 and its velocity twin; shaping/_robust.py).
+                        # The Table 2 study keeps the paper's design
+  robot_design: robust  # the same for trajectories written for the robot (robust: it keeps more of the
+                        # reduction on a rod off its model; docs/robustness.md)
   robust_order: 2       # highest frequency derivative zeroed by the robust design (1 or 2).
                         # Measured (robust iterations, Table 1 rod): order 1 stalls at 93 % (T = 2
                         # periods) or is less robust; order 2 with T = 3 periods reaches 97.7 % at n = 3

@@ -67,7 +67,7 @@ _COUNT_KEYS: dict[str, int] = {
 #: Upper bounds of size-like keys (a count, a duration, a rate, a window), with
 #: the reason. Our choices: each is >= 10x the value any study of the paper
 #: needs, and small enough that a run stays within minutes and a few GB
-#: (issue 12: ``sweep_n_gamma: 100000`` took 15 GB in 60 s).
+#: (measured: ``sweep_n_gamma: 100000`` took 15 GB in 60 s).
 _UPPER: dict[str, tuple[float, str]] = {
     "shaping.n_max": (50, "iterations"),
     "studies.n_max": (50, "iterations"),

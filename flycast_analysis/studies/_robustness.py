@@ -1,4 +1,4 @@
-"""Robustness of the shaping methods to model error (issue 11, ``flycast study robustness``).
+"""Robustness of the shaping methods to model error (``flycast study robustness``).
 
 Every method designs its trajectory on the nominal rod (the paper's
 iteration, the robust design's iteration, or a classic input shaper tuned to

@@ -28,17 +28,10 @@ default-resources:
   # slurm_account: "<account>"       # your lab's account (then delete slurm-no-account above)
   mem_mb: 1000                 # [MB] per job; a 2 s take's analysis peaks near 300 MB
   runtime: 15                  # [min] wall-time limit per job
-# A synthetic take is simulated in a second or two, less than a scheduler's
-# cost per job (submission, the start of the job's own Snakemake, status
-# polling: 5-30 s): the make_trial jobs of one condition form one group
-# ("trials_before", "trials_after"; {condition} is the rule's wildcard), and up
-# to 6 of them run one after another in one SLURM job. (An analysis cannot join
-# them: a "before" analysis feeds the shaping that an "after" take needs.)
-groups:
-  make_trial: trials_{condition}
-group-components:
-  trials_before: 6
-  trials_after: 6
+# A synthetic take is simulated in about a second, less than a scheduler's cost
+# per job (submission, the start of the job's own Snakemake, status polling:
+# 5-30 s): the simulator records all takes of one loop iteration in one job
+# (make_takes_K), and the analyses come in batches (workflow.analyze_batch).
 # Per rule (threads are 1 everywhere): the simulation studies and the sweep's
 # chunks run the rod simulator for minutes; the report renders figures and a PDF.
 set-resources:

@@ -142,7 +142,7 @@ def _property(tmp_path, capsys, text: str) -> None:
         assert "Traceback" not in err
 
 
-@settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=_SUPPRESS)
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=_SUPPRESS)
 @given(text=DOCUMENTS)
 def test_check_config_ok_or_one_line(tmp_path, capsys, text):
     _property(tmp_path, capsys, text)

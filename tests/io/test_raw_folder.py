@@ -1,4 +1,4 @@
-"""Odd entries of the raw folder and unbounded inputs (issue 12 items 1, 5, 9, 10, 11).
+"""Odd entries of the raw folder and unbounded inputs.
 
 :func:`scan_raw_dir` sorts every entry (hidden ones aside) into takes (``.csv``
 and ``.c3d``) and refused entries with a reason naming the file, so that no

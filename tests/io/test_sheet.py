@@ -1,4 +1,4 @@
-"""The trials sheet on hostile input (issue 12 item 7), plus a bounded fuzz of it.
+"""The trials sheet on hostile input, plus a bounded fuzz of it.
 
 Every bad sheet gives one :class:`ConfigError` line naming the file, the line
 (and column) and the bad value; never a traceback (UnicodeDecodeError,

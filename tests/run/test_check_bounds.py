@@ -1,4 +1,4 @@
-"""Resource bombs in a config (issue 12 item 6): bounds on size-like keys, YAML aliases.
+"""Resource bombs in a config: bounds on size-like keys, YAML aliases.
 
 Each bad value must give one :class:`ConfigError` line naming the dotted key
 and the bound, before any work; an alias bomb or a deep nesting is refused

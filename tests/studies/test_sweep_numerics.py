@@ -1,4 +1,4 @@
-"""Known answers for the vectorised numerics of the sweep's hot path (issue 14).
+"""Known answers for the vectorised numerics of the sweep's hot path.
 
 The vectorised modes model and Jacobian against a per-mode loop and central
 finite differences; the MINPACK call of ``nls_modes`` against the

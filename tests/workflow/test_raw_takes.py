@@ -115,12 +115,15 @@ class TestContentNotDate:
         assert jobs.get("analyze_0") == 1 and "analyze_1" not in jobs, jobs
         assert jobs.get("shape") == 2 and jobs.get("tables") == 1, jobs
         assert jobs.get("report") == 1, jobs
+        manifest = ws / "results/checksums/takes/forward_iter0_1.json"
+        assert json.loads(manifest.read_text())["sha256"] == new_sha  # the plan's, even dry
+        if how != "cp -p":
+            return  # the run itself is the same for every way the content came
         snakemake(ws)
         for p, old in before.items():
             assert (ws / p).read_bytes() != old, p
         assert shaped.stat().st_mtime_ns > shaped_mtime  # written again from the new analysis
-        manifest = json.loads((ws / "results/checksums/takes/forward_iter0_1.json").read_text())
-        assert manifest["sha256"] == new_sha
+        assert json.loads(manifest.read_text())["sha256"] == new_sha
         assert "Nothing to be done" in _text(snakemake(ws, "-n"))
         # the report's SHA-256 appendix names the take's new content
         page = (ws / "reports/summary.html").read_text()

@@ -306,7 +306,7 @@ class TestTrialsSheetDryRun:
         )
         proc = snakemake(ws, "-n", check=False)
         assert proc.returncode != 0
-        assert "name different trajectories: traj/one.csv (a); traj/two.csv (b)" in _text(proc)
+        assert "name different commanded casts: traj/one.csv, traj/two.csv" in _text(proc), _text(proc)
 
 
 class TestMachineError:
@@ -331,11 +331,21 @@ class TestMachineError:
 
 
 _STUDY_SHIM = """#!/bin/sh
-# flycast, except that `flycast study` dies the way $STUDY_FATE says
+# flycast, except that `flycast study` dies the way $STUDY_FATE says: killed by a
+# signal, or its study raising the package's own error (which --record-failure records)
 if [ "$1" = study ]; then
   case "$STUDY_FATE" in
     killed) kill -9 $$ ;;
-    error) echo "flycast study: error: no such luck" >&2; exit 1 ;;
+    error) exec {python} -c '
+import sys
+import flycast_analysis.studies as studies
+from flycast_analysis.errors import FlycastError
+def fail(*args, **kwargs):
+    raise FlycastError("no such luck")
+studies.rebound_study = fail
+from flycast_analysis.cli import main
+sys.exit(main(sys.argv[1:]))
+' "$@" ;;
   esac
 fi
 exec {flycast} "$@"
@@ -353,7 +363,7 @@ class TestStudyFailure:
         ws = copy_repo(tmp_path / "ws", config)
         shim = tmp_path / "bin" / "flycast"
         shim.parent.mkdir()
-        shim.write_text(_STUDY_SHIM.format(flycast=FLYCAST))
+        shim.write_text(_STUDY_SHIM.format(flycast=FLYCAST, python=sys.executable))
         shim.chmod(0o755)
         path = f"{shim.parent}{os.pathsep}{ENV['PATH']}"
         study = ws / "results/studies/rebound.json"

@@ -4,9 +4,9 @@ The test installs Debian's ``slurm-wlm`` and ``munge`` where they are missing
 (it needs root and apt-get for that; without both it skips, naming what is
 missing), writes a one-node ``slurm.conf`` on 127.0.0.1 in a temporary folder,
 starts ``munged``, ``slurmctld`` and ``slurmd`` on it, and runs the default
-workflow in a copy of the project with ``--profile profiles/slurm``. The
-simulation studies are reduced through the config (a 3 x 2 sweep in 3 chunks,
-n_max 1); the local comparison run (``profiles/default``, 2 cores) uses the
+workflow in a copy of the project with ``--profile profiles/slurm``, reduced
+through the config: the loop's first step, two studies (a 3 x 2 sweep in 3
+chunks, n_max 1); the local comparison run (``profiles/default``, 2 cores) uses the
 same config. The tables, the analyses, the shaped trajectories and the study
 JSONs of the two runs must be byte-identical, every job must have gone
 through SLURM, and none may have failed. The daemons it started are stopped
@@ -219,8 +219,13 @@ def _workspace(dest: Path) -> Path:
     cfg_path = dest / "config" / "config.yaml"
     cfg = yaml.safe_load(cfg_path.read_text())
     cfg["workflow"]["sweep_chunks"] = 3
-    # the robustness study adds nothing a scheduler test needs (one more job like the others)
-    cfg["workflow"]["study_names"] = ["fig6", "iterations", "sweep", "terminal-angle", "rebound"]
+    # the loop's first step (iteration 0's takes, their analyses, the file they make): a
+    # scheduler's cost per job (~14 s on this one-node cluster) is paid once per step
+    # of the loop, and the later iterations are the same rules again
+    cfg["workflow"]["synthetic_iterations"] = 0
+    # one study job and the sweep's chunks and gathering: the other studies add nothing a
+    # scheduler test needs (more jobs of the same rule)
+    cfg["workflow"]["study_names"] = ["iterations", "sweep"]
     cfg["studies"] = {
         "n_max": 1,
         "sweep_n_gamma": 3,
@@ -261,7 +266,9 @@ def _compared(ws: Path) -> list[Path]:
 def test_default_workflow_on_slurm_matches_a_local_run(cluster, tmp_path):
     env = cluster
     local = _workspace(tmp_path / "local")
+    t0 = time.perf_counter()
     _snakemake(local, env)  # profiles/default: 2 local cores
+    t1 = time.perf_counter()
     on_slurm = _workspace(tmp_path / "slurm")
     proc = _snakemake(
         on_slurm,
@@ -270,7 +277,10 @@ def test_default_workflow_on_slurm_matches_a_local_run(cluster, tmp_path):
         "profiles/slurm",
         "--slurm-init-seconds-before-status-checks",
         "2",
+        "--seconds-between-status-checks",
+        "2",
     )
+    print(f"local run {t1 - t0:.1f} s, SLURM run {time.perf_counter() - t1:.1f} s")
     # every job went through SLURM: as many completed SLURM jobs as Snakemake
     # submitted (squeue keeps finished jobs for MinJobAge), none failed
     submitted = (proc.stdout + proc.stderr).count("has been submitted with SLURM jobid")
@@ -282,7 +292,13 @@ def test_default_workflow_on_slurm_matches_a_local_run(cluster, tmp_path):
     assert states.count("COMPLETED") >= submitted, states
     assert not [s for s in states if s not in ("COMPLETED",)], states
     names = _compared(local)
-    assert len([n for n in names if n.parts[1] == "tables"]) == 3
+    tables = {n.name for n in names if n.parts[1] == "tables"}
+    assert tables == {
+        "next_trials.csv",
+        "peak_to_peak.csv",
+        "peak_to_peak_summary.csv",
+        "rejected.csv",
+    }
     assert any(n.name == "sweep.json" for n in names)
     assert _compared(on_slurm) == names
     differ = [str(n) for n in names if (local / n).read_bytes() != (on_slurm / n).read_bytes()]

@@ -25,8 +25,8 @@ properties:
         minLength: 1
       trials_sheet:
         description: >
-          Optional tab-separated sheet of per-trial metadata (columns trial,
-          cast, condition, iteration, tip_marker, handle_markers, trajectory,
+          Optional tab-separated sheet of per-take metadata (columns trial,
+          cast, iteration, purpose, tip_marker, handle_markers, trajectory,
           notes), named `*.tsv`. The default path may be missing (an empty
           sheet); any other path must exist.
         type: string
@@ -52,8 +52,8 @@ properties:
             type: boolean
           seed:
             description: >
-              Base seed; each trial's seed (rod perturbation and marker noise)
-              is derived from it, the cast, the condition and the trial number.
+              Base seed; each take's seed (rod perturbation and marker noise)
+              is derived from it and the take's name.
             type: integer
             minimum: 0
           rod_perturbation_frac:

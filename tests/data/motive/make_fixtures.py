@@ -8,7 +8,7 @@ can check known numbers: asset ``a`` (0-based, file order), component slot
     value = 100 * (a + 1) + 10 * s + 0.5 * f        (file units)
 
 except quaternions (a fixed unit quaternion per asset), Marker Quality (1.0)
-and errors (0.0001 * (a + 1)). Layouts follow MOTIVE_FORMAT.md section 3.1.
+and errors (0.0001 * (a + 1)). Layouts follow docs/formats/motive.md.
 """
 
 from __future__ import annotations
