@@ -4,7 +4,7 @@ Question: what do the commands the docs quote give on today's code? Each entry
 of ``docs/data/commands.yaml`` names a command (``{out}``: the file to write;
 ``{config}``: a YAML file written from the entry's ``config`` mapping;
 ``{tmp}``: a temporary folder for the files a command writes beside) and how
-it is checked (``rerun``: ``test``, ``workflow``, ``research``, ``timing``).
+it is checked (``rerun``: ``test``, ``research``, ``timing``).
 This script runs the entries named on the command line (all but ``timing``
 ones by default) from the repository's root and writes their output to
 ``docs/data/`` (or ``--out-dir``). ``tests/docs/test_quoted_numbers.py``
@@ -65,7 +65,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help="data files to regenerate (default: all)")
     parser.add_argument("--out-dir", type=Path, default=DATA)
-    parser.add_argument("--kind", choices=["test", "workflow", "research"], default=None)
+    parser.add_argument("--kind", choices=["test", "research"], default=None)
     args = parser.parse_args()
     known = entries()
     names = args.names or [

@@ -44,3 +44,29 @@ def cast(rod: RodParams) -> tuple[BaseMotion, np.ndarray, np.ndarray]:
     om0 = np.zeros(rod.n_links)
     om0[0] = base.omega[0]
     return base, th0, om0
+
+
+#: Test files whose tests run Snakemake for a minute or more, longest first.
+_LONG_FILES = (
+    "tests/workflow/test_slurm.py",
+    "tests/workflow/test_reliability.py",
+    "tests/workflow/test_raw_takes.py",
+    "tests/workflow/test_workflow.py",
+    "tests/workflow/test_reproducible.py",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Run the long Snakemake files first, longest first, then the rest in file order.
+
+    With ``-n 2 --dist loadfile`` (the README's test command) each worker takes
+    the next file when it is free: long files first leave the short ones to
+    fill in at the end, instead of one worker running the last long file alone
+    (measured on 2 cores: 593 s in file order, 577 s long files first).
+    """
+
+    def rank(item: pytest.Item) -> int:
+        path = item.nodeid.split("::", 1)[0]
+        return _LONG_FILES.index(path) if path in _LONG_FILES else len(_LONG_FILES)
+
+    items.sort(key=rank)

@@ -1,8 +1,8 @@
 # The command that writes each file of docs/data/, from the repository's root ({out}: the file).
 # rerun: test     -- the docs test runs it again and the quoted numbers must not drift;
-#        workflow -- the end-to-end workflow test compares its own run with it;
 #        research -- a long research script: `pytest -m slow tests/docs` reruns it;
 #        timing   -- wall times of this machine: quoted, not rerun.
+# timing: the paths of a file that are wall times (quoted, not compared on a rerun).
 
 modes.json:
   command: flycast modes --json
@@ -42,7 +42,8 @@ hidden-rods.json:
   rerun: research
 default-run.json:
   command: python research/default_run.py
-  rerun: workflow
+  rerun: research
+  timing: [wall_s]
 robustness.json:
   command: flycast study robustness --quiet -o {out}
   rerun: test

@@ -8,8 +8,8 @@ dotted (list items by index); ``*100`` after the path quotes the value times
 to the digits shown. ``docs/data/commands.yaml`` names the command that writes
 each data file (``research/docs_data.py`` runs it); where it is quick, the test
 runs it again and the quoted values must not have drifted from what the command
-gives today (the long research scripts: ``pytest -m slow``; the default workflow
-run: the end-to-end workflow test).
+gives today (the long research scripts, the default workflow run among them:
+``pytest -m slow``; a wall time an entry lists under ``timing`` is not compared).
 """
 
 from __future__ import annotations
@@ -137,8 +137,9 @@ def _drift(name: str, tmp_path: Path) -> None:
     fresh = json.loads(out.read_text(encoding="utf-8"))
     stored = _load(name)
     checked = 0
+    timing = set(_commands()[name].get("timing", []))
     for page, number, quoted, path, scale in quotes():
-        if quoted != name:
+        if quoted != name or path in timing:
             continue
         now = lookup(fresh, path)
         checked += 1

@@ -306,7 +306,8 @@ class TestTrialsSheetDryRun:
         )
         proc = snakemake(ws, "-n", check=False)
         assert proc.returncode != 0
-        assert "name different commanded casts: traj/one.csv, traj/two.csv" in _text(proc), _text(proc)
+        text = _text(proc)
+        assert "name different commanded casts: traj/one.csv, traj/two.csv" in text, text
 
 
 class TestMachineError:
