@@ -135,3 +135,20 @@ def cost_report(wall_s: float, casts: dict[str, Any], floor_ms: float) -> dict[s
         "wall_over_casts_x_floor": round(wall_s / floor_casts_s, 2) if floor_casts_s else None,
         "wall_over_steps_x_floor": round(wall_s / floor_steps_s, 2) if floor_steps_s else None,
     }
+
+
+def timed_report(run: dict[str, Any], goal_s: float, floor_ms: float) -> dict[str, Any]:
+    """The fields every command benchmark prints of its best run: times, goal, cost at the floor."""
+    return {
+        "wall_s": run["wall_s"],
+        "wall_s_runs": run["wall_s_runs"],
+        "cpu_s": run["cpu_s"],
+        "goal_s": goal_s,
+        "goal_met": run["wall_s"] <= goal_s,
+        **cost_report(run["wall_s"], run["casts"], floor_ms),
+    }
+
+
+def load_fields(load_at_start: float) -> dict[str, float]:
+    """The 1-minute load average at the start and at the end of a benchmark."""
+    return {"load_average_1min": load_at_start, "load_average_1min_end": load_average()}

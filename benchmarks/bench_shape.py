@@ -18,7 +18,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from _bench import batch_floor_ms, best_of, cost_report, load_average
+from _bench import batch_floor_ms, best_of, load_average, load_fields, timed_report
 
 GOAL_S = 10.0
 
@@ -36,14 +36,8 @@ def main() -> int:
         run = best_of([*cmd, "--quiet"], args.repeat, cwd=tmp)
     report = {
         "command": f"flycast shape --simulate --cast {args.cast} --iteration 3 -o OUT.csv --quiet",
-        "wall_s": run["wall_s"],
-        "wall_s_runs": run["wall_s_runs"],
-        "cpu_s": run["cpu_s"],
-        "goal_s": GOAL_S,
-        "goal_met": run["wall_s"] <= GOAL_S,
-        **cost_report(run["wall_s"], run["casts"], floor),
-        "load_average_1min": load0,
-        "load_average_1min_end": load_average(),
+        **timed_report(run, GOAL_S, floor),
+        **load_fields(load0),
     }
     print(json.dumps(report))
     return 0

@@ -23,7 +23,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from _bench import batch_floor_ms, best_of, cost_report, load_average
+from _bench import batch_floor_ms, best_of, load_average, load_fields, timed_report
 
 GOAL_S = 8.0
 
@@ -53,16 +53,10 @@ def main() -> int:
         "cases": d["cases"],
         "iterations": args.n_max,
         "workers": args.workers,
-        "wall_s": run["wall_s"],
-        "wall_s_runs": run["wall_s_runs"],
-        "cpu_s": run["cpu_s"],
-        "goal_s": GOAL_S,
-        "goal_met": run["wall_s"] <= GOAL_S,
-        **cost_report(run["wall_s"], run["casts"], floor),
+        **timed_report(run, GOAL_S, floor),
         "failed_cases": d["failed_cases"],
         "best": d["best"],
-        "load_average_1min": load0,
-        "load_average_1min_end": load_average(),
+        **load_fields(load0),
     }
     print(json.dumps(report))
     return 0

@@ -14,7 +14,7 @@ are recorded. Measured on the lab's own tip (W = 1.2 s from the end of each file
 * the report's per-iteration reduction against the lab's.
 
 Run: python research/lab_loop_hidden_rods.py [--rods table1,k125] [--casts forward] [--jobs 2]
-Prints one JSON object. The dated result is in docs/measurements/lab-loop.md.
+Prints one JSON object. The dated result is docs/data/hidden-rods.json (docs/lab-loop.md quotes it).
 """
 
 from __future__ import annotations
