@@ -85,12 +85,13 @@ its single cast within {
 {q(sim["mujoco_ms_per_cast"], ".1f", "bench-sim.json", "mujoco_ms_per_cast")} ms for MuJoCo stepping
 the same chain in C. The batch kernel lays one cast per SIMD lane and spreads chunks of casts
 over the cores; the first call for a link count compiles for about half a minute, later
-processes load numba's cache. The goal for a batch cast, 0.3 ms, holds for a batch of sampled
-(tabled) casts alone,
+processes load numba's cache. The goal for a batch cast, 0.3 ms, holds for a batch that plays
+one tabled file on one rod,
 {q(sim["ms_per_cast_batch_sampled"], ".2f", "bench-sim.json", "ms_per_cast_batch_sampled")} ms,
-and not for the mixed batch above, in which a quarter of the casts are closed-form Gaussian casts
-({q(sim["ms_per_cast_batch_gaussian"], ".2f", "bench-sim.json", "ms_per_cast_batch_gaussian")} ms
-in a batch of their own); the robot files the loop plays are tabled casts.
+and is missed by the mixed batch above (48 distinct tables and 16 closed-form casts on 4
+rods); a batch of one closed-form cast takes
+{q(sim["ms_per_cast_batch_gaussian"], ".2f", "bench-sim.json", "ms_per_cast_batch_gaussian")} ms.
+Where the mixed batch's extra time goes has not been traced.
 
 ## What a lab waits for
 
