@@ -239,13 +239,18 @@ def run_shape(args: argparse.Namespace) -> int:
                 }
         written = write_iteration(out, design, probes=probes, ctx=ctx, provenance={**prov, **extra})
     except FlycastError as exc:
+        # a step short of takes says which it left out and why (a take's own fault, such
+        # as an edited analysis, is otherwise hidden behind "needs at least one take")
+        reason = _with_excluded(str(exc), excluded)
         if not args.record_refusal:
-            raise
+            if reason == str(exc):
+                raise
+            raise type(exc)(reason) from None
         # the takes the step left out, so that the tables list them and the plan replaces them
         write_refused(
-            out, str(exc), probes=probes, provenance={**prov, "loop": {"takes_excluded": excluded}}
+            out, reason, probes=probes, provenance={**prov, "loop": {"takes_excluded": excluded}}
         )
-        print(f"flycast shape: refused: {out}: {exc}", file=sys.stderr)
+        print(f"flycast shape: refused: {out}: {reason}", file=sys.stderr)
         return 0
     if args.json:
         # the main file's sidecar as written: its provenance, the loop's record, the checks
@@ -253,6 +258,13 @@ def run_shape(args: argparse.Namespace) -> int:
     else:
         print(_summary_line(written[0], design))
     return 0
+
+
+def _with_excluded(message: str, excluded: dict[str, str]) -> str:
+    """``message`` and, when the step left takes out, each one's reason."""
+    if not excluded:
+        return message
+    return f"{message} (left out: {'; '.join(excluded.values())})"
 
 
 def _simulated_loop(

@@ -12,6 +12,8 @@ import re
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from flycast_analysis.cli import main
 from flycast_analysis.io import COLUMNS, read_trajectory_csv
@@ -207,3 +209,83 @@ class TestHandBroken:
         _write_table(copy, *_table(out))
         assert main(["check-trajectory", str(copy)]) == 0
         assert "last row max |velocity|" in capsys.readouterr().out
+
+
+def _tampered_step(loop, tmp_path, key: str, value, takes=("forward_iter0_1",)):
+    """The iteration-1 step with the analysis JSONs of ``takes`` given ``key`` = ``value``."""
+    an = tmp_path / "analysis"
+    an.mkdir(exist_ok=True)
+    for t in TAKES:
+        record = json.loads((loop["an"] / f"{t}.json").read_text())
+        if t in takes:
+            record[key] = value
+        (an / f"{t}.json").write_text(json.dumps(record))
+    out = tmp_path / "forward_iter1.csv"
+    step = [a if a != loop["it1"] else out for a in loop["step"]]
+    step = [an / a.name if str(a).startswith(str(loop["an"])) and a.suffix == ".json" else a
+            for a in step]  # fmt: skip
+    return step, out
+
+
+#: The analysis fields a take of the loop is made of (the events, the identified model).
+READ_KEYS = (
+    "rsp_time_s",
+    "arm_stop_time_s",
+    "peak_to_peak_m",
+    "omega_n_rad_s",
+    "zeta",
+    "delta0",
+    "delta_dot0",
+    "L2_m",
+)
+#: Values no analysis writes for those fields.
+NOT_A_NUMBER = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.text(max_size=20),
+    st.lists(st.floats(allow_nan=False), max_size=3),
+    st.dictionaries(st.text(max_size=5), st.integers(), max_size=2),
+    st.sampled_from([float("nan"), float("inf"), -float("inf")]),
+)
+
+
+class TestTamperedAnalysis:
+    """An analysis JSON edited by hand or by a tool: the take is left out, with the reason.
+
+    One bad take does not spoil the step (the other repeat designs it, and the
+    sidecar names the take left out and why); with every repeat bad the step is
+    refused, in one line, and no robot file is written.
+    """
+
+    @pytest.mark.parametrize(
+        ("key", "value", "match"),
+        [
+            ("rsp_time_s", True, r"rsp_time_s must be a finite number, got True"),
+            ("omega_n_rad_s", "11.3", r"omega_n_rad_s must be a finite number, got '11\.3'"),
+            ("zeta", float("nan"), r"zeta must be a finite number, got nan"),
+            ("peak_to_peak_m", None, r"peak_to_peak_m must be a finite number, got None"),
+            ("rsp_time_s", 99.0, r"rsp_time_s 99 s is [\d.]+ s on its file's clock, outside the "
+                                 r"commanded motion"),
+        ],
+        ids=["rsp-true", "omega-string", "zeta-nan", "p2p-missing", "rsp-outside"],
+    )  # fmt: skip
+    def test_one_bad_take_is_left_out_with_its_reason(self, loop, tmp_path, key, value, match):
+        step, out = _tampered_step(loop, tmp_path, key, value)
+        assert _run(*step) == 0
+        excluded = json.loads(out.with_suffix(".json").read_text())["loop"]["takes_excluded"]
+        assert list(excluded) == ["forward_iter0_1"], excluded
+        assert re.search(match, excluded["forward_iter0_1"]), excluded
+
+    @settings(max_examples=25, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.function_scoped_fixture])  # fmt: skip
+    @given(key=st.sampled_from(READ_KEYS), value=NOT_A_NUMBER)
+    def test_every_repeat_bad_refuses_the_step(self, loop, tmp_path, capsys, key, value):
+        step, out = _tampered_step(loop, tmp_path, key, value, takes=TAKES[:2])
+        out.unlink(missing_ok=True)
+        capsys.readouterr()
+        assert _run(*step) == 1
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err, err
+        # the refusal names the takes left out and why
+        assert "left out: forward_iter0_1: " in err and f"{key} must be a finite number" in err, err
+        assert not out.exists()
