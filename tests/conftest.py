@@ -11,6 +11,7 @@ folder), ``synthetic_takes`` (synthetic Motive takes of a
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
@@ -70,3 +71,48 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return _LONG_FILES.index(path) if path in _LONG_FILES else len(_LONG_FILES)
 
     items.sort(key=rank)
+
+
+#: Compiles the simulator's numba kernels (threaded batches, or the one-thread
+#: batches of a worker pool's processes) into numba's cache beside the package.
+_WARM_KERNELS = """
+import sys
+from flycast_analysis.config import load_config
+from flycast_analysis.sim import (
+    ArmParams, RodParams, cast_from_config, simulate_batch, simulate_cast, single_thread_batches,
+)
+cfg = load_config(None)
+rod, arm = RodParams.from_config(cfg["rod"]), ArmParams.from_config(cfg["arm"])
+cast = cast_from_config(cfg, "forward")
+if sys.argv[1] == "one-thread":
+    single_thread_batches()
+else:
+    simulate_cast(rod, arm, cast, 1e-3, 0.05)
+simulate_batch([rod, rod], arm, [cast, cast], 1e-3, 0.05)
+"""
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Before xdist starts its workers, fill numba's cache once (two processes, ~25 s).
+
+    On a fresh clone every process that simulates compiles the kernels until one
+    has written the cache: both workers and the Snakemake jobs they start did so
+    side by side (measured: 5 CPU-minutes more than a run with a warm cache).
+    Only a speed-up: a failure here is left for the tests themselves to show.
+    """
+    if hasattr(session.config, "workerinput") or not session.config.getoption("numprocesses", 0):
+        return
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _WARM_KERNELS, mode],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for mode in ("threaded", "one-thread")
+    ]
+    for proc in procs:
+        try:
+            proc.wait(timeout=600)
+        except subprocess.TimeoutExpired:
+            proc.kill()
