@@ -67,6 +67,15 @@ def job_counts(text: str) -> dict[str, int]:
     return {r: int(n) for r, n in re.findall(r"^(\S+)\s+(\d+)$", m.group(1), re.M)}
 
 
+def grouped_job_counts(text: str) -> dict[str, int]:
+    """:func:`job_counts`, the per-group rules (make_takes_N, analyze_N) summed by name."""
+    out: dict[str, int] = {}
+    for rule, n in job_counts(text).items():
+        name = re.sub(r"_\d+$", "", rule)
+        out[name] = out.get(name, 0) + n
+    return out
+
+
 def read_csv(path: Path) -> list[dict[str, str]]:
     with open(path, newline="") as fh:
         return list(csv.DictReader(fh))
@@ -77,6 +86,11 @@ def sha256(path: Path) -> str:
 
 
 #: The target of a run without the report: the tables, and so the analyses and the loop's files.
+#: The small config of the workflow tests: one cast, one iteration of the simulated lab.
+SMALL = REPO / ".test" / "config" / "config.yaml"
+#: The takes the small config's simulated lab records: iterations 0 and 1, one
+#: repeat and the twin's two probes each.
+SMALL_TAKES = [f"forward_iter{k}_{p}" for k in (0, 1) for p in ("1", "probe_slow", "probe_fast")]
 TABLES_TARGET = "results/tables/next_trials.csv"
 
 

@@ -16,9 +16,13 @@ from pathlib import Path
 
 import pytest
 import yaml
-from workflow_helpers import ENV, REPO, copy_repo, snakemake
-
-SMALL = REPO / ".test" / "config" / "config.yaml"
+from workflow_helpers import (
+    ENV,
+    REPO,
+    SMALL,
+    copy_repo,
+    snakemake,
+)
 
 
 @pytest.mark.workflow

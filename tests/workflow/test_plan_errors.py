@@ -16,11 +16,13 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from workflow_helpers import REPO, copy_repo, snakemake
+from workflow_helpers import (
+    SMALL,
+    copy_repo,
+    snakemake,
+)
 
 pytestmark = pytest.mark.workflow
-
-SMALL = REPO / ".test" / "config" / "config.yaml"
 
 
 def _stopped(proc: subprocess.CompletedProcess) -> str:

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pytest
 from workflow_helpers import (
-    REPO,
+    SMALL,
     TABLES_TARGET,
     clone,
     copy_repo,
@@ -43,7 +43,6 @@ from workflow_helpers import (
 
 pytestmark = pytest.mark.workflow
 
-SMALL = REPO / ".test" / "config" / "config.yaml"
 TAKES = (
     "forward_iter0_1",
     "forward_iter0_probe_fast",

@@ -36,29 +36,17 @@ import pytest
 from workflow_helpers import (
     ENV,
     FLYCAST,
-    REPO,
+    SMALL,
+    SMALL_TAKES,
     SNAKEMAKE,
     copy_repo,
-    job_counts,
+    grouped_job_counts,
     read_csv,
     sha256,
     snakemake,
 )
 
 pytestmark = pytest.mark.workflow
-
-SMALL = REPO / ".test" / "config" / "config.yaml"
-#: The takes the small config's simulated lab records (iterations 0 and 1).
-SMALL_TAKES = [f"forward_iter{k}_{p}" for k in (0, 1) for p in ("1", "probe_slow", "probe_fast")]
-
-
-def _grouped(counts: dict[str, int]) -> dict[str, int]:
-    """Job counts with the per-group rules (make_takes_N, analyze_N) summed by name."""
-    out: dict[str, int] = {}
-    for rule, n in counts.items():
-        name = re.sub(r"_\d+$", "", rule)
-        out[name] = out.get(name, 0) + n
-    return out
 
 
 def _text(proc: subprocess.CompletedProcess) -> str:
@@ -133,7 +121,7 @@ class TestConfigOverrideRun:
         proc = snakemake(run_ws, "-n", "--configfile", *files)
         # tracks.max_gap_s reruns the analyses of both iterations; both keys the designed
         # files (not the commanded cast's), and the takes of iteration 1's file
-        assert _grouped(job_counts(_text(proc))) == {
+        assert grouped_job_counts(_text(proc)) == {
             "analyze": 2,
             "shape": 2,
             "make_takes": 1,
@@ -157,7 +145,7 @@ class TestConfigOverrideRun:
         text = _text(dry)
         # the designed files 1 and 2, the takes of file 1 and their analysis; not the
         # commanded cast, its takes or their analyses
-        assert _grouped(job_counts(text)) == {
+        assert grouped_job_counts(text) == {
             "shape": 2,
             "make_takes": 1,
             "analyze": 1,

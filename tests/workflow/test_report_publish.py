@@ -19,11 +19,17 @@ import time
 from pathlib import Path
 
 import pytest
-from workflow_helpers import ENV, FLYCAST, REPO, SNAKEMAKE, copy_repo, snakemake
+from workflow_helpers import (
+    ENV,
+    FLYCAST,
+    SMALL,
+    SNAKEMAKE,
+    copy_repo,
+    snakemake,
+)
 
 pytestmark = pytest.mark.workflow
 
-SMALL = REPO / ".test" / "config" / "config.yaml"
 
 _FAKE_REPORT = """#!{python}
 # flycast, except that `flycast pipeline report` writes a small tagged report

@@ -27,8 +27,9 @@ import pytest
 from workflow_helpers import (
     ENV,
     REPO,
+    SMALL_TAKES,
     SNAKEMAKE,
-    job_counts,
+    grouped_job_counts,
     read_csv,
     sha256,
     snakemake,
@@ -37,25 +38,12 @@ from workflow_helpers import copy_repo as _copy_repo
 
 pytestmark = pytest.mark.workflow
 
-#: The takes the small config's simulated lab records: iterations 0 and 1, one
-#: repeat and the twin's two probes each.
-SMALL_TAKES = [f"forward_iter{k}_{p}" for k in (0, 1) for p in ("1", "probe_slow", "probe_fast")]
-
-
-def _grouped(counts: dict[str, int]) -> dict[str, int]:
-    """Job counts with the per-group rules (make_takes_N, analyze_N) summed by name."""
-    out: dict[str, int] = {}
-    for rule, n in counts.items():
-        name = re.sub(r"_\d+$", "", rule)
-        out[name] = out.get(name, 0) + n
-    return out
-
 
 class TestDryRun:
     def test_default_config_job_counts(self, tmp_path):
         ws = _copy_repo(tmp_path / "ws", REPO / "config" / "config.yaml")
         proc = snakemake(ws, "-n")
-        jobs = _grouped(job_counts(proc.stdout + proc.stderr))
+        jobs = grouped_job_counts(proc.stdout + proc.stderr)
         # 2 casts x iterations 0-3 played (one take group each); files 0-4 designed;
         # the studies of workflow.study_names, the sweep in its chunks
         assert jobs == {
@@ -206,7 +194,7 @@ class TestEndToEnd:
             fh.write("take07\tforward\t1\t\t\t\tsession 2\n")
         dry = snakemake(ws, "-n")
         text = dry.stdout + dry.stderr
-        jobs = _grouped(job_counts(text))
+        jobs = grouped_job_counts(text)
         # its analysis, the tables, and the file designed from iteration 1 (it has one
         # more repeat now), then the report
         assert jobs == {"analyze": 1, "shape": 1, "tables": 1, "report": 1, "all": 1}, text
