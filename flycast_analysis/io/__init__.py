@@ -19,8 +19,9 @@
   :func:`check_trajectory` (``_trajectory_checks``): what a trajectory must
   pass before it is written.
 * :func:`export_robot_trajectory` (``_robot_export``): a trajectory in the
-  controller's convention, zeros, signs and rate, with a move-to-start
-  segment (:class:`RobotSettings`, the ``robot`` config section);
+  controller's convention, zeros, signs and rate (:class:`RobotSettings`, the
+  ``robot`` config section), with a move-to-start segment (:class:`MoveToStart`,
+  ``_move_to_start``);
   :func:`write_robot_trajectory`, :func:`read_robot_trajectory`
   (``_robot_formats``): it as a plain CSV or ROS 2 ``JointTrajectory`` YAML.
 * :func:`atomic_path`, :func:`atomic_open`, :func:`write_text_atomic`: every
@@ -61,11 +62,11 @@ if TYPE_CHECKING:
     from ._motive_take import MotiveTake, column_keys, column_values
     from ._motive_writer import ExportInfo, export_kwargs, export_motive_csv, parse_gaps
     from ._motive_writer_markers import parse_stations
+    from ._move_to_start import MoveToStart
     from ._raw_folder import RawScan, classify_entry, printable_name, scan_raw_dir
     from ._robot_export import (
         ROUND_TRIP_TOL,
         KnotTrajectory,
-        MoveToStart,
         RobotExport,
         RobotSettings,
         RobotTrajectory,
