@@ -135,6 +135,12 @@ def _lm_fit(t: _F64, y: _F64, poles: list[tuple[float, float]]) -> _F64:
     p = np.asarray(res.x, dtype=float)
     if not np.all(np.isfinite(p)):
         raise IdentificationError("free-decay fit diverged (non-finite parameters)")
+    if res.status == 0:
+        # stopped by the evaluation limit: the point it reached is not a fit
+        raise IdentificationError(
+            f"free-decay fit did not converge: {res.nfev} evaluations, stopped by the "
+            f"evaluation limit ({n} modes on {t.size} samples)"
+        )
     return p
 
 

@@ -27,7 +27,9 @@ Methods
     model above, seeded by the matrix pencil. Higher modes the pencil finds
     (amplitude >= ``extra_mode_min_rel`` of the first) are fitted as extra
     damped sinusoids so that they do not bias the first mode, but only the
-    first (largest-amplitude) mode is reported. Standard errors from the
+    first (largest-amplitude) mode is reported. A fit that has not converged
+    after 2000 evaluations is refused (IdentificationError), not reported
+    from where it stopped. Standard errors from the
     Jacobian, cov = s^2 (J^T J)^-1 with s^2 = SSR / (N - p), propagated to
     zeta = alpha / sqrt(alpha^2 + omega_d^2) and omega_n = sqrt(alpha^2 +
     omega_d^2) by the delta method.

@@ -193,6 +193,13 @@ def nls_modes(
     just evaluated), and the rest of both is compiled
     (:mod:`._sysid_kernels`, bitwise the same values as
     :func:`modes_model` and :func:`modes_jacobian`).
+
+    Raises
+    ------
+    IdentificationError
+        The fit diverged (non-finite parameters) or did not converge within
+        2000 evaluations (MINPACK's ``info`` 5): the point it stopped at is
+        not an estimate.
     """
     scale = np.maximum(np.abs(p0), 1e-6)
     cache: dict[str, Any] = {"key": None, "terms": None}
@@ -236,7 +243,7 @@ def nls_modes(
     if not np.all(np.isfinite(fun(p_start))):
         # the check (and message) of least_squares, which this replaces
         raise ValueError("Residuals are not finite in the initial point.")
-    x, *_ = leastsq(
+    x, _, info, message, status = leastsq(
         fun,
         p_start,
         Dfun=jac,
@@ -251,7 +258,23 @@ def nls_modes(
     )
     if not np.all(np.isfinite(x)):
         raise IdentificationError("nonlinear least squares diverged (non-finite parameters)")
+    if status not in _CONVERGED:
+        # The point where MINPACK gave up is not a fit: in the records where
+        # this happens a mode has drifted into an overdamped, slow one whose
+        # amplitude (hundreds of metres) cancels against the drift terms, so
+        # its omega_n and zeta mean nothing.
+        why = "the evaluation limit" if status == 5 else message.strip()
+        raise IdentificationError(
+            f"nonlinear least squares did not converge: {int(info['nfev'])} evaluations, "
+            f"stopped by {why} ({n_modes} modes on {t.size} samples)"
+        )
     return np.asarray(x, dtype=float)
+
+
+#: MINPACK's ``info`` values of a converged fit: 1 to 4 the tolerances met, 6 to
+#: 8 tolerances too small for further progress (converged to rounding); 5 is
+#: the evaluation limit, 0 improper input.
+_CONVERGED = frozenset({1, 2, 3, 4, 6, 7, 8})
 
 
 def primary_first(p: NDArray[np.float64], t: NDArray[np.float64], n_modes: int) -> NDArray:

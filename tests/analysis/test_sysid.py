@@ -5,9 +5,11 @@ from __future__ import annotations
 import json
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import leastsq
 
 from flycast_analysis.analysis import (
     STDERR_NAMES,
@@ -15,6 +17,7 @@ from flycast_analysis.analysis import (
     fit_second_order,
     matrix_pencil,
 )
+from flycast_analysis.analysis._sysid_methods import modes_model, nls_modes
 from flycast_analysis.errors import DataQualityWarning, IdentificationError, ShapingError
 
 FS = 120.0
@@ -227,9 +230,10 @@ class TestFitSecondOrder:
 
     def test_short_first_mode_not_replaced_by_a_higher_mode(self):
         # 0.3 cycles of the first mode + a 4x mode with 1.2 cycles: the first
-        # (largest) mode is the one judged, and refused
+        # (largest) mode is the one judged, and refused (or the fit, which
+        # cannot tell 0.3 cycles from drift, does not converge)
         t, y = damped(1.8, 0.05, 0.3)
-        with pytest.raises(IdentificationError, match=r"record too short|trend"):
+        with pytest.raises(IdentificationError, match=r"record too short|trend|did not converge"):
             quiet_fit(t, y, 2.5)
 
 
@@ -252,3 +256,41 @@ class TestFitModel:
         fit = quiet_fit(t, y, 2.5)
         with pytest.raises(ShapingError, match="gamma_in"):
             fit.model(0.0)
+
+
+class TestUnconvergedFit:
+    """A Levenberg-Marquardt fit that stops at its evaluation limit is refused, not used."""
+
+    # A real record: the tip after the RSP in one cell of the gamma_in x beta
+    # sweep (a poor shaping, iteration 2), 100 samples at 120 Hz, with its
+    # 3-mode matrix-pencil start.
+    RECORD = Path(__file__).parents[1] / "data" / "sysid" / "unconverged_nls.npz"
+
+    def _record(self):
+        d = np.load(self.RECORD)
+        return d["t"], d["y"], d["p0"], int(d["n_modes"])
+
+    def test_refused_with_the_count(self):
+        t, y, p0, n_modes = self._record()
+        with pytest.raises(IdentificationError, match=r"did not converge: 2000 evaluations"):
+            nls_modes(t, y, p0, n_modes)
+
+    def test_the_point_it_stopped_at_is_no_estimate(self):
+        # independently of the package: scipy's own LM from the same start
+        # stops at the limit (info 5) on a primary mode whose amplitude is
+        # over 100 times the record's whole range, cancelled by the others
+        t, y, p0, n_modes = self._record()
+        x, _, _, _, info = leastsq(
+            lambda p: modes_model(p, t, n_modes) - y,
+            p0,
+            full_output=True,
+            ftol=1e-12,
+            xtol=1e-12,
+            gtol=1e-12,
+            maxfev=2000 * (p0.size + 1),
+            factor=100.0,
+            diag=1.0 / np.maximum(np.abs(p0), 1e-6),
+        )
+        amplitudes = np.hypot(x[2::4], x[3::4])
+        assert info == 5
+        assert amplitudes.max() > 100 * np.ptp(y)

@@ -229,3 +229,18 @@ def test_nominal_cast_2s_record_error_bar_covers_the_linear_value(nominal_export
     assert fit.stderr["zeta_whole_record"] > fit.zeta  # large swings decay faster
     assert any("decay depends on the amplitude" in w for w in fit.warnings)
     assert 1.77 * 0.99 <= fit.f_d_hz <= 1.80 * 1.01
+
+
+def test_a_fit_stopped_by_its_evaluation_limit_is_refused(monkeypatch):
+    # the real least_squares, with the limit cut to 3 evaluations: it stops
+    # short of the minimum (status 0), and that point must not be reported
+    from flycast_analysis.analysis import _decay_modes
+
+    real = _decay_modes.least_squares
+    monkeypatch.setattr(
+        _decay_modes, "least_squares", lambda *a, **kw: real(*a, **{**kw, "max_nfev": 3})
+    )
+    t = np.arange(240) / 120.0
+    y = 0.3 * np.exp(-0.05 * W * t) * np.cos(W * t) + 0.01 * np.cos(3.1 * W * t)
+    with pytest.raises(IdentificationError, match=r"did not converge: 3 evaluations"):
+        _decay_modes._lm_fit(t, y, [(0.5, W * 1.05), (1.0, 3.0 * W)])
