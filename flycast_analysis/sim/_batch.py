@@ -7,8 +7,9 @@ in chunks spread over the cores (:mod:`flycast_analysis.sim._batch_kernel`
 explains the layout), and the result is light by default, the tip and the
 wrist (J0) of every cast as (N, samples) arrays, with a per-cast failure
 record instead of an exception. Each cast equals ``simulate_cast`` of that
-cast to rounding (the kernel's sin, cos, exp and erf are not libm's and
-numpy's, bit for bit; the tests hold the tip to 1e-12 m).
+cast to rounding (the kernel's sin, cos, exp and normal CDF are its own,
+branch-free so that they vectorise, within a few ulp of libm's, numpy's and
+scipy's; the tests hold the tip to 1e-12 m).
 
 The casts may have their own lengths (``duration_s`` a sequence): the kernel
 runs them all to the longest, and each cast is then read to its own end, as
@@ -237,7 +238,9 @@ def _pack_trajectories(
     p = index.size
     kind = np.empty(p, dtype=np.int64)
     gauss = np.zeros((7, 3, p))
-    gauss[3] = 1.0  # sigma of the non-Gaussian lanes (never used; keeps them finite)
+    # sigma of the non-Gaussian lanes: the kernel evaluates the Gaussian on
+    # every lane and discards these, so they only need to stay finite
+    gauss[3] = 1.0
     knot_off = np.zeros(p, dtype=np.int64)
     knot_num = np.full(p, 2, dtype=np.int64)
     # offset 0: a two-knot dummy table for the Gaussian lanes
@@ -337,10 +340,11 @@ def simulate_batch(
     Each cast is what :func:`~flycast_analysis.sim.simulate_cast` computes
     (same initial state: the static equilibrium at the initial handle angle,
     rotating rigidly with the handle's initial rate; same RK4 on the same
-    half-step samples), to rounding: the kernel's sin and cos are its own
-    (within 1 ulp of libm's). A cast whose state blows up (an unstable step
-    for a stiff rod) gets its ``failed_step`` and NaN tip samples from then
-    on; the other casts are unaffected.
+    half-step samples), to rounding: the kernel's sin, cos and exp are its
+    own (within 1 ulp of libm's), its normal CDF within 4 ulp of scipy's. A
+    cast whose state blows up (an unstable step for a stiff rod) gets its
+    ``failed_step`` and NaN tip samples from then on; the other casts are
+    unaffected.
 
     The first call for a link count compiles the kernel (~25 s on a 2-core
     machine) and caches it on disk; later processes load it in ~0.1 s.

@@ -30,19 +30,30 @@ generated assembly: without it the loop stays scalar, ~3x slower):
    arguments do not overlap and gives up when it would need more than a
    handful of run-time overlap checks. Results reach the output arrays in
    separate copy loops.
-4. ``sin`` and ``cos`` are :func:`_sincos`, a branch-free fdlibm kernel
-   (Cody-Waite reduction by pi/2, the ``__kernel_sin``/``__kernel_cos``
-   polynomials), because a call into libm cannot be vectorised. It is within
-   1 ulp of libm (exact for ~97 % of arguments, measured over |x| < 1e4).
+4. No libm calls, which cannot be vectorised. ``sin`` and ``cos`` are
+   :func:`_sincos`, a branch-free fdlibm kernel (Cody-Waite reduction by
+   pi/2, the ``__kernel_sin``/``__kernel_cos`` polynomials), within 1 ulp of
+   libm (exact for ~97 % of arguments, measured over |x| < 1e4). The
+   Gaussian cast's ``exp`` is :func:`_exp`, fdlibm's ``__ieee754_exp``
+   without branches (Cody-Waite reduction by ln 2, its rational form of the
+   remainder, 2**k built from bits by :func:`_f64_from_bits`), within 1 ulp
+   of numpy's and libm's (exact for ~90 %, measured over [-745, 0]); its
+   normal CDF is :func:`_ndtr`, cephes' ``ndtr`` as scipy computes it, with
+   the erf and both erfc rational forms evaluated and one selected, within
+   4 ulp of scipy's (exact for ~96 %, measured over [-40, 40]; the
+   differences come from exp).
+5. A lane loop does not branch on a lane's trajectory kind: the quintic
+   Hermite and the Gaussian are each evaluated on every lane of a chunk and
+   selected per lane. A chunk of one kind skips the other kind's loops, so a
+   Gaussian lane costs about what a table lane does.
 
 The arithmetic of each lane is that of the single-cast path in the same order
 (:func:`~flycast_analysis.sim.free_accelerations_kernel`, the RK4 of
 :func:`~flycast_analysis.sim.simulate_rod`, the quintic Hermite of
 :meth:`~flycast_analysis.sim.SampledTrajectory.evaluate`, the closed forms of
-:func:`~flycast_analysis.sim.hand_kinematics`); only sin, cos, exp and erf
-may differ from numpy's and scipy's in the last bit. The Gaussian cast's exp
-and erf are libm calls, so that loop runs scalar (the arm's other kinematics
-still vectorise).
+:func:`~flycast_analysis.sim.hand_kinematics` and of
+:meth:`~flycast_analysis.sim.GaussianCast.evaluate`); only sin, cos, exp and
+the normal CDF may differ from numpy's and scipy's in the last bits.
 
 *Base samples* (the handle motion on the half-step grid) are evaluated inside
 the kernel, :data:`BLOCK` integration steps at a time into stack buffers, so
@@ -180,18 +191,164 @@ def _sincos(x):  # type: ignore[no-untyped-def]
     return sin_x, cos_x
 
 
+@intrinsic
+def _f64_from_bits(typingctx: Any, bits: Any) -> Any:
+    """The float64 whose IEEE 754 bit pattern is the integer ``bits`` (a bitcast, no conversion)."""
+    if not isinstance(bits, types.Integer):
+        return None
+
+    def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
+        word = context.cast(builder, args[0], bits, types.int64)
+        return builder.bitcast(word, context.get_value_type(types.float64))
+
+    return types.float64(bits), codegen
+
+
+# Constants of fdlibm's e_exp.c (same notice as above): ln 2 in two parts
+# (the high part has 32 trailing zero bits, so k * _LN2_HI is exact) and the
+# minimax polynomial of the remainder.
+_INV_LN2 = 1.44269504088896338700e00
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_P1 = 1.66666666666666019037e-01
+_P2 = -2.77777777770155933842e-03
+_P3 = 6.61375632143793436117e-05
+_P4 = -1.65339022054652515390e-06
+_P5 = 4.13813679705723846039e-08
+
+
+@numba.njit(inline="always", error_model="numpy")
+def _exp(x):  # type: ignore[no-untyped-def]
+    """exp x without branches or calls, so a loop of it vectorises (Notes, point 4).
+
+    fdlibm's ``__ieee754_exp``: x = k ln 2 + r with |r| <= ln 2 / 2, exp r
+    from the rational form of its polynomial, times 2**k. Overflows to inf
+    above ~709.78 and underflows (through the subnormals, rounded once) to 0
+    below ~-745.13, as libm; NaN stays NaN.
+    """
+    # beyond these exp is inf or 0 whatever k is; the clip keeps 2**k's
+    # exponent fields below in range
+    x = min(max(x, -746.0), 710.0)
+    k = np.floor(x * _INV_LN2 + 0.5)
+    hi = x - k * _LN2_HI
+    lo = k * _LN2_LO
+    r = hi - lo
+    t = r * r
+    c = r - t * (_P1 + t * (_P2 + t * (_P3 + t * (_P4 + t * _P5))))
+    y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi)
+    # 2**k in two normal factors (k in [-1076, 1024]): the first product is
+    # exact, the second rounds once, also when the result is subnormal or
+    # overflows
+    ki = np.int64(k)
+    k1 = ki >> 1
+    k2 = ki - k1
+    return (y * _f64_from_bits((k1 + 1023) << 52)) * _f64_from_bits((k2 + 1023) << 52)
+
+
+# Constants of cephes ndtr.c (Cephes Math Library Release 2.2, Copyright
+# 1984, 1987, 1988, 1992 by Stephen L. Moshier), as scipy.special.ndtr
+# uses them: erf x = x T(x²) / U(x²) for |x| < 1; erfc x = exp(-x²) P(x) / Q(x)
+# for 1 <= x < 8, exp(-x²) R(x) / S(x) beyond. Highest power first; U, Q and
+# S have an implicit leading 1.
+_NDTR_P = (
+    2.46196981473530512524e-10,
+    5.64189564831068821977e-1,
+    7.46321056442269912687e0,
+    4.86371970985681366614e1,
+    1.96520832956077098242e2,
+    5.26445194995477358631e2,
+    9.34528527171957607540e2,
+    1.02755188689515710272e3,
+    5.57535335369399327526e2,
+)
+_NDTR_Q = (
+    1.32281951154744992508e1,
+    8.67072140885989742329e1,
+    3.54937778887819891062e2,
+    9.75708501743205489753e2,
+    1.82390916687909736289e3,
+    2.24633760818710981792e3,
+    1.65666309194161350182e3,
+    5.57535340817727675546e2,
+)
+_NDTR_R = (
+    5.64189583547755073984e-1,
+    1.27536670759978104416e0,
+    5.01905042251180477414e0,
+    6.16021097993053585195e0,
+    7.40974269950448939160e0,
+    2.97886665372100240670e0,
+)
+_NDTR_S = (
+    2.26052863220117276590e0,
+    9.39603524938001434673e0,
+    1.20489539808096656605e1,
+    1.70814450747565897222e1,
+    9.60896809063285878198e0,
+    3.36907645100081516050e0,
+)
+_NDTR_T = (
+    9.60497373987051638749e0,
+    9.00260197203842689217e1,
+    2.23200534594684319226e3,
+    7.00332514112805075473e3,
+    5.55923013010394962768e4,
+)
+_NDTR_U = (
+    3.35617141647503099647e1,
+    5.21357949780152679795e2,
+    4.59432382970980127987e3,
+    2.26290000613890934246e4,
+    4.92673942608635921086e4,
+)
+#: cephes MAXLOG, ln of the largest double: erfc underflows to 0 beyond.
+_MAXLOG = 7.09782712893383996843e2
 _SQRT1_2 = 0.70710678118654752440
 
 
 @numba.njit(inline="always", error_model="numpy")
+def _polevl(x, coef):  # type: ignore[no-untyped-def]
+    """cephes polevl: the polynomial with coefficients ``coef`` (highest power first) at x."""
+    y = coef[0]
+    for i in range(1, len(coef)):
+        y = y * x + coef[i]
+    return y
+
+
+@numba.njit(inline="always", error_model="numpy")
+def _p1evl(x, coef):  # type: ignore[no-untyped-def]
+    """cephes p1evl: as :func:`_polevl` with an implicit leading coefficient 1."""
+    y = x + coef[0]
+    for i in range(1, len(coef)):
+        y = y * x + coef[i]
+    return y
+
+
+@numba.njit(inline="always", error_model="numpy")
 def _ndtr(a):  # type: ignore[no-untyped-def]
-    """The standard normal CDF the way scipy.special.ndtr (cephes) computes it."""
+    """The standard normal CDF as scipy.special.ndtr (cephes) computes it, without branches.
+
+    Branch- and call-free so that a loop of it vectorises (Notes, point 4).
+    ndtr a = 0.5 + 0.5 erf(x) for |x| < 1, else 0.5 erfc(|x|) or 1 minus
+    that, x = a / sqrt 2. (cephes switches to erfc at |x| = 1/sqrt 2, but its
+    erfc is 1 - erf below 1, which gives the same bits.) All the rational
+    forms are evaluated and one is selected, with a single division.
+    """
     x = a * _SQRT1_2
     z = abs(x)
-    if z < _SQRT1_2:
-        return 0.5 + 0.5 * math.erf(x)
-    y = 0.5 * math.erfc(z)
-    return 1.0 - y if x > 0 else y
+    w = x * x
+    num_erf = x * _polevl(w, _NDTR_T)
+    den_erf = _p1evl(w, _NDTR_U)
+    near = z < 8.0
+    num_erfc = _exp(-z * z) * (_polevl(z, _NDTR_P) if near else _polevl(z, _NDTR_R))
+    den_erfc = _p1evl(z, _NDTR_Q) if near else _p1evl(z, _NDTR_S)
+    small = z < 1.0
+    y = 0.5 * ((num_erf if small else num_erfc) / (den_erf if small else den_erfc))
+    # cephes returns 0 where exp(-z²) would underflow (also keeps inf / inf
+    # out for infinite a)
+    y = 0.0 if z * z > _MAXLOG else y
+    tail = 1.0 - y if x > 0.0 else y
+    return 0.5 + y if small else tail
 
 
 # Rows of the per-lane Hermite state (_HERM_ROWS x LANES): the quintic's
@@ -219,6 +376,8 @@ def _eval_row(  # type: ignore[no-untyped-def]
     kqdd,
     kidx,
     herm,
+    tables,
+    gaussians,
     upper,
     fore,
     relative,
@@ -233,86 +392,96 @@ def _eval_row(  # type: ignore[no-untyped-def]
     and accelerations, ``base`` (_BASE_ROWS, LANES) the handle motion (the
     ``_AX`` ... rows). ``kidx`` (LANES,) is each lane's knot interval (-1
     before the first call) and ``herm`` its Hermite state; both advance here
-    (t only increases).
+    (t only increases). ``tables`` and ``gaussians`` say whether the chunk
+    has table and Gaussian lanes: each kind is evaluated on every lane (the
+    lanes of the other kind discard it), so a chunk of one kind skips the
+    other's loops.
     """
-    # knot interval k = searchsorted(t_knots, t, "right") - 1 clipped to
-    # [0, n - 2], as SampledTrajectory.evaluate; on a new interval the
-    # quintic's coefficients, by the same expressions (scalar: a gather)
-    for lane in range(LANES):
-        c = c0 + lane
-        off = knot_off[c]
-        last = knot_num[c] - 2
-        k_old = kidx[lane]
-        k = max(k_old, 0)
-        while k < last and kt[off + k + 1] <= t:
-            k += 1
-        if k != k_old:
-            kidx[lane] = k
-            i0 = off + k
-            t0 = kt[i0]
-            h = kt[i0 + 1] - t0
-            herm[_H_T0, lane] = t0
-            herm[_H_H, lane] = h
-            for j in range(3):
-                p0 = kq[j, i0]
-                p1 = kq[j, i0 + 1]
-                v0 = kqd[j, i0] * h
-                v1 = kqd[j, i0 + 1] * h
-                a0 = kqdd[j, i0] * h * h
-                a1 = kqdd[j, i0 + 1] * h * h
-                d = p1 - p0
-                herm[6 * j, lane] = p0
-                herm[6 * j + 1, lane] = v0
-                herm[6 * j + 2, lane] = 0.5 * a0
-                herm[6 * j + 3, lane] = 10.0 * d - 6.0 * v0 - 4.0 * v1 - 1.5 * a0 + 0.5 * a1
-                herm[6 * j + 4, lane] = -15.0 * d + 8.0 * v0 + 7.0 * v1 + 1.5 * a0 - a1
-                herm[6 * j + 5, lane] = 6.0 * d - 3.0 * (v0 + v1) - 0.5 * (a0 - a1)
-            if k_old < 0:
+    if tables:
+        # knot interval k = searchsorted(t_knots, t, "right") - 1 clipped to
+        # [0, n - 2], as SampledTrajectory.evaluate; on a new interval the
+        # quintic's coefficients, by the same expressions (scalar: a gather)
+        for lane in range(LANES):
+            c = c0 + lane
+            off = knot_off[c]
+            last = knot_num[c] - 2
+            k_old = kidx[lane]
+            k = max(k_old, 0)
+            while k < last and kt[off + k + 1] <= t:
+                k += 1
+            if k != k_old:
+                kidx[lane] = k
+                i0 = off + k
+                t0 = kt[i0]
+                h = kt[i0 + 1] - t0
+                herm[_H_T0, lane] = t0
+                herm[_H_H, lane] = h
                 for j in range(3):
-                    herm[_H_QFIRST + j, lane] = kq[j, off]
-                    herm[_H_QLAST + j, lane] = kq[j, off + knot_num[c] - 1]
-                herm[_H_TFIRST, lane] = kt[off]
-                herm[_H_TLAST, lane] = kt[off + knot_num[c] - 1]
-    # the quintic Hermite on every lane (Gaussian lanes carry a dummy table
-    # and are overwritten below)
-    for lane in range(LANES):
-        h = herm[_H_H, lane]
-        u = min(max((t - herm[_H_T0, lane]) / h, 0.0), 1.0)
-        before = t < herm[_H_TFIRST, lane]
-        after = t > herm[_H_TLAST, lane]
-        hold = before or after
-        for j in range(3):
-            c0_ = herm[6 * j, lane]
-            c1 = herm[6 * j + 1, lane]
-            c2 = herm[6 * j + 2, lane]
-            c3 = herm[6 * j + 3, lane]
-            c4 = herm[6 * j + 4, lane]
-            c5 = herm[6 * j + 5, lane]
-            qv = c0_ + u * (c1 + u * (c2 + u * (c3 + u * (c4 + u * c5))))
-            qdv = (c1 + u * (2.0 * c2 + u * (3.0 * c3 + u * (4.0 * c4 + u * 5.0 * c5)))) / h
-            qddv = (2.0 * c2 + u * (6.0 * c3 + u * (12.0 * c4 + u * 20.0 * c5))) / (h * h)
-            qv = herm[_H_QFIRST + j, lane] if before else qv
-            qv = herm[_H_QLAST + j, lane] if after else qv
-            q[j * _ROWS + row, lane] = qv
-            qd[j * _ROWS + row, lane] = 0.0 if hold else qdv
-            qdd[j * _ROWS + row, lane] = 0.0 if hold else qddv
-    # Gaussian lanes, as GaussianCast.evaluate (exp and erf: a scalar loop)
-    for lane in range(LANES):
-        c = c0 + lane
-        if kind[c] == KIND_GAUSSIAN:
-            t_end = gauss[6, 0, c]
-            tc = min(max(t, 0.0), t_end)
-            hold = t < 0.0 or t > t_end
+                    p0 = kq[j, i0]
+                    p1 = kq[j, i0 + 1]
+                    v0 = kqd[j, i0] * h
+                    v1 = kqd[j, i0 + 1] * h
+                    a0 = kqdd[j, i0] * h * h
+                    a1 = kqdd[j, i0 + 1] * h * h
+                    d = p1 - p0
+                    herm[6 * j, lane] = p0
+                    herm[6 * j + 1, lane] = v0
+                    herm[6 * j + 2, lane] = 0.5 * a0
+                    herm[6 * j + 3, lane] = 10.0 * d - 6.0 * v0 - 4.0 * v1 - 1.5 * a0 + 0.5 * a1
+                    herm[6 * j + 4, lane] = -15.0 * d + 8.0 * v0 + 7.0 * v1 + 1.5 * a0 - a1
+                    herm[6 * j + 5, lane] = 6.0 * d - 3.0 * (v0 + v1) - 0.5 * (a0 - a1)
+                if k_old < 0:
+                    for j in range(3):
+                        herm[_H_QFIRST + j, lane] = kq[j, off]
+                        herm[_H_QLAST + j, lane] = kq[j, off + knot_num[c] - 1]
+                    herm[_H_TFIRST, lane] = kt[off]
+                    herm[_H_TLAST, lane] = kt[off + knot_num[c] - 1]
+        # the quintic Hermite on every lane (Gaussian lanes carry a dummy table
+        # and are overwritten below)
+        for lane in range(LANES):
+            h = herm[_H_H, lane]
+            u = min(max((t - herm[_H_T0, lane]) / h, 0.0), 1.0)
+            before = t < herm[_H_TFIRST, lane]
+            after = t > herm[_H_TLAST, lane]
+            hold = before or after
             for j in range(3):
+                c0_ = herm[6 * j, lane]
+                c1 = herm[6 * j + 1, lane]
+                c2 = herm[6 * j + 2, lane]
+                c3 = herm[6 * j + 3, lane]
+                c4 = herm[6 * j + 4, lane]
+                c5 = herm[6 * j + 5, lane]
+                qv = c0_ + u * (c1 + u * (c2 + u * (c3 + u * (c4 + u * c5))))
+                qdv = (c1 + u * (2.0 * c2 + u * (3.0 * c3 + u * (4.0 * c4 + u * 5.0 * c5)))) / h
+                qddv = (2.0 * c2 + u * (6.0 * c3 + u * (12.0 * c4 + u * 20.0 * c5))) / (h * h)
+                qv = herm[_H_QFIRST + j, lane] if before else qv
+                qv = herm[_H_QLAST + j, lane] if after else qv
+                q[j * _ROWS + row, lane] = qv
+                qd[j * _ROWS + row, lane] = 0.0 if hold else qdv
+                qdd[j * _ROWS + row, lane] = 0.0 if hold else qddv
+    if gaussians:
+        # Gaussian lanes, as GaussianCast.evaluate: evaluated on every lane (the
+        # others carry finite dummy parameters) and selected, so the loop
+        # vectorises (Notes, point 4); lanes inside joints, as a three-joint body
+        # is too large for the unroller
+        for j in range(3):
+            for lane in range(LANES):
+                c = c0 + lane
+                gaussian = kind[c] == KIND_GAUSSIAN
+                t_end = gauss[6, 0, c]
+                tc = min(max(t, 0.0), t_end)
+                hold = t < 0.0 or t > t_end
                 mu = gauss[2, j, c]
                 sigma = gauss[3, j, c]
                 z = (tc - mu) / sigma
-                rate = gauss[4, j, c] * math.exp(-0.5 * z * z)
-                q[j * _ROWS + row, lane] = gauss[0, j, c] + gauss[1, j, c] * (
-                    _ndtr(z) - gauss[5, j, c]
-                )
-                qd[j * _ROWS + row, lane] = 0.0 if hold else rate
-                qdd[j * _ROWS + row, lane] = 0.0 if hold else -rate * (tc - mu) / (sigma * sigma)
+                rate = gauss[4, j, c] * _exp(-0.5 * z * z)
+                qv = gauss[0, j, c] + gauss[1, j, c] * (_ndtr(z) - gauss[5, j, c])
+                qdv = 0.0 if hold else rate
+                qddv = 0.0 if hold else -rate * (tc - mu) / (sigma * sigma)
+                i = j * _ROWS + row
+                q[i, lane] = qv if gaussian else q[i, lane]
+                qd[i, lane] = qdv if gaussian else qd[i, lane]
+                qdd[i, lane] = qddv if gaussian else qdd[i, lane]
     # arm kinematics, as hand_kinematics
     for lane in range(LANES):
         pu = q[row, lane]
@@ -647,6 +816,11 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
             base = _stack(_BASE_ROWS, LANES)
             herm = _stack(_HERM_ROWS, LANES)
             kidx = np.full(LANES, -1, dtype=np.int64)
+            n_gauss = 0
+            for lane in range(LANES):
+                n_gauss += 1 if kind[c0 + lane] == KIND_GAUSSIAN else 0
+            tables = n_gauss < LANES
+            gaussians = n_gauss > 0
             eq = np.empty(n)
             jac = np.empty((m, m))
             rhs = np.empty(m)
@@ -677,6 +851,8 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                         kqdd,
                         kidx,
                         herm,
+                        tables,
+                        gaussians,
                         upper,
                         fore,
                         relative,

@@ -33,8 +33,9 @@ FORWARD = cast_from_config(CFG, "forward")
 BACK = cast_from_config(CFG, "back")
 DT = 1e-3
 DURATION = 1.2
-#: Tip agreement with simulate_cast [m]: the batch kernel's sin and cos are its
-#: own (within 1 ulp of libm's), so the casts agree to rounding, ~1e-14 m.
+#: Tip agreement with simulate_cast [m]: the batch kernel's sin, cos, exp and
+#: normal CDF are its own (within a few ulp of libm's and scipy's), so the casts
+#: agree to rounding, ~1e-14 m.
 TIP_ATOL_M = 1e-12
 
 
