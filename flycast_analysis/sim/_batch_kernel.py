@@ -45,7 +45,8 @@ generated assembly: without it the loop stays scalar, ~3x slower):
 5. A lane loop does not branch on a lane's trajectory kind: the quintic
    Hermite and the Gaussian are each evaluated on every lane of a chunk and
    selected per lane. A chunk of one kind skips the other kind's loops, so a
-   Gaussian lane costs about what a table lane does.
+   Gaussian lane costs about what a table lane does (the front end groups
+   the casts by kind, so that most chunks hold one).
 
 The arithmetic of each lane is that of the single-cast path in the same order
 (:func:`~flycast_analysis.sim.free_accelerations_kernel`, the RK4 of

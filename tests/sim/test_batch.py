@@ -181,6 +181,22 @@ class TestSimulateBatch:
         for i in (0, 2):
             np.testing.assert_allclose(res.tip_x[i], ref.tip_x, rtol=0, atol=TIP_ATOL_M)
 
+    def test_grouped_by_kind_in_the_callers_order(self):
+        """The kernel runs the Gaussians first; every output comes back in the caller's order."""
+        stiff = replace(ROD, stiffness=ROD.stiffness * 1e6)
+        dt = 5e-3
+        table = SampledTrajectory.from_gaussian(FORWARD, dt)
+        rods = [ROD, stiff, ROD.with_damping_scale(2.0)]
+        trajs = [table, FORWARD, BACK]
+        res = simulate_batch(rods, ARM, trajs, dt, 1.0, full=True)
+        np.testing.assert_array_equal(res.ok, [True, False, True])
+        assert res.results is not None and res.results[1] is None
+        for i in (0, 2):
+            ref = simulate_cast(rods[i], ARM, trajs[i], dt, 1.0)
+            np.testing.assert_allclose(res.tip_x[i], ref.tip_x, rtol=0, atol=TIP_ATOL_M)
+            np.testing.assert_allclose(res.results[i].q, ref.q, rtol=0, atol=1e-14)
+            np.testing.assert_allclose(res.wrist_y[i], ref.joint_y[:, 0], rtol=0, atol=1e-14)
+
     def test_no_equilibrium(self):
         """A rod too soft to hold its pose: failed_step 0 where simulate_cast raises."""
         soft = replace(ROD, stiffness=ROD.stiffness * 1e-3)
