@@ -33,8 +33,9 @@ FORWARD = cast_from_config(CFG, "forward")
 BACK = cast_from_config(CFG, "back")
 DT = 1e-3
 DURATION = 1.2
-#: Tip agreement with simulate_cast [m]: the batch kernel's sin and cos are its
-#: own (within 1 ulp of libm's), so the casts agree to rounding, ~1e-14 m.
+#: Tip agreement with simulate_cast [m]: the batch kernel's sin, cos, exp and
+#: normal CDF are its own (within a few ulp of libm's and scipy's), so the casts
+#: agree to rounding, ~1e-14 m.
 TIP_ATOL_M = 1e-12
 
 
@@ -179,6 +180,22 @@ class TestSimulateBatch:
         ref = simulate_cast(ROD, ARM, FORWARD, dt, 1.0)
         for i in (0, 2):
             np.testing.assert_allclose(res.tip_x[i], ref.tip_x, rtol=0, atol=TIP_ATOL_M)
+
+    def test_grouped_by_kind_in_the_callers_order(self):
+        """The kernel runs the Gaussians first; every output comes back in the caller's order."""
+        stiff = replace(ROD, stiffness=ROD.stiffness * 1e6)
+        dt = 5e-3
+        table = SampledTrajectory.from_gaussian(FORWARD, dt)
+        rods = [ROD, stiff, ROD.with_damping_scale(2.0)]
+        trajs = [table, FORWARD, BACK]
+        res = simulate_batch(rods, ARM, trajs, dt, 1.0, full=True)
+        np.testing.assert_array_equal(res.ok, [True, False, True])
+        assert res.results is not None and res.results[1] is None
+        for i in (0, 2):
+            ref = simulate_cast(rods[i], ARM, trajs[i], dt, 1.0)
+            np.testing.assert_allclose(res.tip_x[i], ref.tip_x, rtol=0, atol=TIP_ATOL_M)
+            np.testing.assert_allclose(res.results[i].q, ref.q, rtol=0, atol=1e-14)
+            np.testing.assert_allclose(res.wrist_y[i], ref.joint_y[:, 0], rtol=0, atol=1e-14)
 
     def test_no_equilibrium(self):
         """A rod too soft to hold its pose: failed_step 0 where simulate_cast raises."""
