@@ -8,7 +8,7 @@
   worker processes report theirs to it).
 * :func:`batch_floor_ms` is the batch simulator's time per 2 s cast at 1 ms
   (256 Table 1 casts in one :func:`flycast_analysis.sim.simulate_batch`, the
-  median of 3 calls after a warm-up; ``benchmarks/bench_sim.py``'s
+  median of 9 calls after two untimed ones; ``benchmarks/bench_sim.py``'s
   ``ms_per_cast_batch``), measured in this process at this moment, so that it
   sees the same machine load as the command.
 * :func:`cost_report` sets a command's wall time beside ``casts x floor`` and
@@ -29,6 +29,8 @@ import sys
 import time
 from typing import Any
 
+#: Timed calls of the floor's batch (the median is the floor).
+FLOOR_CALLS = 9
 #: Integration steps of the floor's cast (2 s at 1 ms).
 FLOOR_STEPS = 2000
 
@@ -91,13 +93,15 @@ def batch_floor_ms() -> float:
     cfg = load_config(None)
     rod, arm = RodParams.from_config(cfg["rod"]), ArmParams.from_config(cfg["arm"])
     cast = cast_from_config(cfg, "table1")
-    simulate_batch([rod] * 16, arm, [cast] * 16, 1e-3, 2.0)  # warm-up: the kernel's cache
+    # warm-up: the kernel's cache, then full-size calls (fresh output pages)
+    for _ in range(2):
+        simulate_batch([rod] * 256, arm, [cast] * 256, 1e-3, 2.0)
     times = []
-    for _ in range(3):
+    for _ in range(FLOOR_CALLS):
         t0 = time.perf_counter()
         simulate_batch([rod] * 256, arm, [cast] * 256, 1e-3, 2.0)
         times.append(time.perf_counter() - t0)
-    return 1e3 * sorted(times)[1] / 256
+    return 1e3 * sorted(times)[FLOOR_CALLS // 2] / 256
 
 
 def counted() -> Any:

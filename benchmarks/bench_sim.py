@@ -5,7 +5,7 @@ Prints ONE JSON object:
 * ``ms_per_cast_single``: mean wall time of one 2 s cast at 1 ms through
   ``simulate_cast``, over the 256 casts below (after warm-up).
 * ``ms_per_cast_batch``: the same 256 casts through one ``simulate_batch``
-  call, per cast (median of 5 calls, after warm-up; ``cpu_ms_per_cast_batch``
+  call, per cast (median of 15 calls after two untimed ones; ``cpu_ms_per_cast_batch``
   is the process CPU time, both cores, per cast); ``batch_speedup`` the ratio.
   ``ms_per_cast_batch_sampled`` / ``_gaussian``: 256 casts of one kind.
 * The casts: 4 rods (Table 1; stiffness x0.9, x1.1; damping x2) x 64
@@ -64,6 +64,9 @@ REPEATS = 51
 DT_S = 1e-3
 DURATION_S = 2.0
 N_BATCH = 256
+#: Timed calls of the batch (its median is reported): the machine's own
+#: noise moves single calls by up to 2x, a median of 5 by +-20 %.
+BATCH_CALLS = 15
 
 _FRESH = """
 import time, numpy as np
@@ -148,9 +151,12 @@ def bench_casts(cfg: dict[str, Any]) -> tuple[list[RodParams], list[Any]]:
 
 def bench_batch(rod: RodParams, arm: ArmParams, cfg: dict[str, Any]) -> dict[str, Any]:
     rods, trajs = bench_casts(cfg)
-    simulate_batch(rods[:16], arm, trajs[:16], DT_S, DURATION_S)  # warm-up (cache load)
+    # warm-up: the cache load, then two full-size calls (the first calls of a
+    # size also pay for fresh output pages)
+    for _ in range(2):
+        simulate_batch(rods, arm, trajs, DT_S, DURATION_S)
     batch, cpu = [], []
-    for _ in range(5):
+    for _ in range(BATCH_CALLS):
         t0, c0 = time.perf_counter(), time.process_time()
         res = simulate_batch(rods, arm, trajs, DT_S, DURATION_S)
         batch.append(time.perf_counter() - t0)
@@ -174,7 +180,9 @@ def bench_batch(rod: RodParams, arm: ArmParams, cfg: dict[str, Any]) -> dict[str
     out["batch_speedup"] = out["ms_per_cast_single"] / out["ms_per_cast_batch"]
     for kind in ("sampled", "gaussian"):
         tr = trajs[0] if kind == "sampled" else trajs[3]
-        times = _times_ms(lambda tr=tr: simulate_batch(rod, arm, [tr] * N_BATCH, DT_S, 2.0), 5)
+        times = _times_ms(
+            lambda tr=tr: simulate_batch(rod, arm, [tr] * N_BATCH, DT_S, 2.0), BATCH_CALLS
+        )
         out[f"ms_per_cast_batch_{kind}"] = float(np.median(times)) / N_BATCH
     return out
 

@@ -373,12 +373,11 @@ def simulate_batch(
     gaussian = np.array([type(tr) is GaussianCast for tr in traj_list])
     order = np.argsort(~gaussian, kind="stable")
     index = np.concatenate([order, np.full(padded - n_casts, order[-1], dtype=np.intp)])
-    # each cast's slot (a slice, so views, when the casts keep their order)
-    grouped = bool((order != np.arange(n_casts)).any())
-    slot: Any = slice(0, n_casts)
-    if grouped:
-        slot = np.empty(n_casts, dtype=np.intp)
-        slot[order] = np.arange(n_casts)
+    # the kernel writes slot c's outputs to row dest[c]: the cast's own row
+    # (the caller's order, so the outputs are views), the pad lanes past the end
+    dest = np.concatenate([order, np.arange(n_casts, padded)]).astype(np.int64)
+    slot = np.empty(n_casts, dtype=np.intp)  # the kernel slot of each cast
+    slot[order] = np.arange(n_casts)
     rod_arrays = _pack_rods(rod_list, index)
     traj_arrays = _pack_trajectories(traj_list, index, n_steps, float(dt_s))
     arm_args = (float(arm.upper_arm_length), float(arm.forearm_length))
@@ -404,6 +403,7 @@ def simulate_batch(
         tip,
         wrist,
         failed,
+        dest,
         bool(full),
         out_th,
         out_om,
@@ -414,8 +414,8 @@ def simulate_batch(
     )
     failed_step = failed[slot].copy()
     uneven = bool((own_steps != n_steps).any())
-    tip_x, tip_y = tip[0, slot], tip[1, slot]
-    wrist_x, wrist_y = wrist[0, slot], wrist[1, slot]
+    tip_x, tip_y = tip[0, :n_casts], tip[1, :n_casts]
+    wrist_x, wrist_y = wrist[0, :n_casts], wrist[1, :n_casts]
     if uneven:
         # a cast failing after its own end ran to its end; nothing is read past it
         failed_step[failed_step > own_steps] = -1
@@ -432,7 +432,7 @@ def simulate_batch(
             failed_step,
             float(dt_s),
             own_steps,
-            tuple(a[slot] for a in (out_th, out_om, out_q, out_qd, out_qdd, out_arm)),
+            (out_th, out_om, out_q, out_qd, out_qdd, out_arm),
         )
     return BatchResult(
         t=np.arange(0, n_steps + 1, stride, dtype=np.float64) * float(dt_s),

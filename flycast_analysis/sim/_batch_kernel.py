@@ -679,6 +679,7 @@ def _emit(  # type: ignore[no-untyped-def]
     qdd,
     base,
     failed,
+    dest,
     tip,
     wrist,
     full,
@@ -691,7 +692,8 @@ def _emit(  # type: ignore[no-untyped-def]
 ):
     """The outputs of the state at ``step`` (``th``, ``om`` and their ``sn``, ``cs``).
 
-    Not hot (once per step), so not inlined: one compiled copy.
+    Slot c's outputs go to row ``dest[c]``. Not hot (once per step), so not
+    inlined: one compiled copy.
     """
     n = th.shape[0]
     if step % stride == 0:
@@ -705,13 +707,14 @@ def _emit(  # type: ignore[no-untyped-def]
                 dx += length[i, c] * cs[i, lane]
                 dy += length[i, c] * sn[i, lane]
             gone = failed[c] >= 0
-            tip[0, c, out] = np.nan if gone else base[_WX + row, lane] + dx
-            tip[1, c, out] = np.nan if gone else base[_WY + row, lane] + dy
-            wrist[0, c, out] = base[_WX + row, lane]
-            wrist[1, c, out] = base[_WY + row, lane]
+            d = dest[c]
+            tip[0, d, out] = np.nan if gone else base[_WX + row, lane] + dx
+            tip[1, d, out] = np.nan if gone else base[_WY + row, lane] + dy
+            wrist[0, d, out] = base[_WX + row, lane]
+            wrist[1, d, out] = base[_WY + row, lane]
     if full:
         for lane in range(LANES):
-            c = c0 + lane
+            c = dest[c0 + lane]
             for i in range(n):
                 out_th[c, step, i] = th[i, lane]
                 out_om[c, step, i] = om[i, lane]
@@ -742,7 +745,7 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                kind (P,), gauss (7, 3, P), knot_off (P,), knot_num (P,),
                kt (K,), kq (3, K), kqd (3, K), kqdd (3, K),
                upper, fore, relative,
-               tip (2, P, S), wrist (2, P, S), failed (P,),
+               tip (2, P, S), wrist (2, P, S), failed (P,), dest (P,),
                full, theta (F, N+1, n), omega (F, N+1, n), q (F, N+1, 3),
                qd (F, N+1, 3), qdd (F, N+1, 3), arm (F, N+1, 4))
 
@@ -755,7 +758,10 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
     cast's later tip samples are NaN), or 0 if the static equilibrium did not
     converge (every tip sample NaN). With ``full`` the
     state, the commanded angles and ``arm`` (elbow x, y, wrist x, y) are
-    written at every step (F = P), else those arrays may be empty.
+    written at every step (F = P), else those arrays may be empty. The
+    outputs of slot c (all but ``failed``) go to row ``dest[c]`` (a
+    permutation of 0 ... P-1), so that a batch regrouped by kind comes back
+    in its caller's order without a copy.
     """
     n = int(n_links)
     m = n - 1
@@ -787,6 +793,7 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
         tip,
         wrist,
         failed,
+        dest,
         full,
         out_th,
         out_om,
@@ -909,6 +916,7 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                                 qdd,
                                 base,
                                 failed,
+                                dest,
                                 tip,
                                 wrist,
                                 full,
@@ -1005,6 +1013,7 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                 qdd,
                 base,
                 failed,
+                dest,
                 tip,
                 wrist,
                 full,
