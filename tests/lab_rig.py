@@ -43,7 +43,7 @@ BASE_ARMATURE = 1e6
 
 
 def hidden_rod(kind: str, base: RodParams | None = None) -> RodParams:
-    """The rods the issue names, none of them the config's Table 1 rod except "table1"."""
+    """A hidden rod (off the config by 10-25 %); none is the Table 1 rod except "table1"."""
     r = base or RodParams.from_config(load_config()["rod"])
     if kind == "table1":
         return r

@@ -281,7 +281,7 @@ studies:
                                # end). Section 4.2 models y(t) on [t_s, t_s + T]; T is one damped
                                # period (0.50-0.55 s) here. Measured: 0.8 s (1.5 periods) gives
                                # Table 2's trend; 0.6 s stops at 72 %, the whole record zig-zags
-  sweep_n_gamma: 15            # Fig. 8 grid (issue: at least 15 x 15)
+  sweep_n_gamma: 15            # Fig. 8 grid (at least 15 x 15 to resolve its valley)
   sweep_n_beta: 15
   sweep_gamma_range: [0.2, 1.2]    # gamma_in axis [1]: our choice (the paper gives no values)
   sweep_beta_range: [0.1, 1.0]     # beta axis [1]: our choice

@@ -30,9 +30,9 @@ from ..iteration import stiffness_scale_for
 from ..shaping import SHAPERS, convolve_cast, shaper
 from ..sim import JointTrajectory, RodParams, SimResult, simulate_batch, simulate_cast
 
-#: First-mode errors of the issue [%].
+#: Errors of the model's first-mode frequency the study plays [%].
 OMEGA_ERRORS_PCT: tuple[float, ...] = (-20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0)
-#: Damping scales of the issue [1].
+#: Scales of the model's damping the study plays [1].
 ZETA_SCALES: tuple[float, ...] = (0.5, 2.0)
 #: Methods in the JSON's order.
 METHODS: tuple[str, ...] = (
@@ -130,7 +130,7 @@ def _p2p_and_cost(
 
 @dataclass(frozen=True)
 class RobustnessStudy:
-    """Reductions per method and rod; :meth:`to_dict` is the issue's JSON."""
+    """Reductions per method and rod; :meth:`to_dict` is the study's JSON."""
 
     omega_error_pct: tuple[float, ...]
     zeta_scales: tuple[float, ...]

@@ -87,7 +87,7 @@ class TestSimulateRodMujoco:
         piecewise constant at the midpoint value: the base motion and hence the
         rod differ from ours at O(dt^2) (the base tracking error is checked to
         be < 10 µm here; the tip difference measured 30 µm). 0.1 mm is the
-        issue's accuracy target for a cast.
+        accuracy asked of the simulator for a cast.
         """
         base, th0, om0, ours = cast_run
         model = mujoco.MjModel.from_xml_string(chain_mjcf(rod, base.dt_s, NATIVE_BASE_ARMATURE))
