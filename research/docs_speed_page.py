@@ -38,6 +38,8 @@ def _row(what: str, name: str, goal: str, wall: str = "wall_s", cpu: str = "cpu_
         goal,
         quote(d["casts"], "d", name, "casts"),
         quote(d["casts_x_floor_s"], ".1f", name, "casts_x_floor_s") + " s",
+        quote(d["wall_over_casts_x_floor"], ".1f", name, "wall_over_casts_x_floor") + "× / "
+        + quote(d["wall_over_steps_x_floor"], ".1f", name, "wall_over_steps_x_floor") + "×",
         quote(d["load_average_1min"], ".1f", name, "load_average_1min"),
     ]
     return "| " + " | ".join(cells) + " |"
@@ -85,13 +87,16 @@ its single cast within {
 {q(sim["mujoco_ms_per_cast"], ".1f", "bench-sim.json", "mujoco_ms_per_cast")} ms for MuJoCo stepping
 the same chain in C. The batch kernel lays one cast per SIMD lane and spreads chunks of casts
 over the cores; the first call for a link count compiles for about half a minute, later
-processes load numba's cache. The goal for a batch cast, 0.3 ms, holds for a batch that plays
-one tabled file on one rod,
-{q(sim["ms_per_cast_batch_sampled"], ".2f", "bench-sim.json", "ms_per_cast_batch_sampled")} ms,
-and is missed by the mixed batch above (48 distinct tables and 16 closed-form casts on 4
-rods); a batch of one closed-form cast takes
-{q(sim["ms_per_cast_batch_gaussian"], ".2f", "bench-sim.json", "ms_per_cast_batch_gaussian")} ms.
-Where the mixed batch's extra time goes has not been traced.
+processes load numba's cache. The closed-form casts' exp and normal CDF are the kernel's own
+branch-free functions (within 1 ulp of numpy's exp and 4 ulp of SciPy's `ndtr`), so their lanes
+vectorise as the tables' do, and a batch is grouped by trajectory kind so that each chunk of 16
+lanes evaluates one kind: a batch of one closed-form cast takes
+{q(sim["ms_per_cast_batch_gaussian"], ".2f", "bench-sim.json", "ms_per_cast_batch_gaussian")} ms per
+cast, one tabled file on one rod
+{q(sim["ms_per_cast_batch_sampled"], ".2f", "bench-sim.json", "ms_per_cast_batch_sampled")} ms.
+Each batch figure is the median of 15 calls after two untimed full-size ones: on this machine
+the same call's wall and CPU time vary together by up to 2× (the host, not the code), and the
+first full-size calls also pay for fresh output pages.
 
 ## What a lab waits for
 
@@ -99,8 +104,8 @@ Wall and CPU time of the command in a fresh process, the casts it simulates, and
 times the batch floor (the time they would take at `ms_per_cast_batch`, measured in the same
 run):
 
-| command | wall | CPU | goal | casts | casts × floor | load |
-|---|---|---|---|---|---|---|
+| command | wall | CPU | goal | casts | casts × floor | wall / floor (casts / steps; goal ≤ 5×) | load |
+|---|---|---|---|---|---|---|---|
 {rows}
 
 One design step of the lab's loop (`python benchmarks/bench_twin_step.py`: the twin update's
@@ -112,10 +117,14 @@ first step, calibration and design, then one later update): {
 
 Where the time goes: the robustness study and Monte Carlo are dominated by the twin's design (its
 least-squares search on the twin) and by the measurement of every cast (RSP, arm stop, the tip's
-point-set diameter); the sweep by the paper's identification (a least-squares fit per take,
-about 60 % of its CPU), which batching cannot shorten without changing its numbers; the
-simulation is a few per cent of the sweep. On a loaded machine the wall times above rise by up
-to 3×.
+point-set diameter). Their batches are small (a design's finite-difference Jacobian is one batch
+of about 16 casts, one chunk on one core) and their casts longer than 2 s, so the floor in steps
+(`wall_over_steps_x_floor` in the JSON) is the fairer one. The sweep is dominated by the paper's
+identification, a least-squares fit per take (about half of its CPU), which batching cannot
+shorten without changing its numbers. A sweep of one cell (`flycast study sweep --n-gamma 1
+--n-beta 1 --n-max 1 --workers 1`) takes about 1.9 s: the interpreter, the imports, the nominal
+cast and the figure alone are over 5× the 225-cell sweep's floor, so that goal is out of reach
+for a command run in a fresh process. On a loaded machine the wall times above rise by up to 3×.
 
 ## A take's analysis
 

@@ -382,6 +382,7 @@ def iterate_many(
     n_max: int,
     *,
     on_failure: Literal["raise", "stop"] = "stop",
+    design_after_last: bool = True,
 ) -> list[LoopResult]:
     """Run several loops in step on one plant: :func:`iterate` for each, the takes played together.
 
@@ -391,15 +392,29 @@ def iterate_many(
     a study of many loops (a sweep's cells, a study's casts) simulates many
     casts at once instead of one after another. ``on_failure="raise"`` raises
     the first loop's error.
+
+    ``design_after_last`` False ends each loop at iteration n_max's
+    measurement: no file is designed from it (``next_design`` stays None),
+    and a plant that can measure without identifying the model
+    (``without_identification()``) does so for that iteration, whose model
+    nothing would use. For a study that reads only the last peak-to-peak (the
+    sweep), this leaves its numbers as they are and its failures those of
+    iterations up to n_max.
     """
     outs = [LoopResult() for _ in runs]
     trajs: list[JointTrajectory] = [run.start for run in runs]
     designs: list[Design | None] = [None] * len(runs)
     active = list(range(len(runs)))
+    last_plant = plant
+    if not design_after_last and hasattr(plant, "without_identification"):
+        last_plant = plant.without_identification()
     for k in range(int(n_max) + 1):
+        ends = k == n_max and not design_after_last
         to_play = [i for i in active if not (k == 0 and runs[i].first is not None)]
         groups = [iteration_requests(k, trajs[i], runs[i].update, runs[i].ctx) for i in to_play]
-        played = dict(zip(to_play, _play_groups(plant, groups), strict=True))
+        played = dict(
+            zip(to_play, _play_groups(last_plant if ends else plant, groups), strict=True)
+        )
         running = []
         for i in active:
             run, out = runs[i], outs[i]
@@ -411,6 +426,8 @@ def iterate_many(
                 out.history.append(it)
                 if run.on_step is not None:
                     run.on_step(it)
+                if ends:
+                    continue
                 nxt = loop_step(out.history, run.update, run.ctx, acceptance=run.acceptance)
             except FlycastError as exc:
                 designing = len(out.history) > k  # played; the next file failed

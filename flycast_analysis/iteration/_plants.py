@@ -98,7 +98,7 @@ class SimulatorPlant:
     duration_s: float = 2.0
     after_end_s: float = 2.5
     window_s: float = 1.2
-    sysid_method: str = "free"
+    sysid_method: str | None = "free"
     sysid_rate_hz: float | None = 120.0
     fit_start: str = "rsp"
     fit_window_s: float | None = None
@@ -109,6 +109,13 @@ class SimulatorPlant:
     noise_mm: float = 0.1
     batch_always: bool = False
     casts_played: int = 0
+
+    def without_identification(self) -> SimulatorPlant:
+        """This plant measuring its takes without the model (peak-to-peak, RSP, arm stop only).
+
+        Via Motive a take is analysed as a lab's is, identification included.
+        """
+        return self if self.via_motive else replace(self, sysid_method=None)
 
     def rod_of(self, name: str) -> RodParams:
         """The rod take ``name`` is played on (the plant's, jittered by its own seed)."""

@@ -178,6 +178,7 @@ class StudySettings:
         on_failure: str = "raise",
         on_step: Callable[[Iteration], None] | None = None,
         batch_always: bool = True,
+        design_after_last: bool = True,
     ) -> list[IterativeResult]:
         """:meth:`run` for each variant (its cast, shaping, nominal), the loops in step.
 
@@ -188,6 +189,9 @@ class StudySettings:
         ``batch_always`` (the default) every take is played on the batch
         kernel, so the results do not depend on how a study groups its
         variants; :meth:`run` plays a lone take on the single-cast kernel.
+        ``design_after_last`` False: as
+        :func:`~flycast_analysis.iteration.iterate_many` (for a study that
+        reads only the last iteration's peak-to-peak).
         """
         prepared = []
         for v in variants:
@@ -212,11 +216,14 @@ class StudySettings:
                     )
                 )  # fmt: skip
             plant = self.plant(update, batch_always=batch_always)
-            outs = iterate_many(plant, runs, n_max, on_failure=on_failure)  # type: ignore[arg-type]
+            outs = iterate_many(
+                plant, runs, n_max, on_failure=on_failure,  # type: ignore[arg-type]
+                design_after_last=design_after_last,
+            )  # fmt: skip
             for i, res in zip(idx, outs, strict=True):
                 results[i] = result_from_loop(
                     res, prepared[i][1], update=update, worse_by_points=loop.worse_by_points,
-                    acceptance=acceptance, sysid_method=plant.sysid_method,
+                    acceptance=acceptance, sysid_method=str(plant.sysid_method),
                     x0_source=plant.x0_source, fit_start=self.fit_start,
                 )  # fmt: skip
         return [r for r in results if r is not None]

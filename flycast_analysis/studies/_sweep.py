@@ -151,7 +151,11 @@ def _cases(
         for _, _, gamma, beta in tasks
     ]
     with count_casts() as count:
-        results = st.run_many(_WORKER["n_max"], variants, on_failure="stop")
+        # the case's number is the last iteration's peak-to-peak: no file is
+        # designed from it, nor its model identified
+        results = st.run_many(
+            _WORKER["n_max"], variants, on_failure="stop", design_after_last=False
+        )
     out: list[CaseResult] = []
     for (i, j, _, _), res in zip(tasks, results, strict=True):
         # A case whose iteration stops early (a negative re-identified zeta, the arm

@@ -254,3 +254,44 @@ class TestIterateMany:
         (res,) = iterate_many(plant, runs, 2)
         assert res.history[0] is first
         assert plant.calls == [0, ctx.settings.repeats, ctx.settings.repeats]
+
+    def test_ending_at_the_last_measurement(self, ctx) -> None:
+        # design_after_last False: iteration n_max is measured by the plant
+        # without identification, and nothing is designed from it, so an
+        # update that cannot design past n_max no longer stops the loop
+        designs = []
+
+        class Counting(FakeUpdate):
+            def design(self, history, base):
+                designs.append(len(history))
+                if len(history) > 2:
+                    raise LoopError("no model")
+                return super().design(history, base)
+
+        @dataclass
+        class Plant(FakeBatchPlant):
+            unidentified: list[str] = field(default_factory=list)
+
+            def without_identification(self):
+                outer = self
+
+                class Unidentified(FakeBatchPlant):
+                    def play(self, trajectory, *, name, purpose):
+                        outer.unidentified.append(name)
+                        return FakeBatchPlant.play(self, trajectory, name=name, purpose=purpose)
+
+                return Unidentified()
+
+        plant = Plant()
+        full, short = (
+            iterate_many(plant, [LoopRun(Counting(step=1.0), ctx, _traj(10.0))], 2, **kw)[0]
+            for kw in ({}, {"design_after_last": False})
+        )
+        assert full.stopped == "designing iteration 3: no model"
+        assert short.stopped is None and short.next_design is None
+        assert len(short.history) == len(full.history) == 3
+        assert [it.peak_to_peak()[0] for it in short.history] == [
+            it.peak_to_peak()[0] for it in full.history
+        ]
+        assert designs == [1, 2, 3, 1, 2]  # no design from the short loop's iteration 2
+        assert plant.unidentified == [f"fake_iter2_{i + 1}" for i in range(ctx.settings.repeats)]
