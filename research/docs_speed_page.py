@@ -120,8 +120,9 @@ least-squares search on the twin) and by the measurement of every cast (RSP, arm
 point-set diameter). Their batches are small (a design's finite-difference Jacobian is one batch
 of about 16 casts, one chunk on one core) and their casts longer than 2 s, so the floor in steps
 (`wall_over_steps_x_floor` in the JSON) is the fairer one. The sweep is dominated by the paper's
-identification, a least-squares fit per take (about half of its CPU), which batching cannot
-shorten without changing its numbers. A sweep of one cell (`flycast study sweep --n-gamma 1
+identification, a least-squares fit per take (4.7 of 12.8 s of CPU under cProfile, one worker),
+most of it in the 52 of its 403 fits that stop at the evaluation limit and are refused; batching
+cannot shorten it without changing its numbers. A sweep of one cell (`flycast study sweep --n-gamma 1
 --n-beta 1 --n-max 1 --workers 1`) takes about 1.9 s: the interpreter, the imports, the nominal
 cast and the figure alone are over 5× the 225-cell sweep's floor, so that goal is out of reach
 for a command run in a fresh process. On a loaded machine the wall times above rise by up to 3×.
