@@ -260,10 +260,9 @@ def nls_modes(
         raise IdentificationError("nonlinear least squares diverged (non-finite parameters)")
     if status not in _CONVERGED:
         # The point where MINPACK gave up is not a fit: in the records where
-        # this happens a mode has drifted into a slow one near zeta = 1 (or a
-        # growing one) whose amplitude, metres to hundreds of metres, cancels
-        # against the drift terms and the other modes, so omega_n and zeta
-        # mean nothing.
+        # this happens (the sweep's poor cells) a mode has grown to metres or
+        # hundreds of metres, cancelled by the drift terms and the other
+        # modes, so omega_n and zeta mean nothing.
         why = "the evaluation limit" if status == 5 else message.strip()
         raise IdentificationError(
             f"nonlinear least squares did not converge: {int(info['nfev'])} evaluations, "
