@@ -8,9 +8,10 @@
   worker processes report theirs to it).
 * :func:`batch_floor_ms` is the batch simulator's time per 2 s cast at 1 ms
   (256 Table 1 casts in one :func:`flycast_analysis.sim.simulate_batch`, the
-  median of 9 calls after two untimed ones; ``benchmarks/bench_sim.py``'s
-  ``ms_per_cast_batch``), measured in this process at this moment, so that it
-  sees the same machine load as the command.
+  least of 9 calls after two untimed ones: the batch of one closed-form cast
+  that ``benchmarks/bench_sim.py`` times as ``ms_per_cast_batch_gaussian``),
+  measured in this process at this moment, so that it sees the same machine
+  load as the command.
 * :func:`cost_report` sets a command's wall time beside ``casts x floor`` and
   ``steps x floor / 2000`` (the floor scaled to the casts' own lengths): the
   share of the command its simulations alone would take at the floor.
@@ -29,7 +30,7 @@ import sys
 import time
 from typing import Any
 
-#: Timed calls of the floor's batch (the median is the floor).
+#: Timed calls of the floor's batch (the least is the floor).
 FLOOR_CALLS = 9
 #: Integration steps of the floor's cast (2 s at 1 ms).
 FLOOR_STEPS = 2000
@@ -101,7 +102,9 @@ def batch_floor_ms() -> float:
         t0 = time.perf_counter()
         simulate_batch([rod] * 256, arm, [cast] * 256, 1e-3, 2.0)
         times.append(time.perf_counter() - t0)
-    return 1e3 * sorted(times)[FLOOR_CALLS // 2] / 256
+    # the least: a floor is the cost the casts cannot go below, and the
+    # machine's noise only ever adds (a median let it inflate the floor)
+    return 1e3 * min(times) / 256
 
 
 def counted() -> Any:

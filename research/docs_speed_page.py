@@ -38,8 +38,10 @@ def _row(what: str, name: str, goal: str, wall: str = "wall_s", cpu: str = "cpu_
         goal,
         quote(d["casts"], "d", name, "casts"),
         quote(d["casts_x_floor_s"], ".1f", name, "casts_x_floor_s") + " s",
-        quote(d["wall_over_casts_x_floor"], ".1f", name, "wall_over_casts_x_floor") + "× / "
-        + quote(d["wall_over_steps_x_floor"], ".1f", name, "wall_over_steps_x_floor") + "×",
+        quote(d["wall_over_casts_x_floor"], ".1f", name, "wall_over_casts_x_floor")
+        + "× / "
+        + quote(d["wall_over_steps_x_floor"], ".1f", name, "wall_over_steps_x_floor")
+        + "×",
         quote(d["load_average_1min"], ".1f", name, "load_average_1min"),
     ]
     return "| " + " | ".join(cells) + " |"
@@ -101,10 +103,10 @@ first full-size calls also pay for fresh output pages.
 ## What a lab waits for
 
 Wall and CPU time of the command in a fresh process, the casts it simulates, and those casts
-times the batch floor (the time they would take at `ms_per_cast_batch`, measured in the same
-run):
+times the batch floor (the least time per cast of a 256-cast batch, measured in the same
+run; the least, because the machine's noise only adds):
 
-| command | wall | CPU | goal | casts | casts × floor | wall / floor (casts / steps; goal ≤ 5×) | load |
+| command | wall | CPU | goal | casts | casts × floor | wall / floor (casts / steps, ≤ 5×) | load |
 |---|---|---|---|---|---|---|---|
 {rows}
 
@@ -118,14 +120,17 @@ first step, calibration and design, then one later update): {
 Where the time goes: the robustness study and Monte Carlo are dominated by the twin's design (its
 least-squares search on the twin) and by the measurement of every cast (RSP, arm stop, the tip's
 point-set diameter). Their batches are small (a design's finite-difference Jacobian is one batch
-of about 16 casts, one chunk on one core) and their casts longer than 2 s, so the floor in steps
-(`wall_over_steps_x_floor` in the JSON) is the fairer one. The sweep is dominated by the paper's
-identification, a least-squares fit per take (4.7 of 12.8 s of CPU under cProfile, one worker),
-most of it in the 52 of its 403 fits that stop at the evaluation limit and are refused; batching
-cannot shorten it without changing its numbers. A sweep of one cell (`flycast study sweep --n-gamma 1
---n-beta 1 --n-max 1 --workers 1`) takes about 1.9 s: the interpreter, the imports, the nominal
-cast and the figure alone are over 5× the 225-cell sweep's floor, so that goal is out of reach
-for a command run in a fresh process. On a loaded machine the wall times above rise by up to 3×.
+of about 16 casts: one chunk, on one core, where the floor's 256 casts use both) and their casts
+longer than 2 s (the steps ratio scales the floor to them). Measured so, the robustness study and
+`shape --simulate` miss the goal of 5× their floor, the robustness study by steps too. The
+sweep is dominated by the paper's identification, a least-squares fit per take (4.7 of 12.8 s of
+CPU under cProfile, one worker),
+most of it in the 52 of its 403 fits that stop at the evaluation limit and are refused;
+batching cannot shorten it without changing its numbers. A sweep of one cell (`flycast study
+sweep --n-gamma 1 --n-beta 1 --n-max 1 --workers 1`) takes about 1.9 s: the interpreter, the
+imports, the nominal cast and the figure alone are over 5× the 225-cell sweep's floor, so that
+goal is out of reach for a command run in a fresh process. On a loaded machine the wall times
+above rise by up to 3×.
 
 ## A take's analysis
 
