@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.special import ndtr
 
-from flycast_analysis.sim._batch_kernel import _exp, _ndtr
+from flycast_analysis.sim._lane_math import exp as _exp
+from flycast_analysis.sim._lane_math import ndtr as _ndtr
 
 #: Largest measured distance from np.exp [ulp] (over [-745, 709], subnormals included).
 EXP_ULP = 1
