@@ -412,7 +412,7 @@ def simulate_batch(
         out_qdd,
         out_arm,
     )
-    failed_step = failed[slot].copy()
+    failed_step = failed[slot]  # a copy (fancy indexing), in the caller's order
     uneven = bool((own_steps != n_steps).any())
     tip_x, tip_y = tip[0, :n_casts], tip[1, :n_casts]
     wrist_x, wrist_y = wrist[0, :n_casts], wrist[1, :n_casts]
