@@ -88,7 +88,8 @@ if sys.argv[1] == "one-thread":
     single_thread_batches()
 else:
     simulate_cast(rod, arm, cast, 1e-3, 0.05)
-simulate_batch([rod, rod], arm, [cast, cast], 1e-3, 0.05)
+simulate_batch([rod] * 2, arm, [cast] * 2, 1e-3, 0.05)  # narrow chunks (threaded only)
+simulate_batch([rod] * 20, arm, [cast] * 20, 1e-3, 0.05)  # wide chunks
 """
 
 

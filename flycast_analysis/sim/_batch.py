@@ -24,13 +24,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy.special import ndtr
 
 from ..errors import ConfigError
 from ._arm import ArmParams
-from ._batch_kernel import KIND_GAUSSIAN, KIND_HERMITE, LANES, batch_kernel
+from ._batch_kernel import KIND_GAUSSIAN, KIND_HERMITE, LANES, NARROW_LANES, batch_kernel
 from ._casts import GaussianCast, JointTrajectory, SampledTrajectory
 from ._counter import record_casts
 from ._dynamics import chain_coefficients
@@ -130,6 +131,32 @@ def single_thread_batches() -> None:
     again. A pool of such workers gets its parallelism from its processes.
     """
     _THREADED[0] = False
+
+
+#: CPU time per cast of a chunk [relative], by chunk width (measured on the
+#: 2 s Table 1 cast: 0.46 ms at 8 lanes, 0.36 ms at 16).
+_CAST_COST = {NARROW_LANES: 0.46, LANES: 0.36}
+
+
+def chunk_width(n_casts: int, threaded: bool, n_threads: int) -> int:
+    """The chunk width that finishes ``n_casts`` casts soonest on ``n_threads`` threads.
+
+    The chunks share the threads in rounds; a round takes a chunk's time, its
+    width x its cost per cast. The wide chunk costs less per cast, the narrow
+    one spreads a small batch over more threads: 16 casts on 2 threads are one
+    round of one wide chunk (5.8) or one round of two narrow ones (3.7), 32
+    casts one round of two wide chunks (11.5 against 14.7 for two rounds of
+    narrow ones). On one thread the wide chunk always wins.
+    """
+    if not threaded or n_threads < 2:
+        return LANES
+
+    def finish(width: int) -> float:
+        chunks = -(-n_casts // width)
+        rounds = -(-chunks // n_threads)
+        return rounds * width * _CAST_COST[width]
+
+    return NARROW_LANES if finish(NARROW_LANES) < finish(LANES) else LANES
 
 
 def _as_list(value: Any, name: str, kind: type) -> list[Any] | None:
@@ -366,7 +393,9 @@ def simulate_batch(
     stride = _check_stride(stride, n_steps)
     record_casts(batched=n_casts, batches=1, steps=int(own_steps.sum()))
     n_links = rod_list[0].n_links
-    padded = -(-n_casts // LANES) * LANES
+    threaded = _THREADED[0]
+    lanes = chunk_width(n_casts, threaded, numba.get_num_threads() if threaded else 1)
+    padded = -(-n_casts // lanes) * lanes
     # the kernel's slots hold the casts grouped by trajectory kind, Gaussians
     # first (stably), so that a chunk holds one kind and skips the other's
     # evaluation; pad lanes repeat the last cast, their outputs are dropped
@@ -392,7 +421,7 @@ def simulate_batch(
     out_om = np.empty((rows, n_steps + 1, n_links))
     out_q, out_qd, out_qdd = (np.empty((rows, n_steps + 1, 3)) for _ in range(3))
     out_arm = np.empty((rows, n_steps + 1, 4))
-    batch_kernel(n_links, _THREADED[0])(
+    batch_kernel(n_links, threaded, lanes)(
         n_steps,
         float(dt_s),
         stride,

@@ -8,7 +8,8 @@ one step, one length) from each cast's static equilibrium. The front end,
 Notes
 -----
 *Layout.* Every per-cast array has the casts on its last axis, padded to a
-multiple of :data:`LANES`. A chunk of ``LANES`` consecutive casts is one
+multiple of the chunk width (:data:`LANES`, or :data:`NARROW_LANES` for a
+small batch). A chunk of that many consecutive casts is one
 ``prange`` iteration (the chunks share the cores); inside a chunk every loop
 over the casts ("lanes") is innermost and of constant trip count, so LLVM
 turns it into vector instructions, one cast per vector element.
@@ -69,13 +70,24 @@ from numba.extending import intrinsic
 
 from ._lane_math import SOURCE_DIGEST, exp, ndtr, sincos
 
-__all__ = ["ANGLE_LIMIT_RAD", "BLOCK", "KIND_GAUSSIAN", "KIND_HERMITE", "LANES", "batch_kernel"]
+__all__ = [
+    "ANGLE_LIMIT_RAD",
+    "BLOCK",
+    "KIND_GAUSSIAN",
+    "KIND_HERMITE",
+    "LANES",
+    "NARROW_LANES",
+    "batch_kernel",
+]
 
 #: Casts per chunk (the trip count of every lane loop): four 4-double vectors
 #: (LLVM prefers 256-bit vectors even on AVX-512 machines). Measured on the
 #: 2 s Table 1 cast: 0.54 ms of CPU per cast at 4 lanes, 0.46 at 8, 0.36 at
 #: 16 and 32.
 LANES = 16
+#: The narrow chunk, for batches of a few casts: at 8 lanes a 16-cast batch is
+#: two chunks, one per core, where at 16 it is one chunk on one core.
+NARROW_LANES = 8
 #: Integration steps per block of base samples (2 BLOCK + 1 half-step rows
 #: per field on the stack, ~50 kB for all fields at 16 lanes).
 BLOCK = 8
@@ -132,7 +144,7 @@ def _stack(typingctx: Any, rows: Any, cols: Any) -> Any:
     return arrty(rows, cols), codegen
 
 
-# Rows of the per-lane Hermite state (_HERM_ROWS x LANES): the quintic's
+# Rows of the per-lane Hermite state (_HERM_ROWS x lanes): the quintic's
 # coefficients c0 ... c5 of the current knot interval per joint (rows 6 j +
 # i), its start t_k and width h, and the cast's hold values (first and last
 # knot angles per joint, first and last knot time).
@@ -144,6 +156,7 @@ _HERM_ROWS = 28
 
 @numba.njit(inline="always", error_model="numpy")
 def _eval_row(  # type: ignore[no-untyped-def]
+    lanes,
     t,
     row,
     c0,
@@ -169,9 +182,10 @@ def _eval_row(  # type: ignore[no-untyped-def]
 ):
     """The arm at time ``t`` [s] for the chunk's lanes, into half-step row ``row``.
 
-    ``q``, ``qd``, ``qdd`` (3 ROWS, LANES) receive the commanded angles, rates
-    and accelerations, ``base`` (_BASE_ROWS, LANES) the handle motion (the
-    ``_AX`` ... rows). ``kidx`` (LANES,) is each lane's knot interval (-1
+    ``lanes`` is the chunk's width (a compile-time constant of the caller).
+    ``q``, ``qd``, ``qdd`` (3 ROWS, lanes) receive the commanded angles, rates
+    and accelerations, ``base`` (_BASE_ROWS, lanes) the handle motion (the
+    ``_AX`` ... rows). ``kidx`` (lanes,) is each lane's knot interval (-1
     before the first call) and ``herm`` its Hermite state; both advance here
     (t only increases). ``tables`` and ``gaussians`` say whether the chunk
     has table and Gaussian lanes: each kind is evaluated on every lane (the
@@ -182,7 +196,7 @@ def _eval_row(  # type: ignore[no-untyped-def]
         # knot interval k = searchsorted(t_knots, t, "right") - 1 clipped to
         # [0, n - 2], as SampledTrajectory.evaluate; on a new interval the
         # quintic's coefficients, by the same expressions (scalar: a gather)
-        for lane in range(LANES):
+        for lane in range(lanes):
             c = c0 + lane
             off = knot_off[c]
             last = knot_num[c] - 2
@@ -219,7 +233,7 @@ def _eval_row(  # type: ignore[no-untyped-def]
                     herm[_H_TLAST, lane] = kt[off + knot_num[c] - 1]
         # the quintic Hermite on every lane (Gaussian lanes carry a dummy table
         # and are overwritten below)
-        for lane in range(LANES):
+        for lane in range(lanes):
             h = herm[_H_H, lane]
             u = min(max((t - herm[_H_T0, lane]) / h, 0.0), 1.0)
             before = t < herm[_H_TFIRST, lane]
@@ -246,7 +260,7 @@ def _eval_row(  # type: ignore[no-untyped-def]
         # vectorises (Notes, point 4); lanes inside joints, as a three-joint body
         # is too large for the unroller
         for j in range(3):
-            for lane in range(LANES):
+            for lane in range(lanes):
                 c = c0 + lane
                 gaussian = kind[c] == KIND_GAUSSIAN
                 t_end = gauss[6, 0, c]
@@ -264,7 +278,7 @@ def _eval_row(  # type: ignore[no-untyped-def]
                 qd[i, lane] = qdv if gaussian else qd[i, lane]
                 qdd[i, lane] = qddv if gaussian else qdd[i, lane]
     # arm kinematics, as hand_kinematics
-    for lane in range(LANES):
+    for lane in range(lanes):
         pu = q[row, lane]
         wu = qd[row, lane]
         au = qdd[row, lane]
@@ -478,7 +492,7 @@ def _emit(  # type: ignore[no-untyped-def]
     n = th.shape[0]
     if step % stride == 0:
         out = step // stride
-        for lane in range(LANES):
+        for lane in range(th.shape[1]):
             c = c0 + lane
             # J0 + cumsum(length * cos(theta)), in np.cumsum's order
             dx = length[0, c] * cs[0, lane]
@@ -493,7 +507,7 @@ def _emit(  # type: ignore[no-untyped-def]
             wrist[0, d, out] = base[_WX + row, lane]
             wrist[1, d, out] = base[_WY + row, lane]
     if full:
-        for lane in range(LANES):
+        for lane in range(th.shape[1]):
             c = dest[c0 + lane]
             for i in range(n):
                 out_th[c, step, i] = th[i, lane]
@@ -509,15 +523,18 @@ def _emit(  # type: ignore[no-untyped-def]
 
 
 @cache
-def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
+def batch_kernel(n_links: int, threaded: bool = True, lanes: int = LANES) -> Callable[..., Any]:
     """The compiled batch integrator for rods of ``n_links`` links (compiled once per n, cached).
 
     ``threaded`` False builds the same kernel without the threading layer (the
     chunks one after another on the calling thread): for a worker process
     forked from one that has run the threaded kernel, where GNU OpenMP, the
-    threading layer, would abort the worker.
+    threading layer, would abort the worker. ``lanes`` is the chunk's width
+    (:data:`LANES`, or :data:`NARROW_LANES` for a batch too small to give
+    every core a chunk of ``LANES``); every lane computes the same numbers at
+    any width.
 
-    Call signature (P = padded number of casts, a multiple of LANES; S =
+    Call signature (P = padded number of casts, a multiple of ``lanes``; S =
     number of output samples; every per-cast array has the casts last)::
 
         kernel(n_steps, dt, stride, A (n, n, P), S (n, P), inertia (n, P),
@@ -546,6 +563,9 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
     n = int(n_links)
     m = n - 1
     threads = bool(threaded)
+    if lanes not in (LANES, NARROW_LANES):
+        raise ValueError(f"lanes must be {LANES} or {NARROW_LANES}, got {lanes!r}")
+    lanes = int(lanes)
     # the lane math is inlined from another file, which numba's cache does not check
     lane_math = int(SOURCE_DIGEST[:15], 16)
 
@@ -585,33 +605,34 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
         out_arm,
     ):
         # ``threads`` and ``lane_math`` are read so that they are cells of the
-        # closure: numba keys its disk cache on the cells' values, which keeps
-        # the two builds apart and recompiles after a change of the lane math
+        # closure (as ``lanes`` is): numba keys its disk cache on the cells'
+        # values, which keeps the builds apart and recompiles after a change
+        # of the lane math
         keyed = threads or lane_math > 0
-        n_chunks = A.shape[2] // LANES if keyed else A.shape[2] // LANES  # noqa: RUF034
+        n_chunks = A.shape[2] // lanes if keyed else A.shape[2] // lanes  # noqa: RUF034
         h2 = 0.5 * dt
         dt6 = dt / 6.0
         for chunk in numba.prange(n_chunks):
-            c0 = chunk * LANES
+            c0 = chunk * lanes
             # the chunk's state, lane-inner, on the stack (Notes, point 3)
-            y = _stack(m, LANES)
-            w = _stack(m, LANES)
-            ky = _stack(m, LANES)
-            kw = _stack(m, LANES)
-            th = _stack(n, LANES)
-            om = _stack(n, LANES)
-            sn = _stack(n, LANES)
-            cs = _stack(n, LANES)
-            q = _stack(_Q_ROWS, LANES)
-            qd = _stack(_Q_ROWS, LANES)
-            qdd = _stack(_Q_ROWS, LANES)
-            base = _stack(_BASE_ROWS, LANES)
-            herm = _stack(_HERM_ROWS, LANES)
-            kidx = np.full(LANES, -1, dtype=np.int64)
+            y = _stack(m, lanes)
+            w = _stack(m, lanes)
+            ky = _stack(m, lanes)
+            kw = _stack(m, lanes)
+            th = _stack(n, lanes)
+            om = _stack(n, lanes)
+            sn = _stack(n, lanes)
+            cs = _stack(n, lanes)
+            q = _stack(_Q_ROWS, lanes)
+            qd = _stack(_Q_ROWS, lanes)
+            qdd = _stack(_Q_ROWS, lanes)
+            base = _stack(_BASE_ROWS, lanes)
+            herm = _stack(_HERM_ROWS, lanes)
+            kidx = np.full(lanes, -1, dtype=np.int64)
             n_gauss = 0
-            for lane in range(LANES):
+            for lane in range(lanes):
                 n_gauss += 1 if kind[c0 + lane] == KIND_GAUSSIAN else 0
-            tables = n_gauss < LANES
+            tables = n_gauss < lanes
             gaussians = n_gauss > 0
             eq = np.empty(n)
             jac = np.empty((m, m))
@@ -621,15 +642,16 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                 nb = min(BLOCK, n_steps - s0)
                 if s0 > 0:  # the last row of the previous block is this block's row 0
                     for f in range(_BASE_FIELDS):
-                        for lane in range(LANES):
+                        for lane in range(lanes):
                             base[f * _ROWS, lane] = base[f * _ROWS + 2 * BLOCK, lane]
                     for j in range(3):
-                        for lane in range(LANES):
+                        for lane in range(lanes):
                             q[j * _ROWS, lane] = q[j * _ROWS + 2 * BLOCK, lane]
                             qd[j * _ROWS, lane] = qd[j * _ROWS + 2 * BLOCK, lane]
                             qdd[j * _ROWS, lane] = qdd[j * _ROWS + 2 * BLOCK, lane]
                 for r in range(0 if s0 == 0 else 1, 2 * nb + 1):
                     _eval_row(
+                        lanes,
                         (2 * s0 + r) * h2,
                         r,
                         c0,
@@ -656,7 +678,7 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                 if s0 == 0:
                     # initial state: static equilibrium at the handle angle at
                     # t = 0, every link rotating with the handle's rate
-                    for lane in range(LANES):
+                    for lane in range(lanes):
                         c = c0 + lane
                         ok = _static_equilibrium(c, base[_TH, lane], S, k, g, eq, jac, rhs)
                         failed[c] = -1 if ok else 0
@@ -669,18 +691,18 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                     step = s0 + st
                     for stage in range(4):
                         row = 2 * st + (stage + 1) // 2
-                        for lane in range(LANES):
+                        for lane in range(lanes):
                             th[0, lane] = base[_TH + row, lane]
                             om[0, lane] = base[_OM + row, lane]
                             sn[0, lane] = base[_SH + row, lane]
                             cs[0, lane] = base[_CH + row, lane]
                         if stage == 0:
                             for i in range(m):
-                                for lane in range(LANES):
+                                for lane in range(lanes):
                                     th[i + 1, lane] = y[i, lane]
                                     om[i + 1, lane] = w[i, lane]
                         for i in range(1, n):
-                            for lane in range(LANES):
+                            for lane in range(lanes):
                                 s_, c_ = sincos(th[i, lane])
                                 sn[i, lane] = s_
                                 cs[i, lane] = c_
@@ -718,7 +740,7 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                         keep = 0.0 if stage == 0 else 1.0
                         hs = dt if stage == 2 else h2
                         last = stage == 3
-                        for lane in range(LANES):
+                        for lane in range(lanes):
                             c = c0 + lane
                             M = _stack(m, m)
                             acc = _stack(m, 0)
@@ -757,7 +779,7 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                                 om[i + 1, lane] = wn if last else w[i, lane] + hs * a
                                 y[i, lane] = yn if last else y[i, lane]
                                 w[i, lane] = wn if last else w[i, lane]
-                    for lane in range(LANES):
+                    for lane in range(lanes):
                         c = c0 + lane
                         sane = True
                         for i in range(m):
@@ -768,17 +790,17 @@ def batch_kernel(n_links: int, threaded: bool = True) -> Callable[..., Any]:
                             failed[c] = step + 1
             # the state at the last step
             row = 2 * nb
-            for lane in range(LANES):
+            for lane in range(lanes):
                 th[0, lane] = base[_TH + row, lane]
                 om[0, lane] = base[_OM + row, lane]
                 sn[0, lane] = base[_SH + row, lane]
                 cs[0, lane] = base[_CH + row, lane]
             for i in range(m):
-                for lane in range(LANES):
+                for lane in range(lanes):
                     th[i + 1, lane] = y[i, lane]
                     om[i + 1, lane] = w[i, lane]
             for i in range(1, n):
-                for lane in range(LANES):
+                for lane in range(lanes):
                     s_, c_ = sincos(th[i, lane])
                     sn[i, lane] = s_
                     cs[i, lane] = c_

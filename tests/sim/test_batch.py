@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import flycast_analysis.sim._batch as batch_front
 from flycast_analysis.config import load_config
 from flycast_analysis.errors import ConfigError, SimulationError
 from flycast_analysis.sim import (
@@ -24,6 +25,7 @@ from flycast_analysis.sim import (
     single_thread_batches,
     static_equilibrium,
 )
+from flycast_analysis.sim._batch_kernel import LANES, NARROW_LANES
 
 CFG = load_config()
 ROD = RodParams.from_config(CFG["rod"])
@@ -181,6 +183,19 @@ class TestSimulateBatch:
         for i in (0, 2):
             np.testing.assert_allclose(res.tip_x[i], ref.tip_x, rtol=0, atol=TIP_ATOL_M)
 
+    def test_same_bits_at_either_chunk_width(self, mixed, monkeypatch):
+        """A narrow chunk computes each lane as a wide one does, to the bit."""
+        rods, trajs, wide = mixed
+        assert batch_front.chunk_width(20, True, 2) == LANES  # the fixture ran wide
+        monkeypatch.setattr(batch_front, "chunk_width", lambda *args: NARROW_LANES)
+        narrow = simulate_batch(rods, ARM, trajs, DT, DURATION, full=True)
+        for name in ("tip_x", "tip_y", "wrist_x", "wrist_y", "failed_step"):
+            np.testing.assert_array_equal(getattr(narrow, name), getattr(wide, name))
+        assert narrow.results is not None and wide.results is not None
+        for a, b in zip(narrow.results, wide.results, strict=True):
+            np.testing.assert_array_equal(a.theta, b.theta)
+            np.testing.assert_array_equal(a.omega, b.omega)
+
     def test_grouped_by_kind_in_the_callers_order(self):
         """The kernel runs the Gaussians first; every output comes back in the caller's order."""
         stiff = replace(ROD, stiffness=ROD.stiffness * 1e6)
@@ -333,6 +348,24 @@ class TestDurations:
     def test_exceptions(self, durations, match):
         with pytest.raises(ConfigError, match=match):
             simulate_batch(ROD, ARM, [TABLE1, TABLE1], DT, durations)
+
+
+@pytest.mark.parametrize(
+    "n_casts,threaded,threads,width",
+    [
+        (1, True, 2, NARROW_LANES),  # one narrow chunk: half the padding
+        (16, True, 2, NARROW_LANES),  # one narrow chunk per thread, against one wide chunk
+        (17, True, 2, LANES),  # two wide chunks in one round, against two rounds of narrow ones
+        (32, True, 2, LANES),
+        (256, True, 2, LANES),
+        (16, True, 4, NARROW_LANES),
+        (64, True, 4, LANES),
+        (16, False, 2, LANES),  # one thread: the cheaper cast always
+        (3, True, 1, LANES),
+    ],
+)
+def test_chunk_width(n_casts, threaded, threads, width):
+    assert batch_front.chunk_width(n_casts, threaded, threads) == width
 
 
 class TestCountCasts:
