@@ -47,26 +47,68 @@ def _width_in(text: str, size: float, bold: bool = False) -> float:
 
 
 def _wrap(text: str, width_in: float, size: float, bold: bool = False) -> list[str]:
-    """Greedy word wrap to ``width_in``; a word longer than a line is cut."""
+    """Greedy word wrap to ``width_in``; a word longer than a line is cut.
+
+    Each line takes words while they fit. A line's width only grows as words
+    are added (the glyphs before are not moved), so the break is found by
+    testing near a guess from the characters' mean width instead of after
+    every word: a measurement costs ~0.6 ms, and long reports measure
+    thousands of lines. The lines are those of adding one word at a time.
+    """
+
+    def fits(line: str) -> bool:
+        return _width_in(line, size, bold) <= width_in
+
     lines: list[str] = []
+    per_char = _width_in("x" * 20, size, bold) / 20.0  # [in], then the last full line's
     for para in text.split("\n"):
-        line = ""
-        for word in para.split(" "):
-            cand = f"{line} {word}" if line else word
-            if _width_in(cand, size, bold) <= width_in:
-                line = cand
-                continue
-            if line:
-                lines.append(line)
-            while _width_in(word, size, bold) > width_in and len(word) > 1:
-                k = len(word)
-                while k > 1 and _width_in(word[:k], size, bold) > width_in:
-                    k -= 1
-                lines.append(word[:k])
-                word = word[k:]
-            line = word
+        words = para.split(" ")
+        line, i = "", 0
+        while i < len(words):
+            built = _joined(line, words, i)
+            # the most words from i that fit after ``line``: a guess from the mean width
+            # of a character, then one word at a time to the break
+            room = max(0.0, width_in / per_char - len(line))
+            j = i
+            while j < len(words) and len(built[j + 1 - i]) - len(line) <= room:
+                j += 1
+            j = max(j, i + 1)
+            while j > i and not fits(built[j - i]):
+                j -= 1
+            while j < len(words) and fits(built[j + 1 - i]):
+                j += 1
+            if j == len(words):
+                line = built[j - i]
+                break
+            if built[j - i]:
+                lines.append(built[j - i])
+                per_char = _width_in(built[j - i], size, bold) / len(built[j - i])
+            word = words[j]
+            while not fits(word) and len(word) > 1:
+                lo, hi = 1, len(word) - 1  # the longest head that fits, at least one character
+                while lo < hi:
+                    mid = (lo + hi + 1) // 2
+                    if fits(word[:mid]):
+                        lo = mid
+                    else:
+                        hi = mid - 1
+                lines.append(word[:lo])
+                word = word[lo:]
+            line, i = word, j + 1
         lines.append(line)
     return lines
+
+
+def _joined(line: str, words: list[str], i: int) -> list[str]:
+    """The line after adding words[i:], one word at a time: element k has k words added.
+
+    As typed: a word after an empty line starts it, else it follows a space.
+    """
+    out = [line]
+    for word in words[i:]:
+        line = f"{line} {word}" if line else word
+        out.append(line)
+    return out
 
 
 def _line_h(size: float) -> float:
