@@ -8,6 +8,9 @@ Prints ONE JSON object:
   call, per cast (median of 15 calls after two untimed ones; ``cpu_ms_per_cast_batch``
   is the process CPU time, both cores, per cast); ``batch_speedup`` the ratio.
   ``ms_per_cast_batch_sampled`` / ``_gaussian``: 256 casts of one kind.
+  ``small_batch_ms_wide`` / ``_narrow``: the first 16 of them (a design's
+  batch) in one call, as one chunk of 16 lanes or two of 8 (median of 15
+  calls); ``small_batch_width`` is the width ``simulate_batch`` picks.
 * The casts: 4 rods (Table 1; stiffness x0.9, x1.1; damping x2) x 64
   trajectories (16 time scales 0.85 ... 1.15 of the table1, forward and back
   casts as 1 ms tables, as shaped and time-scaled probes are, and of the
@@ -44,6 +47,7 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtr
 
+import flycast_analysis.sim._batch as batch_front
 from flycast_analysis.config import load_config
 from flycast_analysis.sim import (
     ArmParams,
@@ -58,6 +62,7 @@ from flycast_analysis.sim import (
     simulate_rod_batch,
     static_equilibrium,
 )
+from flycast_analysis.sim._batch_kernel import LANES, NARROW_LANES
 
 ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 51
@@ -67,6 +72,8 @@ N_BATCH = 256
 #: Timed calls of the batch (its median is reported): the machine's own
 #: noise moves single calls by up to 2x, a median of 5 by +-20 %.
 BATCH_CALLS = 15
+#: Casts of a design's batch (a finite-difference Jacobian of the twin design).
+N_SMALL = 16
 
 _FRESH = """
 import time, numpy as np
@@ -184,6 +191,27 @@ def bench_batch(rod: RodParams, arm: ArmParams, cfg: dict[str, Any]) -> dict[str
             lambda tr=tr: simulate_batch(rod, arm, [tr] * N_BATCH, DT_S, 2.0), BATCH_CALLS
         )
         out[f"ms_per_cast_batch_{kind}"] = float(np.median(times)) / N_BATCH
+    out.update(bench_small_batch(rods[:N_SMALL], arm, trajs[:N_SMALL]))
+    return out
+
+
+def bench_small_batch(rods: list[RodParams], arm: ArmParams, trajs: list[Any]) -> dict[str, Any]:
+    """A design's batch (N_SMALL casts) at both chunk widths: wall [ms], median of BATCH_CALLS."""
+    width = batch_front.chunk_width
+    out: dict[str, Any] = {
+        "n_small_batch": len(rods),
+        "small_batch_width": width(len(rods), True, 2),
+    }
+    try:
+        for name, lanes in (("wide", LANES), ("narrow", NARROW_LANES)):
+            batch_front.chunk_width = lambda *args, lanes=lanes: lanes
+            simulate_batch(rods, arm, trajs, DT_S, DURATION_S)  # the kernel of this width
+            times = _times_ms(
+                lambda: simulate_batch(rods, arm, trajs, DT_S, DURATION_S), BATCH_CALLS
+            )
+            out[f"small_batch_ms_{name}"] = float(np.median(times))
+    finally:
+        batch_front.chunk_width = width
     return out
 
 

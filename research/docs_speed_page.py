@@ -91,8 +91,13 @@ the same chain in C. The batch kernel lays one cast per SIMD lane and spreads ch
 over the cores; the first call for a link count compiles for about half a minute, later
 processes load numba's cache. The closed-form casts' exp and normal CDF are the kernel's own
 branch-free functions (within 1 ulp of numpy's exp and 4 ulp of SciPy's `ndtr`), so their lanes
-vectorise as the tables' do, and a batch is grouped by trajectory kind so that each chunk of 16
-lanes evaluates one kind: a batch of one closed-form cast takes
+vectorise as the tables' do, and a batch is grouped by trajectory kind so that each chunk
+evaluates one kind. A chunk is 16 casts, or 8 for a batch too small to give every core a chunk of
+16: the narrow chunk costs about 30 % more per cast, but a design's batch of
+{q(sim["n_small_batch"], "d", "bench-sim.json", "n_small_batch")} casts then runs on both cores
+({q(sim["small_batch_ms_wide"], ".1f", "bench-sim.json", "small_batch_ms_wide")} ms as one chunk of
+16, {q(sim["small_batch_ms_narrow"], ".1f", "bench-sim.json", "small_batch_ms_narrow")} ms as two of
+8; the same numbers to the bit). A batch of one closed-form cast takes
 {q(sim["ms_per_cast_batch_gaussian"], ".2f", "bench-sim.json", "ms_per_cast_batch_gaussian")} ms per
 cast, one tabled file on one rod
 {q(sim["ms_per_cast_batch_sampled"], ".2f", "bench-sim.json", "ms_per_cast_batch_sampled")} ms.
@@ -119,18 +124,20 @@ first step, calibration and design, then one later update): {
 
 Where the time goes: the robustness study and Monte Carlo are dominated by the twin's design (its
 least-squares search on the twin) and by the measurement of every cast (RSP, arm stop, the tip's
-point-set diameter). Their batches are small (a design's finite-difference Jacobian is one batch
-of about 16 casts: one chunk, on one core, where the floor's 256 casts use both) and their casts
-longer than 2 s (the steps ratio scales the floor to them). Measured so, the robustness study and
-`shape --simulate` miss the goal of 5× their floor, the robustness study by steps too. The
-sweep is dominated by the paper's identification, a least-squares fit per take (4.7 of 12.8 s of
-CPU under cProfile, one worker),
-most of it in the 52 of its 403 fits that stop at the evaluation limit and are refused;
-batching cannot shorten it without changing its numbers. A sweep of one cell (`flycast study
-sweep --n-gamma 1 --n-beta 1 --n-max 1 --workers 1`) takes about 1.9 s: the interpreter, the
-imports, the nominal cast and the figure alone are over 5× the 225-cell sweep's floor, so that
-goal is out of reach for a command run in a fresh process. On a loaded machine the wall times
-above rise by up to 3×.
+point-set diameter, the free-decay fit). Their batches are small (a design's finite-difference
+Jacobian is one batch of about 16 casts, two chunks of 8), and their casts are longer than 2 s
+(the steps ratio scales the floor to them). The robustness study and `shape --simulate` spend
+about a third of their wall time in the kernel; the rest is the interpreter and imports (about
+0.6 s for `shape`, 1.1 s with matplotlib for the study's figure), the figure itself (about
+0.6 s), the least-squares iterations around the batches and the measurements. Measured so, both
+miss the goal of 5× their floor by casts; by steps, `shape` meets it and the robustness study
+just misses it. The sweep is dominated by the paper's identification, a least-squares fit per take
+(4.7 of 12.8 s of CPU under cProfile, one worker), most of it in the 52 of its 403 fits that stop
+at the evaluation limit and are refused; batching cannot shorten it without changing its numbers.
+A sweep of one cell (`flycast study sweep --n-gamma 1 --n-beta 1 --n-max 1 --workers 1`) takes
+about 1.9 s: the interpreter, the imports, the nominal cast and the figure alone are over 5× the
+225-cell sweep's floor, so that goal is out of reach for a command run in a fresh process. On a
+loaded machine the wall times above rise by up to 3×.
 
 ## A take's analysis
 

@@ -63,7 +63,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     With ``-n 2 --dist loadfile`` (the README's test command) each worker takes
     the next file when it is free: long files first leave the short ones to
     fill in at the end, instead of one worker running the last long file alone
-    (measured on 2 cores: 593 s in file order, 577 s long files first).
+    (measured on 2 cores: 593 s in file order, 577 s long files first). The
+    SLURM file, one test that mostly waits on the scheduler, then runs beside
+    the others instead of alone at the end.
     """
 
     def rank(item: pytest.Item) -> int:
@@ -71,6 +73,12 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return _LONG_FILES.index(path) if path in _LONG_FILES else len(_LONG_FILES)
 
     items.sort(key=rank)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Keep the order above under xdist: its default sends the files with most tests first."""
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
 
 
 #: Compiles the simulator's numba kernels (threaded batches, or the one-thread
