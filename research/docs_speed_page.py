@@ -88,12 +88,12 @@ its single cast within {
 {q(sim["ms_per_cast"], ".2f", "bench-sim.json", "ms_per_cast")} ms per cast, against
 {q(sim["mujoco_ms_per_cast"], ".1f", "bench-sim.json", "mujoco_ms_per_cast")} ms for MuJoCo stepping
 the same chain in C. The batch kernel lays one cast per SIMD lane and spreads chunks of casts
-over the cores; the first call for a link count compiles for about half a minute, later
-processes load numba's cache. The closed-form casts' exp and normal CDF are the kernel's own
-branch-free functions (within 1 ulp of numpy's exp and 4 ulp of SciPy's `ndtr`), so their lanes
-vectorise as the tables' do, and a batch is grouped by trajectory kind so that each chunk
-evaluates one kind. A chunk is 16 casts, or 8 for a batch too small to give every core a chunk of
-16: the narrow chunk costs about 30 % more per cast, but a design's batch of
+over the cores; the first call for a link count and chunk width compiles for about half a
+minute, later processes load numba's cache. The closed-form casts' exp and normal CDF are the
+kernel's own branch-free functions (within 1 ulp of numpy's exp and 4 ulp of SciPy's `ndtr`), so
+their lanes vectorise as the tables' do, and a batch is grouped by trajectory kind so that each
+chunk evaluates one kind. A chunk is 16 casts, or 8 for a batch too small to give every core a
+chunk of 16: the narrow chunk costs about 30 % more per cast, but a design's batch of
 {q(sim["n_small_batch"], "d", "bench-sim.json", "n_small_batch")} casts then runs on both cores
 ({q(sim["small_batch_ms_wide"], ".1f", "bench-sim.json", "small_batch_ms_wide")} ms as one chunk of
 16, {q(sim["small_batch_ms_narrow"], ".1f", "bench-sim.json", "small_batch_ms_narrow")} ms as two of

@@ -373,8 +373,9 @@ def simulate_batch(
     ``failed_step`` and NaN tip samples from then on; the other casts are
     unaffected.
 
-    The first call for a link count compiles the kernel (~25 s on a 2-core
-    machine) and caches it on disk; later processes load it in ~0.1 s.
+    The first call for a link count and chunk width (16 lanes, or 8 for a
+    batch of a few casts: :func:`chunk_width`) compiles the kernel (~25 s on
+    a 2-core machine) and caches it on disk; later processes load it in ~0.1 s.
     """
     for name, value in (("dt_s", dt_s), ("duration_s", duration_s)):
         if isinstance(value, bool):
