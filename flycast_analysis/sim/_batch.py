@@ -133,8 +133,8 @@ def single_thread_batches() -> None:
     _THREADED[0] = False
 
 
-#: CPU time per cast of a chunk [relative], by chunk width (measured on the
-#: 2 s Table 1 cast: 0.46 ms at 8 lanes, 0.36 ms at 16).
+#: CPU time per cast of a chunk [ms], by chunk width (measured on the 2 s
+#: Table 1 cast; only their ratio matters to :func:`chunk_width`).
 _CAST_COST = {NARROW_LANES: 0.46, LANES: 0.36}
 
 
@@ -144,9 +144,9 @@ def chunk_width(n_casts: int, threaded: bool, n_threads: int) -> int:
     The chunks share the threads in rounds; a round takes a chunk's time, its
     width x its cost per cast. The wide chunk costs less per cast, the narrow
     one spreads a small batch over more threads: 16 casts on 2 threads are one
-    round of one wide chunk (5.8) or one round of two narrow ones (3.7), 32
-    casts one round of two wide chunks (11.5 against 14.7 for two rounds of
-    narrow ones). On one thread the wide chunk always wins.
+    round of one wide chunk (5.8 ms) or one round of two narrow ones (3.7 ms),
+    32 casts one round of two wide chunks (11.5 ms against 14.7 ms for two
+    rounds of narrow ones). On one thread the wide chunk always wins.
     """
     if not threaded or n_threads < 2:
         return LANES
