@@ -80,6 +80,8 @@ import time, numpy as np
 t0 = time.perf_counter()
 from flycast_analysis.sim import _dynamics as dynamics  # the numba kernel, for its cache stats
 from flycast_analysis.sim import _batch_kernel as batch_kernels
+from flycast_analysis.sim import _batch as batch_front
+import numba
 from flycast_analysis.sim import ArmParams, BaseMotion, RodParams, simulate_batch, simulate_rod
 from flycast_analysis.sim import cast_from_config
 from flycast_analysis.config import load_config
@@ -91,7 +93,9 @@ t2 = time.perf_counter()
 simulate_batch(rod, ArmParams.from_config(cfg["arm"]), [cast_from_config(cfg, "table1")], 1e-3, 2.0)
 t3 = time.perf_counter()
 st = dynamics.rk4_run_kernel.stats
-bt = batch_kernels.batch_kernel(5).stats
+# the build simulate_batch picked for its one cast
+lanes = batch_front.chunk_width(1, True, numba.get_num_threads())
+bt = batch_kernels.batch_kernel(5, True, lanes).stats
 print(t2 - t1, sum(st.cache_hits.values()), sum(st.cache_misses.values()),
       t3 - t2, sum(bt.cache_hits.values()), sum(bt.cache_misses.values()))
 """

@@ -522,7 +522,6 @@ def _emit(  # type: ignore[no-untyped-def]
             out_arm[c, step, 3] = base[_WY + row, lane]
 
 
-@cache
 def batch_kernel(n_links: int, threaded: bool = True, lanes: int = LANES) -> Callable[..., Any]:
     """The compiled batch integrator for rods of ``n_links`` links (compiled once per n, cached).
 
@@ -560,12 +559,16 @@ def batch_kernel(n_links: int, threaded: bool = True, lanes: int = LANES) -> Cal
     permutation of 0 ... P-1), so that a batch regrouped by kind comes back
     in its caller's order without a copy.
     """
-    n = int(n_links)
-    m = n - 1
-    threads = bool(threaded)
     if lanes not in (LANES, NARROW_LANES):
         raise ValueError(f"lanes must be {LANES} or {NARROW_LANES}, got {lanes!r}")
-    lanes = int(lanes)
+    # one build per (n, threaded, lanes) however the arguments are spelled
+    return _compiled_kernel(int(n_links), bool(threaded), int(lanes))
+
+
+@cache
+def _compiled_kernel(n: int, threads: bool, lanes: int) -> Callable[..., Any]:
+    """:func:`batch_kernel` for normalised arguments (built once per process)."""
+    m = n - 1
     # the lane math is inlined from another file, which numba's cache does not check
     lane_math = int(SOURCE_DIGEST[:15], 16)
 

@@ -4,7 +4,7 @@ The fabricated results (tests/report_fixtures.py) are a loop of two casts:
 forward measured at iterations 0-2 with iteration 3's file to play next, back
 measured at 0-1 with its step to iteration 2 refused for want of a probe the
 analysis rejected; every study of the default workflow plus robustness. The
-browser and PDF page checks are in tests/test_report_render.py.
+browser and PDF page checks are in tests/report/test_render.py.
 """
 
 from __future__ import annotations

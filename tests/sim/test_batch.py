@@ -25,7 +25,7 @@ from flycast_analysis.sim import (
     single_thread_batches,
     static_equilibrium,
 )
-from flycast_analysis.sim._batch_kernel import LANES, NARROW_LANES
+from flycast_analysis.sim._batch_kernel import LANES, NARROW_LANES, batch_kernel
 
 CFG = load_config()
 ROD = RodParams.from_config(CFG["rod"])
@@ -366,6 +366,15 @@ class TestDurations:
 )
 def test_chunk_width(n_casts, threaded, threads, width):
     assert batch_front.chunk_width(n_casts, threaded, threads) == width
+
+
+def test_one_build_per_kernel_however_it_is_asked_for():
+    """The builds are cached by value: a default and its spelled-out value are one kernel."""
+    assert batch_kernel(5) is batch_kernel(5, True, LANES)
+    assert batch_kernel(5, lanes=NARROW_LANES) is batch_kernel(5, True, NARROW_LANES)
+    assert batch_kernel(5, lanes=NARROW_LANES) is not batch_kernel(5)
+    with pytest.raises(ValueError, match="lanes must be 16 or 8, got 4"):
+        batch_kernel(5, lanes=4)
 
 
 class TestCountCasts:
